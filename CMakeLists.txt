@@ -1,0 +1,42 @@
+cmake_minimum_required(VERSION 3.25)
+
+# Prefer ccache when present: rebuilds on two cores stay fast.
+find_program(UMBRELLA_CCACHE ccache)
+if(UMBRELLA_CCACHE)
+  set(CMAKE_CXX_COMPILER_LAUNCHER "${UMBRELLA_CCACHE}")
+endif()
+
+project(umbrella-fab VERSION 0.1.0 LANGUAGES CXX)
+
+# C++17 on purpose: libnest2d's headers do not compile as C++20 with GCC 12.
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(UMBRELLA_WERROR "Treat warnings as errors (CI turns this on)" OFF)
+option(UMBRELLA_BUILD_TESTS "Build the test binaries" ON)
+option(UMBRELLA_BUILD_BENCH "Build the benchmarks" ON)
+option(UMBRELLA_SANITIZE "Build with ASan/UBSan" OFF)
+
+list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
+include(UmbrellaDependencies)
+include(UmbrellaModule)
+
+add_subdirectory(core)
+add_subdirectory(export)
+add_subdirectory(simulate)
+add_subdirectory(design)
+add_subdirectory(fab)
+add_subdirectory(cli)
+
+if(UMBRELLA_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(UMBRELLA_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

@@ -1,0 +1,1 @@
+# Benchmarks: built by default, never run by the test command.
