@@ -1,7 +1,9 @@
 #pragma once
-// Subcommand registration. Each subcommand lives in its own file and adds itself to the app;
-// its action returns the process exit code (0 ok, 2 bad input, 3 solver did not converge).
-// Exceptions are mapped by main(): InvalidInput/IoError -> 2, SolverError -> 3, others -> 4.
+// Subcommand registration. Each subcommand lives in its own cli/<name>.cpp file and registers
+// itself with UMBRELLA_CLI_COMMAND(order, function); main() adds them in `order` (the order of
+// the pipeline in --help). A subcommand's callback stores the action to run in `action`; the
+// action returns the exit code: 0 ok, 2 bad input, 3 solver did not converge. Exceptions are
+// mapped by main(): InvalidInput/IoError -> 2, SolverError -> 3, anything else -> 4.
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
@@ -10,19 +12,17 @@ namespace umbrella::cli {
 
 enum ExitCode { kOk = 0, kUsage = 1, kBadInput = 2, kNotConverged = 3, kInternal = 4 };
 
-/// Global options shared by all subcommands.
-struct GlobalOptions {
-  std::string log_level = "info";
-  bool quiet = false;
-};
-
-/// A subcommand's action; main() runs the one the user selected.
 using Action = std::function<int()>;
+using Registrar = void (*)(CLI::App& app, Action& action);
 
-/// Adds a subcommand with its help text and examples; returns it to add options.
+/// Adds a subcommand with its description and an "Examples:" footer.
 CLI::App* add_command(CLI::App& app, const std::string& name, const std::string& description,
                       const std::string& examples);
 
-void register_import_reference(CLI::App& app, Action& action);
+/// Called by UMBRELLA_CLI_COMMAND at static-initialisation time.
+bool register_command(int order, Registrar r);
 
 }  // namespace umbrella::cli
+
+#define UMBRELLA_CLI_COMMAND(order, fn) \
+  static const bool fn##_registered_ = ::umbrella::cli::register_command(order, fn)

@@ -41,6 +41,7 @@ nlohmann::json summarize(const core::Design& d) {
 }
 }  // namespace
 
+namespace {
 void register_import_reference(CLI::App& app, Action& action) {
   struct Opts {
     std::string input, output, summary;
@@ -70,5 +71,8 @@ void register_import_reference(CLI::App& app, Action& action) {
     };
   });
 }
+
+}  // namespace
+UMBRELLA_CLI_COMMAND(10, register_import_reference);
 
 }  // namespace umbrella::cli

@@ -1,6 +1,7 @@
 // umbrella-fab: from a target surface to a fabricated, deployable umbrella mesh.
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <iostream>
 #include <vector>
 
@@ -13,6 +14,18 @@
 
 namespace umbrella::cli {
 
+namespace {
+std::vector<std::pair<int, Registrar>>& registry() {
+  static std::vector<std::pair<int, Registrar>> r;
+  return r;
+}
+}  // namespace
+
+bool register_command(int order, Registrar r) {
+  registry().emplace_back(order, r);
+  return true;
+}
+
 CLI::App* add_command(CLI::App& app, const std::string& name, const std::string& description,
                       const std::string& examples) {
   CLI::App* sub = app.add_subcommand(name, description);
@@ -21,6 +34,11 @@ CLI::App* add_command(CLI::App& app, const std::string& name, const std::string&
 }
 
 namespace {
+struct GlobalOptions {
+  std::string log_level = "info";
+  bool quiet = false;
+};
+
 void configure_logging(const GlobalOptions& g) {
   spdlog::set_pattern("[%l] %v");
   auto level = spdlog::level::from_str(g.log_level);
@@ -44,7 +62,10 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
 
   Action selected;
-  register_import_reference(app, selected);
+  auto commands = registry();
+  std::stable_sort(commands.begin(), commands.end(),
+                   [](const auto& a, const auto& b) { return a.first < b.first; });
+  for (const auto& c : commands) c.second(app, selected);
 
   try {
     app.parse(argc, argv);

@@ -1,8 +1,12 @@
-# umbrella_add_module(<name> [ALIAS <alias>] SOURCES ... [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
+# umbrella_add_module(<name> [ALIAS <alias>] [SOURCES ...] (default: src/*.cpp) [PUBLIC_DEPS ...] [PRIVATE_DEPS ...])
 # Creates the library target umbrella_<name> with alias umbrella::<alias or name>.
 # Public headers live in <name>/include/umbrella/<alias or name>/, sources in <name>/src/.
 function(umbrella_add_module name)
   cmake_parse_arguments(ARG "" "ALIAS" "SOURCES;PUBLIC_DEPS;PRIVATE_DEPS" ${ARGN})
+  if(NOT ARG_SOURCES)
+    # Every .cpp in src/ belongs to the module: adding a file needs no CMake edit.
+    file(GLOB ARG_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+  endif()
   set(alias ${name})
   if(ARG_ALIAS)
     set(alias ${ARG_ALIAS})

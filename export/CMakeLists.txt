@@ -1,4 +1,8 @@
 # export/ is the folder, umbrella::io the target (export is a C++ keyword).
+# OpenCASCADE, assimp and Clipper stay PRIVATE: public headers expose only project types.
 umbrella_add_module(export ALIAS io
-  SOURCES src/json_io.cpp
-  PUBLIC_DEPS umbrella::core)
+  PUBLIC_DEPS umbrella::core
+  PRIVATE_DEPS assimp::assimp umbrella_deps::clipper
+    TKernel TKMath TKG2d TKG3d TKGeomBase TKGeomAlgo TKBRep TKTopAlgo TKPrim TKBO TKBool TKShHealing
+    TKMesh TKSTL TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKXDESTEP TKXCAF TKLCAF TKCAF TKCDF TKVCAF TKService TKV3d)
+target_include_directories(umbrella_io SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_DIR})

@@ -8,7 +8,7 @@ PACKAGES=(
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libocct-data-exchange-dev libocct-modeling-algorithms-dev libocct-foundation-dev
   libassimp-dev libnlopt-cxx-dev libnest2d-dev libpolyclipping-dev libdxflib-dev
-  libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev zlib1g-dev
+  libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev zlib1g-dev
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
