@@ -1,0 +1,105 @@
+// umbrella-fab deploy: simulate the deployment of a design (paper §4).
+#include <spdlog/spdlog.h>
+
+#include <sstream>
+
+#include "commands.hpp"
+#include "umbrella/core/error.hpp"
+#include "umbrella/core/design_json.hpp"
+#include "umbrella/simulate/deployed_state.hpp"
+#include "umbrella/io/json_io.hpp"
+
+namespace umbrella::cli {
+namespace {
+
+void register_deploy(CLI::App& app, Action& action) {
+  struct Opts {
+    std::string input, output, report, mode = "direct";
+    int steps = 8, subdivisions = 10, max_iterations = 300;
+    double spacing_factor = 0, attraction = 0.1, energy_limit = 2.5, tolerance = 1e-8;
+    bool pin = false, no_check = false;
+    std::string weights;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = add_command(
+      app, "deploy",
+      "Simulate the deployment of a design to its target plate separation (discrete elastic rods + hinge joints, "
+      "Newton equilibrium). Defaults reproduce the authors' settings (method-notes §2): attraction 0.1 during "
+      "deployment, actuator weights 1e-3..1 in 4 rounds, energy-increase limit 2.5, gradient tolerance 1e-8, "
+      "10 edges per segment, then a final check with the attraction switched off.",
+      "  umbrella-fab deploy dome.json -o deployed.json --report report.json\n"
+      "  umbrella-fab deploy dome.json -o deployed.json --mode staged --steps 10 --pin\n");
+  sub->add_option("design", o->input, "design file")->required();
+  sub->add_option("-o,--output", o->output, "deployed state to write (JSON, mm)")->required();
+  sub->add_option("--report", o->report, "deployment report (JSON)");
+  sub->add_option("--mode", o->mode, "direct (one shot, weight continuation) or staged")
+      ->check(CLI::IsMember({"direct", "staged"}))
+      ->capture_default_str();
+  sub->add_option("--steps", o->steps, "stages of the staged mode")->check(CLI::Range(1, 1000))->capture_default_str();
+  sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")->check(CLI::Range(5, 200))->capture_default_str();
+  sub->add_option("--spacing-factor", o->spacing_factor, "target plate separation / thickness (default: the design's)");
+  sub->add_option("--attraction", o->attraction, "target attraction weight during deployment")
+      ->check(CLI::Range(0.0, 1e6))->capture_default_str();
+  sub->add_option("--weights", o->weights, "comma-separated actuator weight schedule (default 1e-3,1e-2,1e-1,1)");
+  sub->add_option("--energy-limit", o->energy_limit, "max elastic-energy growth factor per Newton step")
+      ->check(CLI::Range(1.01, 1e6))->capture_default_str();
+  sub->add_option("--tolerance", o->tolerance, "Newton gradient tolerance")->check(CLI::Range(1e-14, 1.0))->capture_default_str();
+  sub->add_option("--max-iterations", o->max_iterations, "Newton iterations per round")->check(CLI::Range(1, 100000))->capture_default_str();
+  sub->add_flag("--pin", o->pin, "pin the central joint (and validate with a pin instead of a vanishing attraction)");
+  sub->add_flag("--no-check", o->no_check, "skip the final solve without attraction");
+  sub->callback([o, &action] {
+    action = [o] {
+      const core::Design d = core::read_design(o->input);
+      simulate::DeploymentOptions opt;
+      opt.mode = o->mode == "staged" ? simulate::DeploymentMode::Staged : simulate::DeploymentMode::Direct;
+      opt.staged_steps = o->steps;
+      opt.model.edges_per_segment = o->subdivisions;
+      opt.spacing_factor = o->spacing_factor;
+      opt.attraction = o->attraction;
+      opt.pin = o->pin;
+      if (o->pin) opt.final_attraction = 0;
+      opt.final_check = !o->no_check;
+      opt.newton.energy_increase_limit = o->energy_limit;
+      opt.newton.gradient_tolerance = o->tolerance;
+      opt.newton.max_iterations = o->max_iterations;
+      if (!o->weights.empty()) {
+        opt.weights.clear();
+        std::stringstream ss(o->weights);
+        std::string item;
+        while (std::getline(ss, item, ',')) {
+          try {
+            opt.weights.push_back(std::stod(item));
+          } catch (const std::exception&) {
+            throw InvalidInput(str_cat("--weights: \"", item, "\" is not a number"));
+          }
+        }
+      }
+      int last_logged = -1;
+      opt.newton.on_iteration = [&last_logged](int it, double U, double g) {
+        if (it % 10 == 0 && it != last_logged) spdlog::info("  Newton {:4d}: energy {:.6e}, |g| {:.3e}", it, U, g);
+        last_logged = it;
+      };
+      simulate::Model model(d, opt.model);
+      spdlog::info("deploying {} ({} umbrellas, {} DoFs)", o->input, d.umbrellas.size(), model.num_dofs());
+      const simulate::DeploymentReport rep = simulate::deploy(model, opt);
+      const nlohmann::json rj = simulate::deployment_report_to_json(rep);
+      if (!o->report.empty()) io::write_json(o->report, rj);
+      if (!rep.converged) {
+        spdlog::error("deployment did not converge: {} (|g| = {:.3e} after {} Newton iterations); {} not written",
+                      rep.reason, rep.gradient_norm, rep.newton_iterations, o->output);
+        return static_cast<int>(kNotConverged);
+      }
+      io::write_json(o->output, simulate::deployed_state_to_json(model));
+      spdlog::info("converged in {} Newton iterations, {:.2f} s; deviation max {:.3f} %, mean {:.3f} % of the target "
+                   "diagonal ({:.1f} mm) -> {}",
+                   rep.newton_iterations, rep.wall_time_s, 100 * rep.deviation.max_rel, 100 * rep.deviation.mean_rel,
+                   rep.deviation.bbox_diagonal_mm, o->output);
+      return static_cast<int>(kOk);
+    };
+  });
+}
+
+}  // namespace
+UMBRELLA_CLI_COMMAND(30, register_deploy);
+
+}  // namespace umbrella::cli

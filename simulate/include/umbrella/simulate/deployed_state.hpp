@@ -1,0 +1,15 @@
+#pragma once
+// The deployed-state document (`deployed.json`) and the deployment report (`report.json`).
+#include <nlohmann/json.hpp>
+
+#include "umbrella/simulate/deployment.hpp"
+
+namespace umbrella::simulate {
+
+/// {"format": "umbrella-fab/deployed", "version": 1, "units": "mm", "joints": [...] (design
+/// joint order), "midsurface_points": [...], "segments": [[polyline]...], "design": {...}}.
+nlohmann::json deployed_state_to_json(const Model& m);
+/// converged, newton_iterations, wall_time_s, dofs, terms, energy, gradient_norm, deviation, ...
+nlohmann::json deployment_report_to_json(const DeploymentReport& r);
+
+}  // namespace umbrella::simulate

@@ -1,0 +1,75 @@
+#pragma once
+// Deployment drivers (paper §4 "Full formulation": modes (i) and (ii); method-notes §2.9) and the
+// deviation metric of the paper (Fig. 10): max / mean distance of the midsurface points (every
+// X-joint and each umbrella's plate-centre midpoint) to the target, divided by the target's
+// bounding-box diagonal (fractions: 0.01346 means 1.346 %).
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "umbrella/simulate/energy.hpp"
+#include "umbrella/simulate/newton.hpp"
+
+namespace umbrella::simulate {
+
+enum class DeploymentMode {
+  Direct,  ///< mode (ii): full target separation at once, actuator-weight continuation
+  Staged   ///< mode (i): N steps interpolating each umbrella's separation from rest to target
+};
+
+struct DeploymentOptions {
+  DeploymentMode mode = DeploymentMode::Direct;
+  /// Actuator weight schedule of the one-shot mode (authors' ablations: logspace(−3, 0, 4)).
+  std::vector<double> weights{1e-3, 1e-2, 1e-1, 1.0};
+  int staged_steps = 8;
+  /// s / t; <= 0 uses the design's target_spacing_factor.
+  double spacing_factor = 0;
+  /// ε during deployment and its jp share on the correspondences (authors: 0.1, 0.99999).
+  double attraction = 0.1;
+  double attraction_rest_share = 0.99999;
+  /// Final check (paper §4): re-solve with the fictitious attraction switched off. The rigid
+  /// placement then needs fixing: by a vanishing attraction `final_attraction` (1e-9, forces
+  /// negligible; the authors' "true equilibrium") or, when it is 0, by pinning the central joint.
+  bool final_check = true;
+  double final_attraction = 1e-9;
+  bool pin = false;          ///< pin the central joint during deployment as well
+  bool barrier = true;       ///< angle-bound barrier (only hinges whose bounds can activate)
+  bool gravity = false;
+  double symmetry_break_angle = 1e-3;  ///< α on every hinge before deploying (method-notes §2.3)
+  /// Umbrellas driven by actuators (empty = all; partial actuation, paper §6.3).
+  std::vector<int> actuated;
+  ModelOptions model;
+  NewtonOptions newton;
+  void validate() const;
+};
+
+struct Deviation {
+  double max_rel = 0, mean_rel = 0;
+  double bbox_diagonal_mm = 0;
+  std::vector<double> per_point_mm;  ///< distance of each query point to its closest point
+};
+
+struct DeploymentReport {
+  bool converged = false;
+  std::string reason;
+  std::vector<NewtonReport> rounds;  ///< one per weight (direct) or stage (staged), then the check
+  std::vector<std::string> terms;    ///< enabled energy terms (with element counts)
+  std::vector<std::pair<std::string, double>> energies;  ///< per term at the final state
+  int dofs = 0, free_dofs = 0;
+  int newton_iterations = 0;
+  double wall_time_s = 0, assembly_s = 0, factorization_s = 0;
+  double gradient_norm = 0;
+  Deviation deviation;               ///< of the final state
+  Deviation deviation_before_check;  ///< of the state with attraction (before the final check)
+};
+
+/// Deviation of the model's current midsurface points from the design's target (mm-based).
+Deviation measure_deviation(const Model& m, const TargetSurface& target_mm);
+
+/// Builds the problem a deployment needs and runs it; the model holds the final state.
+DeploymentReport deploy(Model& model, const DeploymentOptions& options);
+
+/// Deployed joint positions in mm, in the design's joint order.
+std::vector<Vec3> joint_positions_mm(const Model& m);
+
+}  // namespace umbrella::simulate

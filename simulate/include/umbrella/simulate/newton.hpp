@@ -1,0 +1,48 @@
+#pragma once
+// Equilibrium solver (paper §4 "Equilibrium solver"; method-notes §2.8): Newton's method on the
+// total potential energy with
+//  * sparse Cholesky (CHOLMOD supernodal), symbolic analysis reused across iterations;
+//  * Hessian modification H + τ (‖H‖/‖M‖) M with the mass metric M, τ grown ×4 until the
+//    factorisation succeeds;
+//  * escape from saddle points along the most negative curvature direction;
+//  * energy-limited backtracking line search: a trial point whose elastic energy exceeds
+//    `energy_increase_limit` × the current one counts as +∞ (paper §4);
+//  * bound constraints l_e ≥ l_min on terminal-edge lengths (active set + projection).
+// Non-convergence is a status in the report, not an exception (style.md §8).
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "umbrella/simulate/energy.hpp"
+
+namespace umbrella::simulate {
+
+struct NewtonOptions {
+  int max_iterations = 300;            ///< authors: 300 (600 to start an optimisation)
+  double gradient_tolerance = 1e-8;    ///< ‖g_free‖₂ in model units (authors: 1e-8)
+  double energy_increase_limit = 2.5;  ///< elastic energy may grow at most this factor per step
+  double beta = 1e-6;                  ///< initial Hessian-modification shift (authors: 1e-6)
+  int max_line_search_steps = 25;
+  double armijo = 1e-2;
+  bool negative_curvature_escape = true;
+  /// Called after every accepted iteration (iteration, energy, gradient norm).
+  std::function<void(int, double, double)> on_iteration;
+  void validate() const;
+};
+
+struct NewtonReport {
+  bool converged = false;
+  int iterations = 0;
+  double energy = 0;
+  double gradient_norm = 0;
+  std::string reason;  ///< why it stopped ("gradient below tolerance", "line search failed", ...)
+  int indefinite_iterations = 0;
+  int negative_curvature_steps = 0;
+  int factorizations = 0;
+  double time_assembly_s = 0, time_factorization_s = 0, time_total_s = 0;
+  std::vector<double> energy_history, gradient_history;
+};
+
+NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& options);
+
+}  // namespace umbrella::simulate

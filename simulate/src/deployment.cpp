@@ -1,0 +1,156 @@
+#include "umbrella/simulate/deployment.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <spdlog/spdlog.h>
+
+#include "umbrella/core/error.hpp"
+
+namespace umbrella::simulate {
+
+void DeploymentOptions::validate() const {
+  model.validate();
+  newton.validate();
+  UMBRELLA_REQUIRE(mode != DeploymentMode::Direct || !weights.empty(), "deployment: the weight schedule is empty");
+  for (double w : weights) UMBRELLA_REQUIRE(w > 0 && std::isfinite(w), "deployment: weights must be > 0, got ", w);
+  UMBRELLA_REQUIRE(staged_steps >= 1 && staged_steps <= 1000, "deployment: --steps must lie in [1, 1000]");
+  UMBRELLA_REQUIRE(std::isfinite(spacing_factor) && spacing_factor <= 1000, "deployment: bad spacing factor");
+  UMBRELLA_REQUIRE(attraction >= 0 && std::isfinite(attraction), "deployment: attraction weight must be >= 0");
+  UMBRELLA_REQUIRE(final_attraction >= 0 && final_attraction <= attraction + 1e-300 && std::isfinite(final_attraction),
+                   "deployment: the final attraction must lie in [0, attraction]");
+  UMBRELLA_REQUIRE(std::isfinite(symmetry_break_angle) && std::abs(symmetry_break_angle) < 0.1,
+                   "deployment: symmetry-break angle must be small");
+}
+
+Deviation measure_deviation(const Model& m, const TargetSurface& target) {
+  Deviation dev;
+  dev.bbox_diagonal_mm = target.bbox_diagonal();
+  const double D = m.length_scale();
+  double sum = 0;
+  for (const auto& q : midsurface_query_points(m)) {
+    const Vec3 p = D * query_position(m, q);
+    const Vec3 c = q.boundary ? target.closest_on_boundary(p).point : target.closest(p).point;
+    const double d = (p - c).norm();
+    dev.per_point_mm.push_back(d);
+    dev.max_rel = std::max(dev.max_rel, d);
+    sum += d;
+  }
+  const double n = std::max<std::size_t>(1, dev.per_point_mm.size());
+  dev.mean_rel = sum / n / dev.bbox_diagonal_mm;
+  dev.max_rel /= dev.bbox_diagonal_mm;
+  return dev;
+}
+
+std::vector<Vec3> joint_positions_mm(const Model& m) {
+  std::vector<Vec3> out;
+  for (std::size_t j = 0; j < m.joints().size(); ++j) out.push_back(m.length_scale() * m.joint_position(static_cast<int>(j)));
+  return out;
+}
+
+namespace {
+core::TriangleMesh scaled(const core::TriangleMesh& t, double s) {
+  core::TriangleMesh r = t;
+  for (auto& v : r.vertices) v *= s;
+  return r;
+}
+
+void accumulate(DeploymentReport& rep, const NewtonReport& r) {
+  rep.rounds.push_back(r);
+  rep.newton_iterations += r.iterations;
+  rep.assembly_s += r.time_assembly_s;
+  rep.factorization_s += r.time_factorization_s;
+  rep.gradient_norm = r.gradient_norm;
+}
+}  // namespace
+
+DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  DeploymentReport rep;
+  const auto& d = model.design();
+  const double D = model.length_scale();
+  const double factor = opt.spacing_factor > 0 ? opt.spacing_factor : d.params.target_spacing_factor;
+  const double s_target = factor * d.params.thickness / D;
+  auto target_mm = std::make_shared<TargetSurface>(d.target);
+  auto target_model = std::make_shared<TargetSurface>(scaled(d.target, 1.0 / D));
+
+  model.set_hinge_angles(opt.symmetry_break_angle);
+  Problem problem(model);
+  problem.add(std::make_unique<RodElasticTerm>(model));
+  ActuatorSettings act;
+  if (opt.actuated.empty()) {
+    for (std::size_t u = 0; u < d.umbrellas.size(); ++u) act.umbrellas.push_back(static_cast<int>(u));
+  } else {
+    for (int u : opt.actuated) {
+      UMBRELLA_REQUIRE(u >= 0 && u < static_cast<int>(d.umbrellas.size()), "actuated umbrella ", u, " does not exist");
+      act.umbrellas.push_back(u);
+    }
+  }
+  act.weights.assign(act.umbrellas.size(), opt.weights.front());
+  act.target_spacing.assign(act.umbrellas.size(), s_target);
+  std::vector<double> rest_sep;
+  for (int u : act.umbrellas) rest_sep.push_back((d.umbrellas[u].top_height + d.umbrellas[u].bottom_height) / D);
+  ActuatorTerm* actuators = nullptr;
+  if (!act.umbrellas.empty()) {
+    auto a = std::make_unique<ActuatorTerm>(act);
+    actuators = a.get();
+    problem.add(std::move(a));
+  }
+  if (opt.barrier) problem.add(std::make_unique<AngleBarrierTerm>(model));
+  AttractionTerm* attraction = nullptr;
+  if (opt.attraction > 0) {
+    auto t = std::make_unique<AttractionTerm>(model, target_model,
+                                              AttractionSettings{opt.attraction, opt.attraction_rest_share, 1.0});
+    attraction = t.get();
+    problem.add(std::move(t));
+  }
+  if (opt.gravity) problem.add(std::make_unique<GravityTerm>(model));
+  problem.fix_rigid_angles();
+  const int pinned = central_joint(model);
+  if (opt.pin || opt.attraction == 0) problem.pin_joint(pinned);
+  for (const auto& t : problem.terms()) rep.terms.push_back(t->name());
+  rep.dofs = model.num_dofs();
+  rep.free_dofs = problem.num_free();
+
+  bool ok = true;
+  auto run = [&](const char* what) {
+    const NewtonReport r = solve_equilibrium(problem, opt.newton);
+    accumulate(rep, r);
+    spdlog::debug("{}: {} iterations, |g| = {:.3e}, {}", what, r.iterations, r.gradient_norm, r.reason);
+    if (!r.converged) {
+      ok = false;
+      rep.reason = std::string(what) + ": " + r.reason;
+    }
+    return r.converged;
+  };
+  if (opt.mode == DeploymentMode::Direct) {
+    for (double w : opt.weights) {
+      if (actuators) actuators->settings().weights.assign(act.umbrellas.size(), w);
+      if (!run("weight round")) break;
+    }
+  } else {
+    if (actuators) actuators->settings().weights.assign(act.umbrellas.size(), 1.0);
+    for (int k = 1; k <= opt.staged_steps && ok; ++k) {
+      const double lam = static_cast<double>(k) / opt.staged_steps;
+      if (actuators)
+        for (std::size_t i = 0; i < act.umbrellas.size(); ++i)
+          actuators->settings().target_spacing[i] = (1 - lam) * rest_sep[i] + lam * s_target;
+      run("stage");
+    }
+  }
+  rep.deviation_before_check = measure_deviation(model, *target_mm);
+  if (ok && opt.final_check && attraction) {
+    // Paper §4: validate without fictitious forces (ε → 0; a pin when ε = 0 exactly).
+    attraction->set_weight(opt.final_attraction);
+    if (opt.final_attraction == 0) problem.pin_joint(pinned);
+    run("final check (no attraction)");
+  }
+  rep.converged = ok;
+  if (ok) rep.reason = "converged";
+  rep.energies = problem.term_energies();
+  rep.deviation = measure_deviation(model, *target_mm);
+  rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+}  // namespace umbrella::simulate

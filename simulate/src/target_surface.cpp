@@ -1,0 +1,127 @@
+#include "umbrella/simulate/target_surface.hpp"
+
+#include <CGAL/AABB_traits.h>
+#include <CGAL/AABB_tree.h>
+#include <CGAL/AABB_triangle_primitive.h>
+#include <CGAL/Simple_cartesian.h>
+
+#include <map>
+
+#include "umbrella/core/error.hpp"
+
+namespace umbrella::simulate {
+using core::Mat3;
+using core::Vec3;
+
+namespace {
+using K = CGAL::Simple_cartesian<double>;
+using Triangle = K::Triangle_3;
+using Iterator = std::vector<Triangle>::const_iterator;
+using Primitive = CGAL::AABB_triangle_primitive<K, Iterator>;
+using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
+
+Vec3 to_vec(const K::Point_3& p) { return {p.x(), p.y(), p.z()}; }
+
+// Closest point on segment [a, b] with the projection's Jacobian (eeᵀ inside, 0 at the ends).
+ClosestPoint closest_on_segment(const Vec3& q, const Vec3& a, const Vec3& b) {
+  const Vec3 e = b - a;
+  const double len2 = e.squaredNorm();
+  double s = len2 > 0 ? (q - a).dot(e) / len2 : 0.0;
+  ClosestPoint c;
+  if (s <= 0) {
+    c.point = a;
+  } else if (s >= 1) {
+    c.point = b;
+  } else {
+    c.point = a + s * e;
+    const Vec3 u = e / std::sqrt(len2);
+    c.jacobian = u * u.transpose();
+  }
+  return c;
+}
+}  // namespace
+
+struct TargetSurface::Impl {
+  std::vector<Vec3> V;
+  std::vector<std::array<int, 3>> F;
+  std::vector<Triangle> triangles;
+  Tree tree;
+  std::vector<std::array<int, 2>> boundary_edges;
+  double diag = 0;
+};
+
+TargetSurface::TargetSurface(const core::TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
+  UMBRELLA_REQUIRE(!mesh.empty(), "the design has no target surface");
+  impl_->V = mesh.vertices;
+  impl_->F = mesh.faces;
+  impl_->triangles.reserve(mesh.faces.size());
+  for (const auto& f : mesh.faces) {
+    const Vec3 &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]], &c = mesh.vertices[f[2]];
+    impl_->triangles.emplace_back(K::Point_3(a.x(), a.y(), a.z()), K::Point_3(b.x(), b.y(), b.z()),
+                                  K::Point_3(c.x(), c.y(), c.z()));
+  }
+  impl_->tree.insert(impl_->triangles.begin(), impl_->triangles.end());
+  impl_->tree.build();
+  impl_->tree.accelerate_distance_queries();
+  std::map<std::pair<int, int>, int> count;
+  for (const auto& f : mesh.faces)
+    for (int k = 0; k < 3; ++k) {
+      const int a = f[k], b = f[(k + 1) % 3];
+      ++count[{std::min(a, b), std::max(a, b)}];
+    }
+  for (const auto& [e, c] : count)
+    if (c == 1) impl_->boundary_edges.push_back({e.first, e.second});
+  impl_->diag = core::bounding_box(mesh.vertices).diagonal();
+}
+
+TargetSurface::~TargetSurface() = default;
+TargetSurface::TargetSurface(TargetSurface&&) noexcept = default;
+TargetSurface& TargetSurface::operator=(TargetSurface&&) noexcept = default;
+
+bool TargetSurface::has_boundary() const { return !impl_->boundary_edges.empty(); }
+double TargetSurface::bbox_diagonal() const { return impl_->diag; }
+
+ClosestPoint TargetSurface::closest(const Vec3& q) const {
+  const auto res = impl_->tree.closest_point_and_primitive(K::Point_3(q.x(), q.y(), q.z()));
+  const int f = static_cast<int>(res.second - impl_->triangles.begin());
+  const auto& tri = impl_->F[f];
+  const Vec3 &a = impl_->V[tri[0]], &b = impl_->V[tri[1]], &c = impl_->V[tri[2]];
+  ClosestPoint cp;
+  cp.point = to_vec(res.first);
+  // Classify the closest feature from barycentric coordinates to get ∂P/∂Q.
+  const Vec3 n = (b - a).cross(c - a);
+  const double area2 = n.norm();
+  if (area2 <= 0) return cp;
+  const Vec3 p = cp.point;
+  const double la = (b - p).cross(c - p).dot(n) / (area2 * area2);
+  const double lb = (c - p).cross(a - p).dot(n) / (area2 * area2);
+  const double lc = 1.0 - la - lb;
+  const double eps = 1e-9;
+  const int zeros = (la < eps) + (lb < eps) + (lc < eps);
+  if (zeros == 0) {
+    const Vec3 u = n / area2;
+    cp.jacobian = Mat3::Identity() - u * u.transpose();
+  } else if (zeros == 1) {
+    const Vec3 e = la < eps ? (c - b) : (lb < eps ? (a - c) : (b - a));
+    const Vec3 u = e.normalized();
+    cp.jacobian = u * u.transpose();
+  }
+  return cp;
+}
+
+ClosestPoint TargetSurface::closest_on_boundary(const Vec3& q) const {
+  UMBRELLA_REQUIRE(has_boundary(), "the target surface has no boundary to project boundary points onto");
+  ClosestPoint best;
+  double bd = 1e300;
+  for (const auto& e : impl_->boundary_edges) {
+    const ClosestPoint c = closest_on_segment(q, impl_->V[e[0]], impl_->V[e[1]]);
+    const double d = (c.point - q).squaredNorm();
+    if (d < bd) {
+      bd = d;
+      best = c;
+    }
+  }
+  return best;
+}
+
+}  // namespace umbrella::simulate

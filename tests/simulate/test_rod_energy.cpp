@@ -1,0 +1,115 @@
+// Rod model: zero energy and gradient at rest, invariance under rigid motion, and
+// finite-difference checks of the gradient and Hessian (style.md §5, §6).
+#include <gtest/gtest.h>
+
+#include <Eigen/Geometry>
+
+#include "finite_difference.hpp"
+#include "umbrella/design/reference_import.hpp"
+#include "umbrella/simulate/model.hpp"
+
+namespace umbrella::simulate {
+namespace {
+
+const core::Design& dome() {
+  static const core::Design d = design::import_reference_file(UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz");
+  return d;
+}
+
+Eigen::SparseMatrix<double> to_sparse(const Triplets& t, int n) {
+  Eigen::SparseMatrix<double> H(n, n);
+  H.setFromTriplets(t.begin(), t.end());
+  return H;
+}
+
+test::Evaluator rod_evaluator(Model& m) {
+  return [&m](const Eigen::VectorXd& x, Eigen::VectorXd* g, Eigen::SparseMatrix<double>* H) {
+    m.set_x(x);
+    Triplets t;
+    if (g) *g = Eigen::VectorXd::Zero(m.num_dofs());
+    const double e = m.elastic_energy(g, H ? &t : nullptr);
+    if (H) *H = to_sparse(t, m.num_dofs());
+    return e;
+  };
+}
+
+TEST(RodEnergy, RestStateHasZeroEnergyAndGradient) {
+  Model m(dome());
+  EXPECT_EQ(m.num_dofs(), 15242);  // the authors' count for the dome (issue 3)
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(m.num_dofs());
+  const double e = m.elastic_energy(&g, nullptr);
+  EXPECT_LT(std::abs(e), 1e-20);
+  EXPECT_LT(g.lpNorm<Eigen::Infinity>(), 1e-10);
+}
+
+TEST(RodEnergy, GradientAndHessianMatchFiniteDifferences) {
+  Model m(dome());
+  // A deformed, non-reset state: random perturbation of every variable.
+  Eigen::VectorXd x = m.x() + 1e-3 * test::random_direction(m.num_dofs(), 7) * std::sqrt(m.num_dofs());
+  m.set_hinge_angles(0.3);
+  x.segment<1>(m.joint_angle_dof(5)) = m.x().segment<1>(m.joint_angle_dof(5));
+  for (unsigned seed : {1u, 2u, 3u}) {
+    const auto r = test::check_derivatives(rod_evaluator(m), x, test::random_direction(m.num_dofs(), seed));
+    EXPECT_LT(r.gradient_error, 1e-6) << "seed " << seed;
+    EXPECT_LT(r.hessian_error, 1e-5) << "seed " << seed;
+  }
+}
+
+core::Design rotated(const core::Design& d, const Eigen::Matrix3d& R) {
+  core::Design r = d;
+  for (auto& j : r.joints) {
+    j.position = R * j.position;
+    j.frame.b = R * j.frame.b;
+    j.frame.n = R * j.frame.n;
+    for (auto* leaf : {&j.leaf_a, &j.leaf_b})
+      for (auto& a : *leaf) a.offset = R * a.offset;
+  }
+  for (auto& s : r.segments) s.normal = R * s.normal;
+  return r;
+}
+
+TEST(RodEnergy, ResetKeepsEnergy) {
+  Model m(dome());
+  Eigen::VectorXd x = m.x() + 1e-3 * test::random_direction(m.num_dofs(), 11) * std::sqrt(m.num_dofs());
+  m.set_x(x);
+  const double e0 = m.elastic_energy();
+  EXPECT_GT(e0, 0);
+  m.reset_parametrization();
+  EXPECT_NEAR(m.elastic_energy(), e0, 1e-9 * e0);
+  // A second deformation after the reset is measured from the new reference frames.
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(m.num_dofs());
+  m.elastic_energy(&g, nullptr);
+  EXPECT_TRUE(g.allFinite());
+}
+
+TEST(RodEnergy, InvariantUnderRigidRotation) {
+  // The same deformation of a rotated copy of the design stores the same energy.
+  const Eigen::Vector3d w(0.3, -0.2, 0.5);
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix();
+  Model a(dome());
+  Model b(rotated(dome(), R));
+  const Eigen::VectorXd delta = 1e-3 * test::random_direction(a.num_dofs(), 5) * std::sqrt(a.num_dofs());
+  Eigen::VectorXd xa = a.x() + delta, xb = b.x();
+  auto rotate_block = [&](int d) {
+    xb.segment<3>(d) = R * xa.segment<3>(d) * (a.length_scale() / b.length_scale());
+  };
+  for (const auto& st : a.segments()) {
+    for (int v = 0; v < st.edges - 3; ++v) rotate_block(st.dof + 3 * v);
+    for (int e = 0; e < st.edges - 2; ++e) xb[st.dof + 3 * (st.edges - 3) + e] = xa[st.dof + 3 * (st.edges - 3) + e];
+  }
+  for (const auto& js : a.joints()) {
+    rotate_block(js.dof);
+    xb.segment<3>(js.dof + 3) = R * xa.segment<3>(js.dof + 3);
+    for (int k = 6; k < 7 + static_cast<int>(js.terminals.size()); ++k) xb[js.dof + k] = xa[js.dof + k];
+  }
+  a.set_x(xa);
+  b.set_x(xb);
+  const double ea = a.elastic_energy();
+  EXPECT_GT(ea, 0);
+  // Energies are in normalised units (mm / rest bbox diagonal, which a rotation changes): E ∝ D⁻³.
+  const double scale = std::pow(b.length_scale() / a.length_scale(), 3);
+  EXPECT_NEAR(b.elastic_energy() * scale, ea, 1e-8 * ea);
+}
+
+}  // namespace
+}  // namespace umbrella::simulate
