@@ -45,7 +45,7 @@ void register_deploy(CLI::App& app, Action& action) {
       ->check(CLI::Range(1.01, 1e6))->capture_default_str();
   sub->add_option("--tolerance", o->tolerance, "Newton gradient tolerance")->check(CLI::Range(1e-14, 1.0))->capture_default_str();
   sub->add_option("--max-iterations", o->max_iterations, "Newton iterations per round")->check(CLI::Range(1, 100000))->capture_default_str();
-  sub->add_flag("--pin", o->pin, "pin the central joint (and validate with a pin instead of a vanishing attraction)");
+  sub->add_flag("--pin", o->pin, "pin the central joint during deployment too (the final check always pins it)");
   sub->add_flag("--no-check", o->no_check, "skip the final solve without attraction");
   sub->callback([o, &action] {
     action = [o] {
@@ -57,7 +57,6 @@ void register_deploy(CLI::App& app, Action& action) {
       opt.spacing_factor = o->spacing_factor;
       opt.attraction = o->attraction;
       opt.pin = o->pin;
-      if (o->pin) opt.final_attraction = 0;
       opt.final_check = !o->no_check;
       opt.newton.energy_increase_limit = o->energy_limit;
       opt.newton.gradient_tolerance = o->tolerance;

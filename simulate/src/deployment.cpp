@@ -16,8 +16,6 @@ void DeploymentOptions::validate() const {
   UMBRELLA_REQUIRE(staged_steps >= 1 && staged_steps <= 1000, "deployment: --steps must lie in [1, 1000]");
   UMBRELLA_REQUIRE(std::isfinite(spacing_factor) && spacing_factor <= 1000, "deployment: bad spacing factor");
   UMBRELLA_REQUIRE(attraction >= 0 && std::isfinite(attraction), "deployment: attraction weight must be >= 0");
-  UMBRELLA_REQUIRE(final_attraction >= 0 && final_attraction <= attraction + 1e-300 && std::isfinite(final_attraction),
-                   "deployment: the final attraction must lie in [0, attraction]");
   UMBRELLA_REQUIRE(std::isfinite(symmetry_break_angle) && std::abs(symmetry_break_angle) < 0.1,
                    "deployment: symmetry-break angle must be small");
 }
@@ -140,10 +138,17 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   }
   rep.deviation_before_check = measure_deviation(model, *target_mm);
   if (ok && opt.final_check && attraction) {
-    // Paper §4: validate without fictitious forces (ε → 0; a pin when ε = 0 exactly).
-    attraction->set_weight(opt.final_attraction);
-    if (opt.final_attraction == 0) problem.pin_joint(pinned);
-    run("final check (no attraction)");
+    // Paper §4: validate without fictitious forces: ε = 0, central joint pinned.
+    const double eps = attraction->weight();
+    attraction->set_weight(0.0);
+    problem.pin_joint(pinned);
+    run("final check (pinned, no attraction)");
+    if (opt.place_on_target) {
+      attraction->set_weight(eps);
+      const auto [R, t] = attraction->best_rigid_motion(model);
+      model.apply_rigid_motion(R, t);
+      attraction->set_weight(0.0);
+    }
   }
   rep.converged = ok;
   if (ok) rep.reason = "converged";

@@ -1,5 +1,6 @@
 #include "umbrella/simulate/energy.hpp"
 
+#include <Eigen/SVD>
 #include <cmath>
 #include <limits>
 
@@ -168,6 +169,46 @@ double AttractionTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const 
     }
   }
   return total;
+}
+
+std::pair<core::Mat3, Vec3> AttractionTerm::best_rigid_motion(const Model& m, int iterations) const {
+  const int n = static_cast<int>(points_.size());
+  std::vector<Vec3> Q(n);
+  std::vector<double> w(n);
+  for (int i = 0; i < n; ++i) Q[i] = query_position(m, points_[i]);
+  core::Mat3 R = core::Mat3::Identity();
+  Vec3 t = Vec3::Zero();
+  for (int it = 0; it < iterations; ++it) {
+    // For fixed closest points the energy is Σ (W + W_s)|RQ + t − C|² + const with
+    // C = (W Q̄ + W_s P) / (W + W_s): a weighted Procrustes problem.
+    std::vector<Vec3> C(n);
+    double wsum = 0;
+    Vec3 qc = Vec3::Zero(), cc = Vec3::Zero();
+    for (int i = 0; i < n; ++i) {
+      const Vec3 y = R * Q[i] + t;
+      const Vec3 P = points_[i].boundary ? target_->closest_on_boundary(y).point : target_->closest(y).point;
+      const double wr = points_[i].rest_target ? w_rest_[i] : 0.0;
+      w[i] = wr + w_surface_[i];
+      C[i] = w[i] > 0 ? Vec3((wr * (points_[i].rest_target ? *points_[i].rest_target : Vec3::Zero()) + w_surface_[i] * P) / w[i]) : P;
+      wsum += w[i];
+      qc += w[i] * Q[i];
+      cc += w[i] * C[i];
+    }
+    qc /= wsum;
+    cc /= wsum;
+    core::Mat3 cov = core::Mat3::Zero();
+    for (int i = 0; i < n; ++i) cov += w[i] * (C[i] - cc) * (Q[i] - qc).transpose();
+    Eigen::JacobiSVD<core::Mat3> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+    core::Mat3 S = core::Mat3::Identity();
+    if ((svd.matrixU() * svd.matrixV().transpose()).determinant() < 0) S(2, 2) = -1;
+    const core::Mat3 Rn = svd.matrixU() * S * svd.matrixV().transpose();
+    const Vec3 tn = cc - Rn * qc;
+    const double change = (Rn - R).norm() + (tn - t).norm();
+    R = Rn;
+    t = tn;
+    if (change < 1e-14) break;
+  }
+  return {R, t};
 }
 
 // ---- gravity ---------------------------------------------------------------------------------

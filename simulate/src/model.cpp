@@ -5,6 +5,9 @@
 #include <cmath>
 
 #include "rod_kernels.hpp"
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include "umbrella/core/error.hpp"
 
 namespace umbrella::simulate {
@@ -148,6 +151,19 @@ Model::Model(const core::Design& design, const ModelOptions& options) : design_(
 
 Vec3 Model::joint_normal(int j) const {
   return rotate_vec(x_.segment<3>(joints_[j].dof + 3), joints_[j].frame.col(2));
+}
+
+void Model::apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t) {
+  reset_parametrization();
+  for (auto& js : joints_) {
+    x_.segment<3>(js.dof) = R * x_.segment<3>(js.dof) + t;
+    js.frame = R * js.frame;
+  }
+  for (auto& st : segments_) {
+    for (int v = 0; v < st.edges - 3; ++v) x_.segment<3>(st.dof + 3 * v) = R * x_.segment<3>(st.dof + 3 * v) + t;
+    for (auto& r : st.ref_tangent) r = R * r;
+    for (auto& r : st.ref_director) r = R * r;
+  }
 }
 
 void Model::set_hinge_angles(double alpha) {
@@ -353,18 +369,38 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
   std::vector<TerminalDerivs> td;
   std::vector<kernels::TerminalOut<double>> tv;
   if (derivs) {
-    td.reserve(terminals_.size());
-    for (const auto& te : terminals_) td.push_back(terminal_derivatives(*this, te, x_));
+    td.resize(terminals_.size());
+    const int nt = static_cast<int>(terminals_.size());
+#pragma omp parallel for schedule(static)
+    for (int t = 0; t < nt; ++t) td[t] = terminal_derivatives(*this, terminals_[t], x_);
   }
   tv.reserve(terminals_.size());
   for (const auto& te : terminals_) tv.push_back(terminal_value(*this, te, x_));
   std::vector<Eigen::Matrix<double, 7, 1>> tgrad(terminals_.size(), Eigen::Matrix<double, 7, 1>::Zero());
-  ReducedAccumulator acc(*this, &td, gradient, hessian, &tgrad);
 
+  // Segments are independent: each writes only its own free variables and its own terminal
+  // edges' full gradients, so the loop runs in parallel with per-thread Hessian triplets.
   double energy = 0;
+  const int num_segments = static_cast<int>(segments_.size());
+#ifdef _OPENMP
+  const int num_threads = derivs ? omp_get_max_threads() : 1;
+#else
+  const int num_threads = 1;
+#endif
+  std::vector<Triplets> local_triplets(hessian ? num_threads : 0);
+#pragma omp parallel num_threads(num_threads) reduction(+ : energy)
+  {
+#ifdef _OPENMP
+  const int tid = omp_get_thread_num();
+#else
+  const int tid = 0;
+#endif
+  Triplets* my_h = hessian ? &local_triplets[tid] : nullptr;
+  ReducedAccumulator acc(*this, &td, gradient, my_h, &tgrad);
   std::vector<Vec3> V;
   std::vector<double> th;
-  for (std::size_t s = 0; s < segments_.size(); ++s) {
+#pragma omp for schedule(static)
+  for (int s = 0; s < num_segments; ++s) {
     const auto& st = segments_[s];
     const int n = st.edges;
     const auto& k = st.stiffness;
@@ -389,7 +425,7 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
         const double l = x_[te.length_dof];
         energy += stretch_energy(l, rest, k.stretch);
         if (gradient) (*gradient)[te.length_dof] += k.stretch * (l / rest - 1.0);
-        if (hessian) hessian->emplace_back(te.length_dof, te.length_dof, k.stretch / rest);
+        if (my_h) my_h->emplace_back(te.length_dof, te.length_dof, k.stretch / rest);
         continue;
       }
       const Vec3 ev = V[e + 1] - V[e];
@@ -455,6 +491,9 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
       }
     }
   }
+  }  // omp parallel
+  if (hessian)
+    for (const auto& lt : local_triplets) hessian->insert(hessian->end(), lt.begin(), lt.end());
   if (derivs) {
     // Chain rule through the terminal-edge maps: first and second order.
     for (std::size_t t = 0; t < terminals_.size(); ++t) {

@@ -100,7 +100,9 @@ TEST(RodEnergy, InvariantUnderRigidRotation) {
   for (const auto& js : a.joints()) {
     rotate_block(js.dof);
     xb.segment<3>(js.dof + 3) = R * xa.segment<3>(js.dof + 3);
-    for (int k = 6; k < 7 + static_cast<int>(js.terminals.size()); ++k) xb[js.dof + k] = xa[js.dof + k];
+    xb[js.dof + 6] = xa[js.dof + 6];
+    for (int k = 7; k < 7 + static_cast<int>(js.terminals.size()); ++k)  // lengths scale with the unit
+      xb[js.dof + k] = xa[js.dof + k] * (a.length_scale() / b.length_scale());
   }
   a.set_x(xa);
   b.set_x(xb);

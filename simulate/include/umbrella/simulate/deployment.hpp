@@ -27,11 +27,12 @@ struct DeploymentOptions {
   /// ε during deployment and its jp share on the correspondences (authors: 0.1, 0.99999).
   double attraction = 0.1;
   double attraction_rest_share = 0.99999;
-  /// Final check (paper §4): re-solve with the fictitious attraction switched off. The rigid
-  /// placement then needs fixing: by a vanishing attraction `final_attraction` (1e-9, forces
-  /// negligible; the authors' "true equilibrium") or, when it is 0, by pinning the central joint.
+  /// Final check (paper §4): re-solve with ε = 0 and the central joint pinned, then place the
+  /// equilibrium shape where a vanishing attraction would (the rigid motion minimising the
+  /// attraction energy; the authors' "true equilibrium" uses ε = 1e-9 for the same purpose,
+  /// which leaves Newton crawling along the nearly free rigid modes).
   bool final_check = true;
-  double final_attraction = 1e-9;
+  bool place_on_target = true;
   bool pin = false;          ///< pin the central joint during deployment as well
   bool barrier = true;       ///< angle-bound barrier (only hinges whose bounds can activate)
   bool gravity = false;

@@ -97,6 +97,10 @@ class AttractionTerm : public EnergyTerm {
   double evaluate(const Model& m, VectorXd* g, Triplets* H) const override;
   void set_weight(double w) { s_.weight = w; }
   double weight() const { return s_.weight; }
+  /// The rigid motion (R, t) of the current shape that minimises this term's energy, by
+  /// weighted Kabsch iterations with re-projected closest points. This is where a vanishing
+  /// attraction (ε → 0) places a structure whose shape it no longer changes.
+  std::pair<core::Mat3, Vec3> best_rigid_motion(const Model& m, int iterations = 30) const;
 
  private:
   std::shared_ptr<const TargetSurface> target_;

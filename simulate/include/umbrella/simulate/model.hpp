@@ -125,6 +125,8 @@ class Model {
   /// Bounding-box diagonal of all rod vertices (the attraction term's l0, method-notes §2.6).
   double rod_bbox_diagonal() const;
 
+  /// Moves the whole structure rigidly: x ↦ R x + t (joints, frames, rods, reference frames).
+  void apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t);
   /// Sets α on every hinge (symmetry breaking before deployment, method-notes §2.3).
   void set_hinge_angles(double alpha);
 

@@ -1,0 +1,152 @@
+// Finite-difference checks of every energy term alone and of the assembled problem on the dome
+// (issue 3 "Tests"), and physical invariants of the actuator and barrier.
+#include <gtest/gtest.h>
+
+#include "finite_difference.hpp"
+#include "umbrella/design/reference_import.hpp"
+#include "umbrella/simulate/deployment.hpp"
+#include "umbrella/simulate/energy.hpp"
+
+namespace umbrella::simulate {
+namespace {
+
+const core::Design& dome() {
+  static const core::Design d = design::import_reference_file(UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz");
+  return d;
+}
+
+core::TriangleMesh scaled(const core::TriangleMesh& t, double s) {
+  core::TriangleMesh r = t;
+  for (auto& v : r.vertices) v *= s;
+  return r;
+}
+
+test::Evaluator term_evaluator(Model& m, const EnergyTerm& term) {
+  return [&m, &term](const Eigen::VectorXd& x, Eigen::VectorXd* g, Eigen::SparseMatrix<double>* H) {
+    m.set_x(x);
+    Triplets t;
+    if (g) *g = Eigen::VectorXd::Zero(m.num_dofs());
+    const double e = term.evaluate(m, g, H ? &t : nullptr);
+    if (H) {
+      H->resize(m.num_dofs(), m.num_dofs());
+      H->setFromTriplets(t.begin(), t.end());
+    }
+    return e;
+  };
+}
+
+// A deformed state with non-zero ω, α and θ everywhere.
+Eigen::VectorXd perturbed(const Model& m, unsigned seed, double size = 1e-3) {
+  return m.x() + size * std::sqrt(m.num_dofs()) * test::random_direction(m.num_dofs(), seed);
+}
+
+void expect_derivatives(Model& m, const EnergyTerm& term, double gtol = 1e-6, double htol = 1e-5) {
+  const Eigen::VectorXd x = perturbed(m, 3);
+  for (unsigned seed : {11u, 12u}) {
+    const auto r = test::check_derivatives(term_evaluator(m, term), x, test::random_direction(m.num_dofs(), seed));
+    EXPECT_LT(r.gradient_error, gtol) << term.name() << " seed " << seed;
+    EXPECT_LT(r.hessian_error, htol) << term.name() << " seed " << seed;
+  }
+}
+
+TEST(EnergyTerms, ActuatorDerivatives) {
+  Model m(dome());
+  ActuatorSettings s;
+  for (std::size_t u = 0; u < dome().umbrellas.size(); ++u) {
+    s.umbrellas.push_back(static_cast<int>(u));
+    s.weights.push_back(0.5 + 0.01 * u);
+    s.target_spacing.push_back(15.0 / m.length_scale());
+  }
+  ActuatorTerm t(s);
+  expect_derivatives(m, t);
+}
+
+TEST(EnergyTerms, BarrierDerivativesAndShape) {
+  // Scalar barrier: zero below the activation, C² at it, derivative checks on a sweep.
+  const double A = -0.02, B = 10;
+  double d1, d2;
+  EXPECT_EQ(AngleBarrierTerm::barrier(-0.03, A, B, &d1, &d2), 0.0);
+  EXPECT_NEAR(AngleBarrierTerm::barrier(A + 1e-9, A, B, &d1, &d2), 0.0, 1e-20);
+  EXPECT_NEAR(d1, 0.0, 1e-12);
+  EXPECT_NEAR(d2, 0.0, 1e-6);
+  for (double c : {-0.015, 0.0, 0.1, 1.0, 5.0}) {
+    const double h = 1e-6;
+    const double fd1 = (AngleBarrierTerm::barrier(c + h, A, B, nullptr, nullptr) -
+                        AngleBarrierTerm::barrier(c - h, A, B, nullptr, nullptr)) / (2 * h);
+    double a1, a2, b1, b2;
+    AngleBarrierTerm::barrier(c, A, B, &d1, &d2);
+    AngleBarrierTerm::barrier(c + h, A, B, &a1, &a2);
+    AngleBarrierTerm::barrier(c - h, A, B, &b1, &b2);
+    EXPECT_NEAR(fd1, d1, 1e-6 * std::max(1.0, std::abs(d1))) << c;
+    EXPECT_NEAR((a1 - b1) / (2 * h), d2, 1e-5 * std::max(1.0, std::abs(d2))) << c;
+  }
+  EXPECT_TRUE(std::isinf(AngleBarrierTerm::barrier(B, A, B, nullptr, nullptr)));
+  // Term on the dome with every hinge pushed beyond its bounds' activation.
+  Model m(dome());
+  AngleBarrierTerm t(m);
+  EXPECT_GT(t.count(), 0);
+  Eigen::VectorXd x = m.x();
+  for (std::size_t j = 0; j < m.joints().size(); ++j)
+    if (m.joints()[j].hinge) x[m.joint_angle_dof(static_cast<int>(j))] = (j % 2) ? -0.01 : 1.7;
+  m.set_x(x);
+  EXPECT_GT(t.evaluate(m, nullptr, nullptr), 0);
+  const auto r = test::check_derivatives(term_evaluator(m, t), x, test::random_direction(m.num_dofs(), 4));
+  EXPECT_LT(r.gradient_error, 1e-6);
+  EXPECT_LT(r.hessian_error, 1e-5);
+}
+
+TEST(EnergyTerms, AttractionDerivatives) {
+  Model m(dome());
+  auto target = std::make_shared<TargetSurface>(scaled(dome().target, 1.0 / m.length_scale()));
+  for (double jp : {0.99999, 0.1}) {
+    AttractionTerm t(m, target, AttractionSettings{0.1, jp, 1.0});
+    // The rest state lies far from the target: closest points on faces; the projection is
+    // piecewise smooth, so the check uses small steps only.
+    const Eigen::VectorXd x = perturbed(m, 5);
+    const auto r = test::check_derivatives(term_evaluator(m, t), x, test::random_direction(m.num_dofs(), 6),
+                                           {1e-5, 3e-6, 1e-6, 3e-7, 1e-7});
+    EXPECT_LT(r.gradient_error, 1e-6) << jp;
+    EXPECT_LT(r.hessian_error, 1e-4) << jp;
+  }
+}
+
+TEST(EnergyTerms, GravityDerivatives) {
+  Model m(dome());
+  GravityTerm t(m);
+  expect_derivatives(m, t);
+}
+
+TEST(EnergyTerms, AssembledProblemDerivatives) {
+  Model m(dome());
+  DeploymentOptions o;
+  Problem p(m);
+  p.add(std::make_unique<RodElasticTerm>(m));
+  ActuatorSettings s;
+  for (std::size_t u = 0; u < dome().umbrellas.size(); ++u) {
+    s.umbrellas.push_back(static_cast<int>(u));
+    s.weights.push_back(1.0);
+    s.target_spacing.push_back(15.0 / m.length_scale());
+  }
+  p.add(std::make_unique<ActuatorTerm>(s));
+  p.add(std::make_unique<AngleBarrierTerm>(m));
+  test::Evaluator f = [&](const Eigen::VectorXd& x, Eigen::VectorXd* g, Eigen::SparseMatrix<double>* H) {
+    m.set_x(x);
+    Triplets t;
+    const double e = p.evaluate(g, H ? &t : nullptr);
+    if (H) {
+      H->resize(m.num_dofs(), m.num_dofs());
+      H->setFromTriplets(t.begin(), t.end());
+    }
+    return e;
+  };
+  const auto r = test::check_derivatives(f, perturbed(m, 9), test::random_direction(m.num_dofs(), 10));
+  EXPECT_LT(r.gradient_error, 1e-6);
+  EXPECT_LT(r.hessian_error, 1e-5);
+  // Only the enabled terms are present.
+  ASSERT_EQ(p.terms().size(), 3u);
+  EXPECT_EQ(p.terms()[0]->name(), "rod_elastic");
+  EXPECT_EQ(p.find<AttractionTerm>(), nullptr);
+}
+
+}  // namespace
+}  // namespace umbrella::simulate
