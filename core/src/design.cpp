@@ -95,6 +95,12 @@ void validate(const Design& d) {
                      "materials[", m, "].poisson_ratio must lie in (-1, 0.5)");
     UMBRELLA_REQUIRE(std::isfinite(mat.density) && mat.density >= 0, "materials[", m, "].density must be >= 0");
   }
+  // Segment ends first, so that a segment naming a missing joint is reported as such (and not as
+  // a joint listing a segment whose ends do not match).
+  for (int s = 0; s < ns; ++s)
+    for (int e = 0; e < 2; ++e)
+      UMBRELLA_REQUIRE(d.segments[s].joints[e] >= 0 && d.segments[s].joints[e] < nj, "segments[", s,
+                       "].joints names joint ", d.segments[s].joints[e], " but the design has ", nj);
   std::vector<int> attached(ns, 0);
   for (int i = 0; i < nj; ++i) {
     const auto& j = d.joints[i];
@@ -188,14 +194,17 @@ void set_heights(Design& d, const std::vector<double>& top, const std::vector<do
   const std::size_t nu = d.umbrellas.size();
   UMBRELLA_REQUIRE(top.size() == nu && bottom.size() == nu, "set_heights: expected ", nu,
                    " top and bottom heights, got ", top.size(), " and ", bottom.size());
+  // Check every height before changing anything: a refused call leaves the design as it was.
+  const double min_h = d.params.pivots ? d.params.thickness : 0.5 * d.params.thickness;
+  for (std::size_t u = 0; u < nu; ++u) {
+    UMBRELLA_REQUIRE(std::isfinite(top[u]) && std::isfinite(bottom[u]), "umbrella ", u, ": height is not finite");
+    UMBRELLA_REQUIRE(top[u] > min_h && bottom[u] > min_h, "umbrella ", u, ": heights (", top[u], ", ", bottom[u],
+                     ") mm must exceed ", min_h, " mm");
+  }
   // Each plate-centre joint and the plate-edge joints of its plate move rigidly in z.
   std::vector<double> shift(d.joints.size(), 0.0);
   for (std::size_t u = 0; u < nu; ++u) {
     auto& um = d.umbrellas[u];
-    UMBRELLA_REQUIRE(std::isfinite(top[u]) && std::isfinite(bottom[u]), "umbrella ", u, ": height is not finite");
-    const double min_h = d.params.pivots ? d.params.thickness : 0.5 * d.params.thickness;
-    UMBRELLA_REQUIRE(top[u] > min_h && bottom[u] > min_h, "umbrella ", u, ": heights (", top[u], ", ", bottom[u],
-                     ") mm must exceed ", min_h, " mm");
     const RestHeights h = measured_heights(d, static_cast<int>(u));
     const double dt = top[u] - h.top, db = -(bottom[u] - h.bottom);
     for (int c : {um.top_joint, um.bottom_joint}) {

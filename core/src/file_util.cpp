@@ -79,6 +79,7 @@ std::string gunzip(const std::string& in, const std::string& path) {
     zs.next_out = reinterpret_cast<Bytef*>(buf);
     zs.avail_out = sizeof(buf);
     ret = inflate(&zs, Z_NO_FLUSH);
+    if (ret == Z_BUF_ERROR && zs.avail_in == 0) break;  // input ended inside the stream: truncated
     if (ret != Z_OK && ret != Z_STREAM_END) {
       inflateEnd(&zs);
       throw InvalidInput(str_cat(path, ": not a valid gzip file (", zs.msg ? zs.msg : "corrupt data", ")"));

@@ -189,7 +189,8 @@ core::Design import_reference(const json& r, const std::string& name) {
       jt.kind = core::JointKind::PlateCenter;
     } else if (c == 'P') {
       jt.kind = (jt.leaf_a.empty() || jt.leaf_b.empty()) ? core::JointKind::PlateEdgeRigid : core::JointKind::TJoint;
-      jt.bounds = {0.0, M_PI / 2};
+      // Only a hinge has angle bounds (a rigid joint's stay {0, 0}, as the design file stores them).
+      if (jt.kind == core::JointKind::TJoint) jt.bounds = {0.0, M_PI / 2};
     } else if (c == 'A') {
       jt.kind = core::JointKind::XJoint;
       jt.bounds = {0.0, M_PI};
@@ -251,12 +252,67 @@ core::Design import_reference(const json& r, const std::string& name) {
   return d;
 }
 
+namespace {
+
+/// A bare NaN / Infinity / -Infinity word outside strings, and the top-level key it sits under.
+struct NonFiniteLiteral {
+  std::size_t byte = std::string::npos;  ///< offset of the word in the (inflated) text
+  std::string word, key;
+};
+
+// Python's json.dump writes non-finite floats as the bare words NaN, Infinity and -Infinity, which
+// are not JSON, so the parser only says "invalid literal". Scanning for them lets the message say
+// what is really wrong with the file and under which key.
+NonFiniteLiteral find_non_finite_literal(const std::string& text) {
+  int depth = 0;
+  bool in_string = false;
+  std::string string_value, last_string;
+  NonFiniteLiteral found;
+  for (std::size_t i = 0; i < text.size(); ++i) {
+    const char c = text[i];
+    if (in_string) {
+      if (c == '\\') {
+        ++i;
+      } else if (c == '"') {
+        in_string = false;
+        last_string = string_value;
+      } else {
+        string_value += c;
+      }
+      continue;
+    }
+    if (c == '"') {
+      in_string = true;
+      string_value.clear();
+    } else if (c == '{' || c == '[') {
+      ++depth;
+    } else if (c == '}' || c == ']') {
+      --depth;
+    } else if (c == ':' && depth == 1) {
+      found.key = last_string;
+    } else if (text.compare(i, 3, "NaN") == 0 || text.compare(i, 8, "Infinity") == 0) {
+      const bool negative = i > 0 && text[i - 1] == '-';
+      found.byte = negative ? i - 1 : i;
+      found.word = (negative ? "-" : "") + text.substr(i, c == 'N' ? 3 : 8);
+      return found;
+    }
+  }
+  return {};
+}
+
+}  // namespace
+
 core::Design import_reference_file(const std::string& path) {
   const std::string bytes = core::read_file_maybe_gzip(path);
   json r;
   try {
     r = json::parse(bytes);
   } catch (const json::parse_error& e) {
+    const NonFiniteLiteral nf = find_non_finite_literal(bytes);
+    if (nf.byte != std::string::npos)
+      throw InvalidInput(str_cat(path, ": the file contains a non-finite number (", nf.word, ")",
+                                 nf.key.empty() ? std::string() : str_cat(" in \"", nf.key, "\""), " at byte ",
+                                 nf.byte, "; a reference design must hold finite numbers only"));
     throw InvalidInput(str_cat(path, ": not valid JSON (", e.what(), ")"));
   }
   const std::string name = std::filesystem::path(path).filename().string();

@@ -1,6 +1,7 @@
 #include "umbrella/simulate/deployed_state.hpp"
 
 #include "umbrella/core/design_json.hpp"
+#include "umbrella/core/error.hpp"
 
 namespace umbrella::simulate {
 using nlohmann::json;
@@ -37,8 +38,58 @@ json deployed_state_to_json(const Model& m) {
              return a;
            }()},
           {"midsurface_points", mid},
+          {"state", [&] {
+             const ModelState st = m.state();
+             json frames = json::array(), tangents = json::array(), directors = json::array();
+             for (const auto& F : st.joint_frames) frames.push_back({vec(F.col(0)), vec(F.col(1)), vec(F.col(2))});
+             for (std::size_t i = 0; i < st.ref_tangents.size(); ++i) {
+               json t = json::array(), d = json::array();
+               for (const auto& v : st.ref_tangents[i]) t.push_back(vec(v));
+               for (const auto& v : st.ref_directors[i]) d.push_back(vec(v));
+               tangents.push_back(t);
+               directors.push_back(d);
+             }
+             return json{{"x", std::vector<double>(st.x.data(), st.x.data() + st.x.size())},
+                         {"joint_frames", frames}, {"ref_tangents", tangents}, {"ref_directors", directors}};
+           }()},
           {"segments", segs},
           {"design", core::design_to_json(m.design())}};
+}
+
+namespace {
+Vec3 vec3(const json& v, const char* what) {
+  if (!v.is_array() || v.size() != 3) throw InvalidInput(str_cat("deployed state: ", what, " is not a 3-vector"));
+  return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
+}
+}  // namespace
+
+DeployedState deployed_state_from_json(const json& j) {
+  if (!j.is_object() || j.value("format", "") != "umbrella-fab/deployed")
+    throw InvalidInput("not a deployed-state file (expected \"format\": \"umbrella-fab/deployed\")");
+  for (const char* k : {"design", "state", "edges_per_segment"})
+    if (!j.contains(k)) throw InvalidInput(str_cat("deployed state: missing key \"", k, "\""));
+  DeployedState out;
+  out.design = core::design_from_json(j["design"]);
+  out.options.edges_per_segment = j["edges_per_segment"].get<int>();
+  const json& s = j["state"];
+  for (const char* k : {"x", "joint_frames", "ref_tangents", "ref_directors"})
+    if (!s.contains(k)) throw InvalidInput(str_cat("deployed state: missing key \"state.", k, "\""));
+  const auto x = s["x"].get<std::vector<double>>();
+  out.state.x = Eigen::Map<const VectorXd>(x.data(), static_cast<Eigen::Index>(x.size()));
+  for (const auto& F : s["joint_frames"]) {
+    Eigen::Matrix3d M;
+    for (int c = 0; c < 3; ++c) M.col(c) = vec3(F.at(c), "joint frame");
+    out.state.joint_frames.push_back(M);
+  }
+  for (const char* k : {"ref_tangents", "ref_directors"}) {
+    auto& dst = std::string(k) == "ref_tangents" ? out.state.ref_tangents : out.state.ref_directors;
+    for (const auto& seg : s[k]) {
+      std::vector<Vec3> v;
+      for (const auto& e : seg) v.push_back(vec3(e, k));
+      dst.push_back(v);
+    }
+  }
+  return out;
 }
 
 json deployment_report_to_json(const DeploymentReport& r) {

@@ -153,6 +153,36 @@ Vec3 Model::joint_normal(int j) const {
   return rotate_vec(x_.segment<3>(joints_[j].dof + 3), joints_[j].frame.col(2));
 }
 
+ModelState Model::state() const {
+  ModelState s;
+  s.x = x_;
+  for (const auto& j : joints_) s.joint_frames.push_back(j.frame);
+  for (const auto& st : segments_) {
+    s.ref_tangents.push_back(st.ref_tangent);
+    s.ref_directors.push_back(st.ref_director);
+  }
+  return s;
+}
+
+void Model::set_state(const ModelState& s) {
+  UMBRELLA_REQUIRE(s.x.size() == num_dofs_, "state has ", s.x.size(), " variables, the model ", num_dofs_,
+                   " (different edges per segment?)");
+  UMBRELLA_REQUIRE(s.joint_frames.size() == joints_.size() && s.ref_tangents.size() == segments_.size() &&
+                       s.ref_directors.size() == segments_.size(),
+                   "state does not match the design (joint or segment count)");
+  UMBRELLA_REQUIRE(s.x.allFinite(), "state holds non-finite values");
+  for (std::size_t i = 0; i < segments_.size(); ++i)
+    UMBRELLA_REQUIRE(static_cast<int>(s.ref_tangents[i].size()) == segments_[i].edges &&
+                         static_cast<int>(s.ref_directors[i].size()) == segments_[i].edges,
+                     "state: segment ", i, " has the wrong number of edges");
+  x_ = s.x;
+  for (std::size_t j = 0; j < joints_.size(); ++j) joints_[j].frame = s.joint_frames[j];
+  for (std::size_t i = 0; i < segments_.size(); ++i) {
+    segments_[i].ref_tangent = s.ref_tangents[i];
+    segments_[i].ref_director = s.ref_directors[i];
+  }
+}
+
 void Model::apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t) {
   reset_parametrization();
   for (auto& js : joints_) {

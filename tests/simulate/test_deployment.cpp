@@ -8,6 +8,7 @@
 
 #include "umbrella/core/file_util.hpp"
 #include "umbrella/design/reference_import.hpp"
+#include "shared_states.hpp"
 #include "umbrella/simulate/deployment.hpp"
 
 namespace umbrella::simulate {
@@ -28,9 +29,9 @@ double aligned_rms(const std::vector<Vec3>& ours, const nlohmann::json& ref, dou
 }
 
 TEST(Deployment, DomeMatchesTheAuthors) {
-  const core::Design d = design::import_reference_file(UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz");
-  Model m(d);
-  const DeploymentReport r = deploy(m, DeploymentOptions{});
+  const core::Design& d = test_states::dome_design();
+  const Model& m = test_states::deployed_dome().model;
+  const DeploymentReport& r = test_states::deployed_dome().report;
   ASSERT_TRUE(r.converged) << r.reason;
   // Authors' simulator: 1.346 % (paper Fig. 10).
   EXPECT_GE(r.deviation.max_rel, 0.010);

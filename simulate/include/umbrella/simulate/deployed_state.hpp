@@ -9,6 +9,14 @@ namespace umbrella::simulate {
 /// {"format": "umbrella-fab/deployed", "version": 1, "units": "mm", "joints": [...] (design
 /// joint order), "midsurface_points": [...], "segments": [[polyline]...], "design": {...}}.
 nlohmann::json deployed_state_to_json(const Model& m);
+/// Restores the design and the exact model state of a deployed.json document (throws
+/// InvalidInput naming what is missing).
+struct DeployedState {
+  core::Design design;
+  ModelOptions options;
+  ModelState state;
+};
+DeployedState deployed_state_from_json(const nlohmann::json& j);
 /// converged, newton_iterations, wall_time_s, dofs, terms, energy, gradient_norm, deviation, ...
 nlohmann::json deployment_report_to_json(const DeploymentReport& r);
 

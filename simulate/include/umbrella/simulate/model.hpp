@@ -82,6 +82,14 @@ struct RodGeometry {
   std::vector<std::vector<Vec3>> d1, d2;    ///< per segment, per edge
 };
 
+/// Everything that defines a configuration beyond the design: variables and the frames they are
+/// measured from. Saved in deployed.json so that analyses restart from the exact state.
+struct ModelState {
+  VectorXd x;
+  std::vector<Eigen::Matrix3d> joint_frames;
+  std::vector<std::vector<Vec3>> ref_tangents, ref_directors;
+};
+
 class Model {
  public:
   Model(const core::Design& design, const ModelOptions& options = {});
@@ -125,6 +133,9 @@ class Model {
   /// Bounding-box diagonal of all rod vertices (the attraction term's l0, method-notes §2.6).
   double rod_bbox_diagonal() const;
 
+  ModelState state() const;
+  /// Restores a saved state; throws InvalidInput when it does not fit this model.
+  void set_state(const ModelState& s);
   /// Moves the whole structure rigidly: x ↦ R x + t (joints, frames, rods, reference frames).
   void apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t);
   /// Sets α on every hinge (symmetry breaking before deployment, method-notes §2.3).

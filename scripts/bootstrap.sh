@@ -1,0 +1,56 @@
+#!/usr/bin/env bash
+# Set-up in one command (the two commands at the top of README.md):
+#   ./scripts/bootstrap.sh sample   install what is missing, build, run the main job on the bundled sample
+#   ./scripts/bootstrap.sh test     install what is missing, build everything, run the whole test suite
+# Works as root (no sudo needed) and as a user with sudo (asked for apt-get only, by install-deps.sh).
+# Environment: CI=true makes warnings errors; BUILD_DIR (default: build); JOBS (default: all cores).
+set -euo pipefail
+
+usage() {
+  echo "usage: $0 sample|test" >&2
+  echo "  sample  build umbrella-fab and import the bundled reference dome into out/dome/" >&2
+  echo "  test    build everything and run the whole test suite (ctest)" >&2
+  exit 1
+}
+[ $# -eq 1 ] || usage
+mode=$1
+case "$mode" in
+  sample | test) ;;
+  -h | --help) usage ;;
+  *) echo "bootstrap: unknown mode '$mode'" >&2; usage ;;
+esac
+
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+cd "$root"
+build=${BUILD_DIR:-build}
+jobs=${JOBS:-$(nproc)}
+werror=OFF
+if [ "${CI:-}" = "true" ]; then werror=ON; fi
+
+step() { printf '\n==> [%4ds] %s\n' "$SECONDS" "$*"; }
+SECONDS=0
+
+step "Debian packages (scripts/install-deps.sh)"
+./scripts/install-deps.sh
+
+# Ninja and Release always; the top-level CMakeLists.txt uses ccache by itself when it is installed.
+step "configure: $build/ (Ninja, Release, warnings as errors: $werror, ccache: $(command -v ccache || echo none))"
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DUMBRELLA_WERROR="$werror"
+
+if [ "$mode" = sample ]; then
+  step "build umbrella-fab ($jobs jobs)"
+  cmake --build "$build" --target umbrella-fab -j "$jobs"
+  step "main job: import the bundled reference dome"
+  mkdir -p out/dome
+  "$build/cli/umbrella-fab" import-reference data/reference/hemisphere_5t.json.gz \
+    -o out/dome/design.json --summary out/dome/summary.json
+  step "done"
+  echo "design file (umbrella-fab/design v1, mm): $root/out/dome/design.json"
+  echo "summary (counts, heights, scale factors): $root/out/dome/summary.json"
+else
+  step "build everything ($jobs jobs)"
+  cmake --build "$build" -j "$jobs"
+  step "run the whole test suite"
+  ctest --test-dir "$build" --output-on-failure --no-tests=error -j "$jobs"
+  step "all tests passed"
+fi
