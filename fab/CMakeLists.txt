@@ -5,3 +5,5 @@ umbrella_add_module(fab
     TKernel TKMath TKG2d TKG3d TKGeomBase TKGeomAlgo TKBRep TKTopAlgo TKPrim TKBO TKBool TKShHealing
     TKMesh TKFillet TKOffset TKFeat)
 target_include_directories(umbrella_fab SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_DIR})
+# Shipped process profiles (fab/profiles/*.json) are found through this path (issue #6).
+target_compile_definitions(umbrella_fab PRIVATE UMBRELLA_FAB_PROFILE_DIR="${CMAKE_CURRENT_SOURCE_DIR}/profiles")

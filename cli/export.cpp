@@ -1,0 +1,86 @@
+// umbrella-fab export: a design -> fabrication files (STEP, STL, DXF toolpaths, BOM).
+#include <spdlog/spdlog.h>
+
+#include "commands.hpp"
+#include "umbrella/core/design_json.hpp"
+#include "umbrella/fab/exporter.hpp"
+#include "umbrella/fab/process_profile.hpp"
+#include "umbrella/io/json_io.hpp"
+#include "umbrella/io/step_solid.hpp"
+
+namespace umbrella::cli {
+
+namespace {
+void register_export(CLI::App& app, Action& action) {
+  struct Opts {
+    std::string design, process = "sls-pa12", report;
+    fab::ExportOptions ex;
+    double linear_deflection = -1, angular_deflection = -1;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = add_command(
+      app, "export",
+      "Turn a design's rest (fabrication) state into parts and write fabrication files, in millimetres. "
+      "Parts: "
+      "U###/plate-top, U###/plate-bottom, U###/spacer, X###/arm-pair (beams X###/beam-1, -2). Profiles: "
+      "sls-pa12 "
+      "(one-piece print with living hinges, design-rule checks) and cnc-pp-pmma (3 mm PP arm pairs with a "
+      "milled "
+      "X flexure, 6 mm PMMA plates, DXF toolpaths), or any profile FILE.json. DXF layers: CUT_OUTSIDE_T<t>, "
+      "CUT_INSIDE_T<t>, POCKET_D<d>, ENGRAVE_LABEL, TOOLPATH_OUTSIDE_T<t>, TOOLPATH_INSIDE_T<t>, "
+      "TOOLPATH_POCKET_D<d>, TABS_H<h>, SHEET.",
+      "  umbrella-fab export dome.json --process sls-pa12 --step dome.step --stl dome.stl --spacers "
+      "spacers.stl\n"
+      "  umbrella-fab export dome.json --process cnc-pp-pmma --dxf-dir sheets --bom bom.csv --step "
+      "dome.step\n"
+      "  umbrella-fab export saddle.json --process my-profile.json --stl parts.stl --split\n");
+  sub->add_option("design", o->design, "design file (.json or .json.gz)")->required();
+  sub->add_option("--process", o->process, "process profile: sls-pa12, cnc-pp-pmma or FILE.json")
+      ->capture_default_str();
+  sub->add_option("--step", o->ex.step_path,
+                  "STEP assembly (AP214, mm) of every part, one named product each");
+  sub->add_option("--stl", o->ex.stl_path, "binary STL of plates and arm pairs (the printed piece)");
+  sub->add_flag("--split", o->ex.split_stl, "one STL per part: <stem>-<part>.stl");
+  sub->add_option("--spacers", o->ex.spacers_stl_path, "binary STL of the spacers");
+  sub->add_option("--dxf-dir", o->ex.dxf_dir, "folder for CNC sheets (DXF R12, one per sheet; cnc profiles)");
+  sub->add_option("--bom", o->ex.bom_csv_path,
+                  "bill of materials CSV (+ <stem>-assembly.csv and <stem>.json)");
+  sub->add_option("--report", o->report, "JSON report: files, design-rule checks, timings");
+  sub->add_option("--schema", o->ex.step.schema, "STEP schema: AP214, AP203 or AP242")->capture_default_str();
+  sub->add_option("--linear-deflection", o->linear_deflection, "STL chord tolerance, mm (default: profile)");
+  sub->add_option("--angular-deflection", o->angular_deflection,
+                  "STL angle tolerance, rad (default: profile)");
+  sub->callback([o, &action] {
+    action = [o] {
+      io::silence_occt_messages();
+      const core::Design d = core::read_design(o->design);
+      fab::ProcessProfile prof = fab::load_profile(o->process);
+      if (o->linear_deflection >= 0) prof.mesh.linear_deflection_mm = o->linear_deflection;
+      if (o->angular_deflection >= 0) prof.mesh.angular_deflection_rad = o->angular_deflection;
+      prof.validate();
+      const fab::ExportReport rep = fab::export_design(d, prof, o->ex);
+      for (const auto& f : rep.files) spdlog::info("wrote {}", f);
+      if (!rep.rules.checks.empty()) {
+        const int bad = rep.rules.failures();
+        if (bad > 0) {
+          for (const auto& c : rep.rules.checks)
+            if (!c.pass)
+              spdlog::warn("design rule {} failed for {}: {:.3f} mm (required {:.3f}..{:.3f}) {}", c.rule,
+                           c.part, c.measured_mm, c.limit_lo_mm, c.limit_hi_mm, c.against);
+        }
+        spdlog::info("design rules ({}): {} checks, {} failed", prof.name, rep.rules.checks.size(), bad);
+      }
+      spdlog::info(
+          "export {} with {}: {} parts for {} umbrellas; solids {:.2f} s, STEP {:.2f} s, STL {:.2f} s, "
+          "DXF {:.2f} s",
+          d.name, prof.name, rep.parts, rep.umbrellas, rep.seconds_solids, rep.seconds_step, rep.seconds_stl,
+          rep.seconds_dxf);
+      if (!o->report.empty()) io::write_json(o->report, rep.to_json());
+      return static_cast<int>(kOk);
+    };
+  });
+}
+}  // namespace
+UMBRELLA_CLI_COMMAND(60, register_export);
+
+}  // namespace umbrella::cli

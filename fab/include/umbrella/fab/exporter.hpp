@@ -1,0 +1,45 @@
+#pragma once
+// The whole fabrication export of one design: parts -> solids -> STEP / STL / DXF / BOM, with a
+// report of what was written, the design-rule checks and timings.
+#include <string>
+#include <vector>
+
+#include <nlohmann/json_fwd.hpp>
+
+#include "umbrella/fab/design_rules.hpp"
+#include "umbrella/fab/parts.hpp"
+#include "umbrella/fab/toolpaths.hpp"
+#include "umbrella/io/step_writer.hpp"
+
+namespace umbrella::fab {
+
+struct ExportOptions {
+  std::string step_path;         ///< STEP assembly of every part ("" = none)
+  std::string stl_path;          ///< STL of the printed piece (plates + arm pairs)
+  bool split_stl = false;        ///< one STL per part: <stem>-<part with / as _>.stl
+  std::string spacers_stl_path;  ///< STL of all spacers
+  std::string dxf_dir;           ///< CNC sheets (cnc profiles only)
+  std::string bom_csv_path;      ///< BOM (+ -assembly.csv and .json beside it)
+  io::StepOptions step;
+  /// Throws InvalidInput when nothing is requested or --split lacks --stl.
+  void validate() const;
+};
+
+struct ExportReport {
+  std::size_t parts = 0;
+  std::size_t umbrellas = 0;
+  std::vector<std::string> files;
+  DesignRuleReport rules;  ///< SLS profiles only (empty otherwise)
+  ToolpathReport toolpaths;
+  int stl_triangles = 0;
+  double seconds_parts = 0, seconds_solids = 0, seconds_step = 0, seconds_stl = 0, seconds_dxf = 0;
+  nlohmann::json to_json() const;
+};
+
+ExportReport export_design(const core::Design& d, const ProcessProfile& profile,
+                           const ExportOptions& options);
+
+/// The STL file name of one part for --split: "<stem>-U012_plate-top.stl".
+std::string split_stl_path(const std::string& stl_path, const std::string& part);
+
+}  // namespace umbrella::fab

@@ -1,0 +1,131 @@
+#include "umbrella/fab/bom.hpp"
+
+#include <filesystem>
+#include <map>
+#include <nlohmann/json.hpp>
+
+#include "umbrella/io/json_io.hpp"
+
+namespace umbrella::fab {
+
+using io::csv_number;
+
+namespace {
+const MaterialSpec& material_of(const ProcessProfile& prof, const Part& p) {
+  switch (p.material) {
+    case MaterialRole::Arm:
+      return prof.arm_material;
+    case MaterialRole::Plate:
+      return prof.plate_material;
+    default:
+      return prof.spacer_material;
+  }
+}
+core::BoundingBox box(const Part& p) {
+  core::BoundingBox b;
+  for (const auto& q : p.outline.outer.points) b.extend({q.x(), q.y(), 0});
+  return b;
+}
+std::string plate_name(int u, bool top) {
+  return umbrella_label(u) + (top ? "/plate-top" : "/plate-bottom");
+}
+}  // namespace
+
+io::CsvTable bom_table(const PartSet& set, const ProcessProfile& prof) {
+  io::CsvTable t;
+  t.header = {"part",       "kind",   "material",  "umbrella",  "thickness_mm", "outline_area_mm2",
+              "volume_mm3", "mass_g", "length_mm", "size_x_mm", "size_y_mm"};
+  for (const auto& p : set.parts) {
+    const MaterialSpec& m = material_of(prof, p);
+    const double v = p.analytic_volume();
+    const auto b = box(p);
+    const double length =
+        p.kind == PartKind::Spacer ? p.thickness() : (p.kind == PartKind::ArmPair ? b.hi.y() - b.lo.y() : 0);
+    t.add({p.name, to_string(p.kind), m.name, p.umbrella >= 0 ? std::to_string(p.umbrella) : "",
+           csv_number(p.thickness()), csv_number(io::area(p.outline)), csv_number(v),
+           csv_number(v * 1e-9 * m.density_kg_m3 * 1e3, 4), csv_number(length),
+           csv_number(b.hi.x() - b.lo.x()), csv_number(b.hi.y() - b.lo.y())});
+  }
+  return t;
+}
+
+io::CsvTable assembly_table(const PartSet& set) {
+  io::CsvTable t;
+  t.header = {"beam",
+              "part",
+              "x_joint",
+              "top_umbrella",
+              "top_plate",
+              "bottom_umbrella",
+              "bottom_plate",
+              "top_rest_length_mm",
+              "bottom_rest_length_mm",
+              "piece_length_mm"};
+  for (const auto& b : set.beams)
+    t.add({b.name, b.part, std::to_string(b.x_joint), std::to_string(b.top_umbrella),
+           plate_name(b.top_umbrella, true), std::to_string(b.bottom_umbrella),
+           plate_name(b.bottom_umbrella, false), csv_number(b.top_rest_length_mm),
+           csv_number(b.bottom_rest_length_mm), csv_number(b.piece_length_mm)});
+  return t;
+}
+
+nlohmann::json bom_json(const PartSet& set, const ProcessProfile& prof, double stock_sheet_area_mm2) {
+  using nlohmann::json;
+  std::map<std::string, int> counts;
+  std::map<std::string, double> area_by_material, volume_by_material;
+  json spacers = json::array();
+  double volume = 0, printed_volume = 0;
+  for (const auto& p : set.parts) {
+    ++counts[to_string(p.kind)];
+    const std::string mat =
+        material_of(prof, p).name + (p.kind == PartKind::Spacer ? "" : "-T" + csv_number(p.thickness(), 1));
+    const double v = p.analytic_volume();
+    volume += v;
+    volume_by_material[mat] += v;
+    if (p.kind != PartKind::Spacer) area_by_material[mat] += io::area(p.outline);
+    if (prof.process == Process::Sls || p.kind == PartKind::Spacer) printed_volume += v;
+    if (p.kind == PartKind::Spacer)
+      spacers.push_back({{"umbrella", p.umbrella}, {"part", p.name}, {"height_mm", p.thickness()}});
+  }
+  json assembly = json::array();
+  for (const auto& b : set.beams)
+    assembly.push_back({{"beam", b.name},
+                        {"part", b.part},
+                        {"x_joint", b.x_joint},
+                        {"top_umbrella", b.top_umbrella},
+                        {"top_plate", plate_name(b.top_umbrella, true)},
+                        {"bottom_umbrella", b.bottom_umbrella},
+                        {"bottom_plate", plate_name(b.bottom_umbrella, false)},
+                        {"top_rest_length_mm", b.top_rest_length_mm},
+                        {"bottom_rest_length_mm", b.bottom_rest_length_mm},
+                        {"piece_length_mm", b.piece_length_mm}});
+  json j = {{"format", "umbrella-fab/bom"},
+            {"version", 1},
+            {"units", "mm"},
+            {"design", set.design_name},
+            {"process", prof.name},
+            {"part_counts", counts},
+            {"total_parts", set.parts.size()},
+            {"part_area_mm2_by_sheet_material", area_by_material},
+            {"volume_mm3_by_material", volume_by_material},
+            {"total_volume_mm3", volume},
+            {"print_volume_mm3", printed_volume},
+            {"spacer_heights", spacers},
+            {"assembly", assembly}};
+  if (stock_sheet_area_mm2 > 0) j["stock_sheet_area_mm2"] = stock_sheet_area_mm2;
+  return j;
+}
+
+std::vector<std::string> write_bom(const std::string& csv_path, const PartSet& set,
+                                   const ProcessProfile& prof, double stock_sheet_area_mm2) {
+  namespace fs = std::filesystem;
+  const fs::path p(csv_path);
+  const fs::path stem = p.parent_path() / p.stem();
+  const std::string asm_csv = stem.string() + "-assembly.csv", json_path = stem.string() + ".json";
+  io::write_csv(csv_path, bom_table(set, prof));
+  io::write_csv(asm_csv, assembly_table(set));
+  io::write_json(json_path, bom_json(set, prof, stock_sheet_area_mm2));
+  return {csv_path, asm_csv, json_path};
+}
+
+}  // namespace umbrella::fab

@@ -1,0 +1,150 @@
+#include "umbrella/fab/exporter.hpp"
+
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "umbrella/core/error.hpp"
+#include "umbrella/fab/bom.hpp"
+#include "umbrella/io/stl_io.hpp"
+
+namespace umbrella::fab {
+
+namespace {
+double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+const MaterialSpec& material_of(const ProcessProfile& prof, const Part& p) {
+  switch (p.material) {
+    case MaterialRole::Arm:
+      return prof.arm_material;
+    case MaterialRole::Plate:
+      return prof.plate_material;
+    default:
+      return prof.spacer_material;
+  }
+}
+// Meshes one part and refuses a mesh that is not closed and consistently oriented.
+core::TriangleMesh checked_mesh(const io::Solid& s, const Part& p, const io::MeshOptions& mo) {
+  core::TriangleMesh m = io::triangulate(s, mo, p.name);
+  const io::MeshCheck c = io::check_mesh(m);
+  UMBRELLA_REQUIRE_AS(GeometryError, c.ok(), p.name, ": mesh not watertight/oriented (", c.boundary_edges,
+                      " boundary, ", c.non_manifold_edges, " non-manifold, ", c.misoriented_edges,
+                      " misoriented edges, volume ", c.volume_mm3, " mm3)");
+  return m;
+}
+}  // namespace
+
+void ExportOptions::validate() const {
+  UMBRELLA_REQUIRE(!step_path.empty() || !stl_path.empty() || !spacers_stl_path.empty() || !dxf_dir.empty() ||
+                       !bom_csv_path.empty(),
+                   "export: nothing to write (give --step, --stl, --spacers, --dxf-dir or --bom)");
+  UMBRELLA_REQUIRE(!split_stl || !stl_path.empty(), "--split needs --stl");
+  step.validate();
+}
+
+std::string split_stl_path(const std::string& stl_path, const std::string& part) {
+  namespace fs = std::filesystem;
+  const fs::path p(stl_path);
+  std::string n = part;
+  for (char& c : n)
+    if (c == '/') c = '_';
+  return (p.parent_path() / (p.stem().string() + "-" + n + ".stl")).string();
+}
+
+ExportReport export_design(const core::Design& d, const ProcessProfile& prof, const ExportOptions& o) {
+  o.validate();
+  ExportReport rep;
+  auto t0 = std::chrono::steady_clock::now();
+  PartOptions po;
+  po.spacers = true;
+  const PartSet set = build_parts(d, prof, po);
+  rep.parts = set.parts.size();
+  rep.umbrellas = d.umbrellas.size();
+  rep.seconds_parts = seconds_since(t0);
+  if (prof.process == Process::Sls) rep.rules = check_design_rules(set, prof);
+
+  std::vector<io::Solid> solids;
+  if (!o.step_path.empty() || !o.stl_path.empty() || !o.spacers_stl_path.empty()) {
+    t0 = std::chrono::steady_clock::now();
+    solids = build_solids(set);
+    rep.seconds_solids = seconds_since(t0);
+  }
+  if (!o.step_path.empty()) {
+    t0 = std::chrono::steady_clock::now();
+    std::vector<io::StepPart> sp;
+    for (std::size_t i = 0; i < set.parts.size(); ++i) {
+      const MaterialSpec& m = material_of(prof, set.parts[i]);
+      sp.push_back({set.parts[i].name, solids[i], m.name, m.color});
+    }
+    io::StepOptions so = o.step;
+    if (so.assembly_name == io::StepOptions{}.assembly_name)
+      so.assembly_name = d.name.empty() ? "umbrella-mesh" : d.name;
+    io::write_step(o.step_path, sp, so);
+    rep.files.push_back(o.step_path);
+    rep.seconds_step = seconds_since(t0);
+  }
+  if (!o.stl_path.empty() || !o.spacers_stl_path.empty()) {
+    t0 = std::chrono::steady_clock::now();
+    core::TriangleMesh piece, spacers;
+    for (std::size_t i = 0; i < set.parts.size(); ++i) {
+      const Part& p = set.parts[i];
+      const bool is_spacer = p.kind == PartKind::Spacer;
+      if (is_spacer && o.spacers_stl_path.empty()) continue;
+      if (!is_spacer && o.stl_path.empty()) continue;
+      const core::TriangleMesh m = checked_mesh(solids[i], p, prof.mesh);
+      if (is_spacer) {
+        io::append_mesh(spacers, m);
+        continue;
+      }
+      rep.stl_triangles += static_cast<int>(m.faces.size());
+      if (o.split_stl) {
+        const std::string path = split_stl_path(o.stl_path, p.name);
+        io::write_stl_binary(path, m, p.name);
+        rep.files.push_back(path);
+      } else {
+        io::append_mesh(piece, m);
+      }
+    }
+    if (!o.stl_path.empty() && !o.split_stl) {
+      io::write_stl_binary(o.stl_path, piece, d.name + " " + prof.name);
+      rep.files.push_back(o.stl_path);
+    }
+    if (!o.spacers_stl_path.empty()) {
+      io::write_stl_binary(o.spacers_stl_path, spacers, d.name + " spacers");
+      rep.files.push_back(o.spacers_stl_path);
+    }
+    rep.seconds_stl = seconds_since(t0);
+  }
+  if (!o.dxf_dir.empty()) {
+    t0 = std::chrono::steady_clock::now();
+    rep.toolpaths = write_cnc_sheets(set, prof, o.dxf_dir);
+    for (const auto& s : rep.toolpaths.sheets) rep.files.push_back(s.file);
+    rep.seconds_dxf = seconds_since(t0);
+  }
+  if (!o.bom_csv_path.empty())
+    for (const auto& f : write_bom(o.bom_csv_path, set, prof, rep.toolpaths.sheet_area_mm2))
+      rep.files.push_back(f);
+  return rep;
+}
+
+nlohmann::json ExportReport::to_json() const {
+  nlohmann::json j = {{"units", "mm"},
+                      {"parts", parts},
+                      {"umbrellas", umbrellas},
+                      {"files", files},
+                      {"stl_triangles", stl_triangles},
+                      {"sheets", toolpaths.sheets.size()},
+                      {"sheet_area_mm2", toolpaths.sheet_area_mm2},
+                      {"toolpath_length_mm", toolpaths.cut_length_mm},
+                      {"seconds",
+                       {{"parts", seconds_parts},
+                        {"solids", seconds_solids},
+                        {"step", seconds_step},
+                        {"stl", seconds_stl},
+                        {"dxf", seconds_dxf}}}};
+  if (!rules.checks.empty()) j["design_rules"] = rules.to_json();
+  return j;
+}
+
+}  // namespace umbrella::fab
