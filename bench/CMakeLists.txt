@@ -1,1 +1,5 @@
-# Benchmarks: built by default, never run by the test command.
+# Benchmarks: built by default, never run by the test command (`ctest` does not list them).
+add_executable(bench_deploy bench_deploy.cpp)
+target_link_libraries(bench_deploy PRIVATE umbrella::simulate umbrella::design umbrella::core umbrella_deps::cholmod)
+target_compile_definitions(bench_deploy PRIVATE UMBRELLA_DATA_DIR="${PROJECT_SOURCE_DIR}/data/reference")
+umbrella_set_warnings(bench_deploy)

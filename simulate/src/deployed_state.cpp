@@ -56,6 +56,40 @@ json deployed_state_to_json(const Model& m) {
           {"design", core::design_to_json(m.design())}};
 }
 
+core::TriangleMesh deployed_mesh(const Model& m) {
+  core::TriangleMesh mesh;
+  const double D = m.length_scale();
+  const RodGeometry g = m.rod_geometry();
+  for (std::size_t s = 0; s < g.vertices.size(); ++s) {
+    const auto& V = g.vertices[s];
+    const int n = static_cast<int>(V.size()) - 1;
+    const double hw = 0.5 * m.design().segments[s].width, ht = 0.5 * m.design().segments[s].thickness;
+    const int base = static_cast<int>(mesh.vertices.size());
+    for (int v = 0; v <= n; ++v) {
+      // Cross-section frame at a vertex: the adjacent edges' directors, averaged.
+      const int a = std::max(0, v - 1), b = std::min(n - 1, v);
+      Vec3 d1 = (g.d1[s][a] + g.d1[s][b]).normalized();
+      Vec3 d2 = (g.d2[s][a] + g.d2[s][b]).normalized();
+      const Vec3 c = D * V[v];
+      for (const auto& [u, w] : {std::pair{-1, -1}, std::pair{1, -1}, std::pair{1, 1}, std::pair{-1, 1}})
+        mesh.vertices.push_back(c + u * hw * d1 + w * ht * d2);
+    }
+    for (int v = 0; v < n; ++v)
+      for (int k = 0; k < 4; ++k) {
+        const int i0 = base + 4 * v + k, i1 = base + 4 * v + (k + 1) % 4;
+        const int j0 = i0 + 4, j1 = i1 + 4;
+        mesh.faces.push_back({i0, i1, j1});
+        mesh.faces.push_back({i0, j1, j0});
+      }
+    const int e = base + 4 * n;
+    mesh.faces.push_back({base, base + 2, base + 1});
+    mesh.faces.push_back({base, base + 3, base + 2});
+    mesh.faces.push_back({e, e + 1, e + 2});
+    mesh.faces.push_back({e, e + 2, e + 3});
+  }
+  return mesh;
+}
+
 namespace {
 Vec3 vec3(const json& v, const char* what) {
   if (!v.is_array() || v.size() != 3) throw InvalidInput(str_cat("deployed state: ", what, " is not a 3-vector"));

@@ -609,3 +609,77 @@ double Model::rod_bbox_diagonal() const {
 }
 
 }  // namespace umbrella::simulate
+
+namespace umbrella::simulate {
+
+// ---------------------------------------------------------------------------------------------
+// Rest-length design variables (paper §3.3.4). Appended; the rod energy code above is unchanged.
+
+double Model::segment_rest_length(int s) const {
+  UMBRELLA_REQUIRE(s >= 0 && s < static_cast<int>(segments_.size()), "segment index ", s, " out of range");
+  return segments_[s].rest_edge_length * (segments_[s].edges - 1);
+}
+
+void Model::set_segment_rest_length(int s, double L_model) {
+  UMBRELLA_REQUIRE(s >= 0 && s < static_cast<int>(segments_.size()), "segment index ", s, " out of range");
+  UMBRELLA_REQUIRE(std::isfinite(L_model) && L_model > 0, "segment ", s, ": rest length must be finite and > 0, got ",
+                   L_model);
+  auto& st = segments_[s];
+  st.rest_edge_length = L_model / (st.edges - 1);
+  for (int e = 0; e < 2; ++e) terminals_[st.terminal[e]].rest_length = st.rest_edge_length;
+}
+
+std::vector<std::array<double, 3>> Model::elastic_energy_per_segment() const {
+  std::vector<std::array<double, 3>> out(segments_.size(), {0.0, 0.0, 0.0});
+  const RodGeometry g = rod_geometry();
+  for (std::size_t s = 0; s < segments_.size(); ++s) {
+    const auto& st = segments_[s];
+    const int n = st.edges;
+    const auto& V = g.vertices[s];
+    const double rest = st.rest_edge_length;
+    std::vector<double> th(n, 0.0);
+    th[0] = terminal_value(*this, terminals_[st.terminal[0]], x_).theta;
+    th[n - 1] = terminal_value(*this, terminals_[st.terminal[1]], x_).theta;
+    for (int e = 1; e <= n - 2; ++e) th[e] = x_[st.dof + 3 * (n - 3) + e - 1];
+    for (int e = 0; e < n; ++e) {
+      const double l = (e == 0 || e == n - 1) ? x_[terminals_[st.terminal[e == 0 ? 0 : 1]].length_dof]
+                                              : (V[e + 1] - V[e]).norm();
+      out[s][0] += stretch_energy(l, rest, st.stiffness.stretch);
+    }
+    for (int i = 1; i <= n - 1; ++i) {
+      const auto bt = kernels::bend_twist<double>(
+          V3<double>::constant(Vec3(V[i] - V[i - 1])), V3<double>::constant(Vec3(V[i + 1] - V[i])), th[i - 1], th[i],
+          st.ref_tangent[i - 1], st.ref_director[i - 1], st.ref_tangent[i], st.ref_director[i], rest, rest,
+          st.stiffness);
+      out[s][1] += bt.bend;
+      out[s][2] += bt.twist;
+    }
+  }
+  return out;
+}
+
+VectorXd Model::elastic_energy_rest_length_gradient() const {
+  VectorXd dE = VectorXd::Zero(static_cast<int>(segments_.size()));
+  const RodGeometry g = rod_geometry();
+  const auto split = elastic_energy_per_segment();
+  for (std::size_t s = 0; s < segments_.size(); ++s) {
+    const auto& st = segments_[s];
+    const int n = st.edges;
+    const double rest = st.rest_edge_length;
+    const auto& V = g.vertices[s];
+    // Stretching: d/dℓ̄ [½k s² ℓ̄] with s = l/ℓ̄ − 1 is ½k s² − k s (s + 1) = −½k s² − k s.
+    double d_stretch = 0;
+    for (int e = 0; e < n; ++e) {
+      const double l = (e == 0 || e == n - 1) ? x_[terminals_[st.terminal[e == 0 ? 0 : 1]].length_dof]
+                                              : (V[e + 1] - V[e]).norm();
+      const double strain = l / rest - 1.0;
+      d_stretch += -0.5 * st.stiffness.stretch * strain * strain - st.stiffness.stretch * strain;
+    }
+    // Bending ∝ ℓ̄/(2ℓ̄)² = 1/(4ℓ̄) and twisting ∝ 1/(2ℓ̄) per stencil: both give −E/ℓ̄.
+    const double d_bend_twist = -(split[s][1] + split[s][2]) / rest;
+    dE[static_cast<int>(s)] = (d_stretch + d_bend_twist) / (n - 1);
+  }
+  return dE;
+}
+
+}  // namespace umbrella::simulate

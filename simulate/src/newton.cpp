@@ -4,6 +4,7 @@
 #include <Eigen/SparseCore>
 #include <chrono>
 #include <cmath>
+#include <algorithm>
 #include <limits>
 
 #include "umbrella/core/error.hpp"
@@ -30,6 +31,53 @@ void apply_fixed(SpMat& H, const std::vector<bool>& fixed) {
     for (SpMat::InnerIterator it(H, k); it; ++it)
       if (fixed[it.row()] || fixed[it.col()]) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
 }
+
+// Assembles triplets into a fixed sparsity pattern without sorting: the slot of every triplet is
+// found once (binary search in its column) and reused while the triplet sequence keeps its
+// structure, which it does because every term emits a structurally fixed list.
+class PatternAssembler {
+ public:
+  void assemble(const Triplets& t, const SpMat& extra_pattern, SpMat& H) {
+    if (!matches(t)) rebuild(t, extra_pattern);
+    H = pattern_;
+    double* v = H.valuePtr();
+    std::fill(v, v + H.nonZeros(), 0.0);
+    for (std::size_t k = 0; k < t.size(); ++k) v[slot_[k]] += t[k].value();
+  }
+
+ private:
+  bool matches(const Triplets& t) const {
+    if (t.size() != rows_.size()) return false;
+    for (std::size_t k = 0; k < t.size(); k += 97)  // spot check; sizes already agree
+      if (t[k].row() != rows_[k] || t[k].col() != cols_[k]) return false;
+    return true;
+  }
+  void rebuild(const Triplets& t, const SpMat& extra) {
+    const int n = static_cast<int>(extra.rows());
+    Triplets ones;
+    ones.reserve(t.size() + extra.nonZeros());
+    for (const auto& x : t) ones.emplace_back(x.row(), x.col(), 1.0);
+    for (int k = 0; k < extra.outerSize(); ++k)
+      for (SpMat::InnerIterator it(extra, k); it; ++it) ones.emplace_back(it.row(), it.col(), 1.0);
+    pattern_.resize(n, n);
+    pattern_.setFromTriplets(ones.begin(), ones.end());
+    pattern_.makeCompressed();
+    rows_.resize(t.size());
+    cols_.resize(t.size());
+    slot_.resize(t.size());
+    const int* outer = pattern_.outerIndexPtr();
+    const int* inner = pattern_.innerIndexPtr();
+    for (std::size_t k = 0; k < t.size(); ++k) {
+      rows_[k] = t[k].row();
+      cols_[k] = t[k].col();
+      const int* b = inner + outer[cols_[k]];
+      const int* e = inner + outer[cols_[k] + 1];
+      slot_[k] = static_cast<int>(std::lower_bound(b, e, rows_[k]) - inner);
+    }
+  }
+  SpMat pattern_;
+  std::vector<int> rows_, cols_, slot_;
+};
 
 double max_abs_diag_norm(const SpMat& A) {
   // A cheap stand-in for ‖A‖₂ used only to scale the metric shift: the largest row sum.
@@ -62,7 +110,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
     M.setFromTriplets(mt.begin(), mt.end());
   }
   const double normM = max_abs_diag_norm(M);
-  SpMat pattern_zero = 0.0 * M;
+  PatternAssembler assembler;
 
   Eigen::VectorXd g(n);
   for (int it = 0;; ++it) {
@@ -86,9 +134,8 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
       rep.reason = "energy or gradient is not finite at the current iterate";
       break;
     }
-    SpMat H(n, n);
-    H.setFromTriplets(trip.begin(), trip.end());
-    H += pattern_zero;  // the metric's pattern is part of H's, so the shifted matrix shares it
+    SpMat H;
+    assembler.assemble(trip, M, H);  // H's pattern includes the metric's: H + τM shares it
     apply_fixed(H, fixed);
     rep.time_assembly_s += seconds(ta);
     rep.iterations = it;

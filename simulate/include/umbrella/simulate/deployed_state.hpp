@@ -17,6 +17,9 @@ struct DeployedState {
   ModelState state;
 };
 DeployedState deployed_state_from_json(const nlohmann::json& j);
+/// The deployed beams and plate rods as closed rectangular tubes (width × thickness swept along
+/// each rod's centreline with its material frame), mm, for viewing.
+core::TriangleMesh deployed_mesh(const Model& m);
 /// converged, newton_iterations, wall_time_s, dofs, terms, energy, gradient_norm, deviation, ...
 nlohmann::json deployment_report_to_json(const DeploymentReport& r);
 

@@ -141,6 +141,21 @@ class Model {
   /// Sets α on every hinge (symmetry breaking before deployment, method-notes §2.3).
   void set_hinge_angles(double alpha);
 
+  // --- Rest-length design variables (paper §3.3.4, method-notes §3.1) ---
+  /// Rest length L_s of segment s in model units: (n − 1)·ℓ̄_s, since every edge of a segment
+  /// (terminal edges included) has rest length ℓ̄_s = L_s/(n − 1).
+  double segment_rest_length(int s) const;
+  /// Sets L_s: updates ℓ̄_s = L/(n − 1) and both terminal edges' rest lengths. Joint geometry and
+  /// x are unchanged (the design variables only act through the rod energies). Throws
+  /// InvalidInput for a bad index or L <= 0.
+  void set_segment_rest_length(int s, double L_model);
+  /// Per segment (stretch, bend, twist) energies at the current x; sums to elastic_energy_split().
+  std::vector<std::array<double, 3>> elastic_energy_per_segment() const;
+  /// ∂E/∂L_s for every segment at fixed x. With all edges of a segment sharing ℓ̄, bending and
+  /// twisting scale as 1/ℓ̄ (∂/∂ℓ̄ = −E/ℓ̄) and stretching ½k(l/ℓ̄ − 1)²ℓ̄ gives −½ks² − ks with
+  /// s = l/ℓ̄ − 1; then ∂E/∂L_s = ∂E/∂ℓ̄_s / (n − 1).
+  VectorXd elastic_energy_rest_length_gradient() const;
+
  private:
   core::Design design_;
   ModelOptions options_;

@@ -1,0 +1,98 @@
+// Deployment benchmark (issue 3 "Speed"): for each design, wall time, Newton iterations, DoFs,
+// the share of time in assembly vs factorisation, and the time per Newton iteration next to one
+// Hessian assembly and one numeric factorisation measured in the same process (the floor a
+// Newton iteration cannot go below). Ratios are against the first design (the baseline run).
+// Usage: bench_deploy [design.json|reference.json.gz ...] (default: the bundled dome and saddle).
+#include <Eigen/CholmodSupport>
+#include <chrono>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "umbrella/core/design_json.hpp"
+#include "umbrella/design/reference_import.hpp"
+#include "umbrella/simulate/deployment.hpp"
+
+using namespace umbrella;
+using Clock = std::chrono::steady_clock;
+
+namespace {
+double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+core::Design load(const std::string& path) {
+  if (path.find(".json.gz") != std::string::npos || path.find("_5t") != std::string::npos)
+    return design::import_reference_file(path);
+  return core::read_design(path);
+}
+
+struct Row {
+  std::string name;
+  int umbrellas = 0, dofs = 0, iterations = 0;
+  double wall = 0, assembly = 0, factorization = 0, one_assembly = 0, one_factorization = 0, deviation = 0;
+  bool converged = false;
+};
+
+Row run(const std::string& path) {
+  Row r;
+  r.name = path.substr(path.find_last_of('/') + 1);
+  const core::Design d = load(path);
+  r.umbrellas = static_cast<int>(d.umbrellas.size());
+  simulate::Model m(d);
+  r.dofs = m.num_dofs();
+  {
+    // One assembly and one factorisation at a deformed state.
+    simulate::Model probe = m;
+    probe.set_hinge_angles(0.3);
+    simulate::Triplets t;
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(probe.num_dofs());
+    auto t0 = Clock::now();
+    probe.elastic_energy(&g, &t);
+    r.one_assembly = since(t0);
+    simulate::Triplets mt;
+    probe.mass_metric(mt);
+    Eigen::SparseMatrix<double> H(probe.num_dofs(), probe.num_dofs()), M = H;
+    H.setFromTriplets(t.begin(), t.end());
+    M.setFromTriplets(mt.begin(), mt.end());
+    const Eigen::SparseMatrix<double> K = H + 1e-3 * M;  // shifted to be positive definite
+    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> chol;
+    chol.cholmod().print = 0;
+    chol.analyzePattern(K);
+    t0 = Clock::now();
+    chol.factorize(K);
+    r.one_factorization = since(t0);
+  }
+  const auto t0 = Clock::now();
+  const simulate::DeploymentReport rep = simulate::deploy(m, simulate::DeploymentOptions{});
+  r.wall = since(t0);
+  r.iterations = rep.newton_iterations;
+  r.assembly = rep.assembly_s;
+  r.factorization = rep.factorization_s;
+  r.converged = rep.converged;
+  r.deviation = rep.deviation.max_rel;
+  return r;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> inputs;
+  for (int i = 1; i < argc; ++i) inputs.push_back(argv[i]);
+  if (inputs.empty()) {
+    inputs = {UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz", UMBRELLA_DATA_DIR "/saddle_5t.json.gz"};
+  }
+  std::vector<Row> rows;
+  for (const auto& in : inputs) {
+    std::fprintf(stderr, "deploying %s ...\n", in.c_str());
+    rows.push_back(run(in));
+  }
+  std::printf("%-28s %5s %7s %6s %8s %6s %6s %9s %9s %9s %8s %6s\n", "design", "umbr", "dofs", "iters", "wall_s",
+              "asm%", "fac%", "s/iter", "1asm_s", "1fac_s", "dev_%", "ratio");
+  for (const auto& r : rows)
+    std::printf("%-28s %5d %7d %6d %8.2f %6.1f %6.1f %9.4f %9.4f %9.4f %8.3f %6.2f%s\n", r.name.c_str(), r.umbrellas,
+                r.dofs, r.iterations, r.wall, 100 * r.assembly / r.wall, 100 * r.factorization / r.wall,
+                r.wall / std::max(1, r.iterations), r.one_assembly, r.one_factorization, 100 * r.deviation,
+                r.wall / rows.front().wall, r.converged ? "" : "  (NOT CONVERGED)");
+  std::printf("# ratio: wall time relative to the first design (baseline run in this process).\n"
+              "# Authors' code on a 2-core machine (issue 3): dome 4.8-5.1 s, 116-120 iterations, one assembly ~18 ms,\n"
+              "# one factorisation ~11 ms; saddle 2.95 s.\n");
+  return 0;
+}
