@@ -32,6 +32,7 @@ add_subdirectory(simulate)
 add_subdirectory(design)
 add_subdirectory(fab)
 add_subdirectory(cli)
+add_subdirectory(samples)
 
 if(UMBRELLA_BUILD_TESTS)
   enable_testing()

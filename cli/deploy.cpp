@@ -8,13 +8,14 @@
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
 #include "umbrella/io/json_io.hpp"
+#include "umbrella/io/mesh_io.hpp"
 
 namespace umbrella::cli {
 namespace {
 
 void register_deploy(CLI::App& app, Action& action) {
   struct Opts {
-    std::string input, output, report, mode = "direct";
+    std::string input, output, report, mesh, mode = "direct";
     int steps = 8, subdivisions = 10, max_iterations = 300;
     double spacing_factor = 0, attraction = 0.1, energy_limit = 2.5, tolerance = 1e-8;
     bool pin = false, no_check = false;
@@ -32,6 +33,7 @@ void register_deploy(CLI::App& app, Action& action) {
   sub->add_option("design", o->input, "design file")->required();
   sub->add_option("-o,--output", o->output, "deployed state to write (JSON, mm)")->required();
   sub->add_option("--report", o->report, "deployment report (JSON)");
+  sub->add_option("--mesh", o->mesh, "deployed beams and plates as a triangle mesh (.ply, .obj, .gltf, .glb; mm)");
   sub->add_option("--mode", o->mode, "direct (one shot, weight continuation) or staged")
       ->check(CLI::IsMember({"direct", "staged"}))
       ->capture_default_str();
@@ -89,6 +91,7 @@ void register_deploy(CLI::App& app, Action& action) {
         return static_cast<int>(kNotConverged);
       }
       io::write_json(o->output, simulate::deployed_state_to_json(model));
+      if (!o->mesh.empty()) io::write_triangle_mesh(o->mesh, simulate::deployed_mesh(model));
       spdlog::info("converged in {} Newton iterations, {:.2f} s; deviation max {:.3f} %, mean {:.3f} % of the target "
                    "diagonal ({:.1f} mm) -> {}",
                    rep.newton_iterations, rep.wall_time_s, 100 * rep.deviation.max_rel, 100 * rep.deviation.mean_rel,

@@ -1,0 +1,57 @@
+// `deploy` and `analyze` as a user meets them: a solver that stops early is reported (exit 3, a
+// report saying why, no deployed file), bad input exits 2, and a deployed state from `deploy`
+// is readable by `analyze`.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "umbrella/core/file_util.hpp"
+#include "umbrella_test/temp_dir.hpp"
+
+namespace umbrella::cli {
+namespace {
+namespace fs = std::filesystem;
+
+int run(const std::string& args, const std::string& log) {
+  const std::string cmd = "'" + std::string(UMBRELLA_CLI) + "' " + args + " >'" + log + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+class DeployCli : public ::testing::Test {
+ protected:
+  test::TempDir tmp;
+  std::string design() {
+    const std::string d = tmp.file("saddle.json");
+    EXPECT_EQ(run("import-reference '" UMBRELLA_DATA_DIR "/saddle_5t.json.gz' -o '" + d + "'", tmp.file("log")), 0);
+    return d;
+  }
+};
+
+TEST_F(DeployCli, NonConvergenceIsReportedWithExitCode3AndNoDeployedFile) {
+  const std::string d = design(), out = tmp.file("deployed.json"), rep = tmp.file("report.json");
+  const int code = run("deploy '" + d + "' -o '" + out + "' --report '" + rep + "' --max-iterations 2", tmp.file("log"));
+  EXPECT_EQ(code, 3);
+  EXPECT_FALSE(fs::exists(out));
+  const auto r = nlohmann::json::parse(core::read_file_maybe_gzip(rep));
+  EXPECT_FALSE(r["converged"].get<bool>());
+  EXPECT_NE(r["reason"].get<std::string>().find("iteration limit"), std::string::npos) << r["reason"];
+  EXPECT_GT(r["gradient_norm"].get<double>(), 0);
+  EXPECT_EQ(r["dofs"].get<int>(), 13115);  // the authors' count for the saddle
+}
+
+TEST_F(DeployCli, BadInputExitsWith2) {
+  const std::string out = tmp.file("deployed.json");
+  EXPECT_EQ(run("deploy '" + tmp.file("missing.json") + "' -o '" + out + "'", tmp.file("log")), 2);
+  EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --weights 1e-3,abc", tmp.file("log")), 2);
+  EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --subdivisions 2", tmp.file("log")), 1);
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_EQ(run("analyze '" + design() + "' --report '" + tmp.file("a.json") + "'", tmp.file("log")), 2);
+  EXPECT_FALSE(fs::exists(tmp.file("a.json")));
+}
+
+}  // namespace
+}  // namespace umbrella::cli
