@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <cstdio>
 #include <iostream>
 
 #include "commands.hpp"
@@ -59,9 +60,16 @@ void register_import_reference(CLI::App& app, Action& action) {
   sub->callback([o, &action] {
     action = [o] {
       const core::Design d = design::import_reference_file(o->input);
-      core::write_design(d, o->output);
       const nlohmann::json s = summarize(d);
+      // Summary first, then the design: if the design cannot be written, the summary written for
+      // it is removed again, so a failed run leaves no output behind.
       if (!o->summary.empty()) io::write_json(o->summary, s);
+      try {
+        core::write_design(d, o->output);
+      } catch (...) {
+        if (!o->summary.empty()) std::remove(o->summary.c_str());
+        throw;
+      }
       spdlog::info("imported {}: {} umbrellas, {} joints, {} segments; scale factors {:.3f}..{:.3f}; heights "
                    "{:.2f}..{:.2f} mm -> {}",
                    d.name, d.umbrellas.size(), d.joints.size(), d.segments.size(),
