@@ -3,3 +3,8 @@ add_executable(bench_deploy bench_deploy.cpp)
 target_link_libraries(bench_deploy PRIVATE umbrella::simulate umbrella::design umbrella::core umbrella_deps::cholmod)
 target_compile_definitions(bench_deploy PRIVATE UMBRELLA_DATA_DIR="${PROJECT_SOURCE_DIR}/data/reference")
 umbrella_set_warnings(bench_deploy)
+
+add_executable(bench_export bench_export.cpp)
+target_link_libraries(bench_export PRIVATE umbrella::fab umbrella::design umbrella::core)
+target_compile_definitions(bench_export PRIVATE UMBRELLA_DATA_DIR="${PROJECT_SOURCE_DIR}/data/reference")
+umbrella_set_warnings(bench_export)
