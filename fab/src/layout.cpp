@@ -1,0 +1,456 @@
+// CNC stock-sheet nesting with libnest2d (issue #7). See layout.hpp for the layout rules.
+#include "umbrella/fab/layout.hpp"
+
+#include "umbrella/fab/toolpaths.hpp"
+
+#include <spdlog/spdlog.h>
+#include <libnest2d/libnest2d.hpp>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <map>
+#include <random>
+#include <sstream>
+
+#include "polygon_ops.hpp"
+#include "umbrella/core/error.hpp"
+
+namespace umbrella::fab {
+
+using core::Vec2;
+
+namespace {
+constexpr double kNm = 1e6;      // libnest2d/Clipper units per mm
+constexpr double kTolMm = 1e-3;  // validator tolerance: 1 µm
+constexpr double kPi = 3.14159265358979323846;
+
+bool is_flat(const Part& p) {
+  return p.kind != PartKind::Spacer;
+}
+const MaterialSpec& material_of(const ProcessProfile& prof, const Part& p) {
+  return p.material == MaterialRole::Arm ? prof.arm_material : prof.plate_material;
+}
+// Same convention as toolpaths.cpp: the face a pocket is milled from goes on top.
+bool mirrored_for_milling(const Part& p) {
+  return !p.pockets.empty() && !p.pockets.front().from_positive_face;
+}
+
+Vec2 apply(const Vec2& q, bool mirrored, double rot_deg, const Vec2& offset) {
+  const double a = rot_deg * kPi / 180.0, c = std::cos(a), s = std::sin(a);
+  const Vec2 m(mirrored ? -q.x() : q.x(), q.y());
+  return Vec2(c * m.x() - s * m.y(), s * m.x() + c * m.y()) + offset;
+}
+io::Polygon2 apply(const io::Polygon2& p, bool mirrored, double rot_deg, const Vec2& offset) {
+  io::Polygon2 out;
+  out.points.reserve(p.points.size());
+  for (const auto& q : p.points) out.points.push_back(apply(q, mirrored, rot_deg, offset));
+  // Mirroring flips orientation; restore it so outers stay CCW and holes CW.
+  if (mirrored) out = poly::reversed(out);
+  return out;
+}
+io::Region2 apply(const io::Region2& r, bool mirrored, double rot_deg, const Vec2& offset) {
+  io::Region2 out{apply(r.outer, mirrored, rot_deg, offset), {}};
+  for (const auto& h : r.holes) out.holes.push_back(apply(h, mirrored, rot_deg, offset));
+  return out;
+}
+
+// Tool-compensated outer outline in local coordinates (the outside toolpath).
+io::Polygon2 local_footprint(const Part& p, double tool_radius) {
+  const auto grown = poly::offset(io::Region2{p.outline.outer, {}}, tool_radius);
+  UMBRELLA_REQUIRE_AS(GeometryError, grown.size() == 1, p.name,
+                      ": tool-compensated outline is not one contour");
+  return grown.front().outer;
+}
+
+double cross(const Vec2& o, const Vec2& a, const Vec2& b) {
+  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+}
+// Andrew's monotone chain; counter-clockwise, no repeated point.
+io::Polygon2 convex_hull(std::vector<Vec2> pts) {
+  std::sort(pts.begin(), pts.end(),
+            [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
+  std::vector<Vec2> h(2 * pts.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (std::size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  h.resize(k > 0 ? k - 1 : 0);
+  return io::Polygon2{h};
+}
+
+// libnest2d wants clockwise, explicitly closed contours (its Clipper backend convention).
+libnest2d::Item to_item(const io::Polygon2& ccw) {
+  ClipperLib::Path path;
+  for (auto it = ccw.points.rbegin(); it != ccw.points.rend(); ++it)
+    path.emplace_back(static_cast<ClipperLib::cInt>(std::llround(it->x() * kNm)),
+                      static_cast<ClipperLib::cInt>(std::llround(it->y() * kNm)));
+  path.push_back(path.front());
+  return libnest2d::Item(path);
+}
+
+// Convex polygon containing hull(outline) ⊕ disk(radius): every vertex contributes the vertices of
+// a circumscribed 16-gon (radius / cos(π/16)), so the result over-covers the round offset by at most
+// 2 % of the radius. Few vertices keep libnest2d's no-fit polygons cheap (a Clipper round offset
+// at µm tolerance has hundreds per corner).
+io::Polygon2 inflated_hull(const io::Polygon2& outline, double radius) {
+  constexpr int kDirs = 16;
+  const double R = radius / std::cos(kPi / kDirs);
+  std::vector<Vec2> pts;
+  const io::Polygon2 h = convex_hull(outline.points);
+  for (const auto& q : h.points)
+    for (int k = 0; k < kDirs; ++k) {
+      const double a = 2 * kPi * k / kDirs;
+      pts.push_back(q + R * Vec2(std::cos(a), std::sin(a)));
+    }
+  return convex_hull(pts);
+}
+
+struct Group {
+  std::string material;
+  double thickness = 0;
+  std::vector<const Part*> parts;
+};
+
+std::string fmt_num(double v, int digits) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.*f", digits, v);
+  return b;
+}
+std::string xml_escape(const std::string& s) {
+  std::string o;
+  for (char c : s) {
+    if (c == '&')
+      o += "&amp;";
+    else if (c == '<')
+      o += "&lt;";
+    else if (c == '>')
+      o += "&gt;";
+    else if (c == '"')
+      o += "&quot;";
+    else
+      o += c;
+  }
+  return o;
+}
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Options
+
+void LayoutOptions::validate() const {
+  UMBRELLA_REQUIRE(std::isfinite(sheet_width_mm) && std::isfinite(sheet_height_mm) && sheet_width_mm > 0 &&
+                       sheet_height_mm > 0,
+                   "--sheet: sheet size must be positive, got ", sheet_width_mm, " x ", sheet_height_mm,
+                   " mm");
+  UMBRELLA_REQUIRE(std::isfinite(margin_mm), "--margin: not a number");
+  UMBRELLA_REQUIRE(std::isfinite(spacing_mm), "--spacing: not a number");
+  UMBRELLA_REQUIRE(2 * std::max(margin_mm, 0.0) < std::min(sheet_width_mm, sheet_height_mm),
+                   "--margin: ", margin_mm, " mm leaves no room on a ", sheet_width_mm, " x ",
+                   sheet_height_mm, " mm sheet");
+  UMBRELLA_REQUIRE(!rotations_deg.empty(), "--rotations: at least one angle is needed");
+  for (double r : rotations_deg) UMBRELLA_REQUIRE(std::isfinite(r), "--rotations: angle is not a number");
+  UMBRELLA_REQUIRE(accuracy > 0 && accuracy <= 1, "accuracy: must lie in (0, 1], got ", accuracy);
+}
+double LayoutOptions::margin(const ProcessProfile& p) const {
+  return margin_mm >= 0 ? margin_mm : p.tool.diameter_mm + p.part_spacing_mm;
+}
+double LayoutOptions::spacing(const ProcessProfile& p) const {
+  // Default: the kerfs of two neighbours (each a tool radius beyond its toolpath) leave
+  // part_spacing_mm of sheet material between them.
+  return spacing_mm >= 0 ? spacing_mm : p.tool.diameter_mm + p.part_spacing_mm;
+}
+
+std::vector<double> parse_rotations(const std::string& text) {
+  if (text == "free") {
+    std::vector<double> r;
+    for (int k = 0; k < 24; ++k) r.push_back(15.0 * k);
+    return r;
+  }
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string tok;
+  while (std::getline(ss, tok, ',')) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(tok, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    UMBRELLA_REQUIRE(used == tok.size() && !tok.empty() && std::isfinite(v), "--rotations: '", tok,
+                     "' is not an angle in degrees (expected e.g. 0,90,180,270 or free)");
+    out.push_back(v);
+  }
+  UMBRELLA_REQUIRE(!out.empty(), "--rotations: no angle given in '", text, "'");
+  return out;
+}
+
+std::vector<double> parse_dimensions(const std::string& text, int count, const std::string& option) {
+  std::vector<double> out;
+  std::stringstream ss(text);
+  std::string tok;
+  while (std::getline(ss, tok, 'x')) {
+    std::size_t used = 0;
+    double v = 0;
+    try {
+      v = std::stod(tok, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    UMBRELLA_REQUIRE(used == tok.size() && !tok.empty() && std::isfinite(v) && v > 0, option, ": '", text,
+                     "' is not a size in mm like ", count == 2 ? "1000x600" : "340x340x600");
+    out.push_back(v);
+  }
+  UMBRELLA_REQUIRE(static_cast<int>(out.size()) == count, option, ": '", text, "' needs ", count,
+                   " sizes separated by 'x'");
+  return out;
+}
+
+io::Polygon2 placed_footprint(const Part& part, const PlacedPart& pp, double tool_radius_mm) {
+  return apply(local_footprint(part, tool_radius_mm), pp.mirrored, pp.rotation_deg, pp.offset);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Nesting
+
+namespace {
+// Nests one material group; appends to rep.placed / rep.sheets.
+void nest_group(const Group& g, const LayoutOptions& opt, LayoutReport& rep) {
+  const double half = 0.5 * rep.spacing_mm + kTolMm;  // each item grows by half the spacing
+  // The bin is the sheet minus margin, grown back by the items' inflation (they may reach it).
+  const double inset = rep.margin_mm - half + kTolMm;
+  const double bw = rep.sheet_width_mm - 2 * inset, bh = rep.sheet_height_mm - 2 * inset;
+  std::vector<libnest2d::Item> items;
+  std::vector<int> order(g.parts.size());
+  for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+  if (opt.seed != 0) std::shuffle(order.begin(), order.end(), std::mt19937(opt.seed));
+  std::vector<const Part*> parts;
+  for (int i : order) parts.push_back(g.parts[i]);
+  for (const Part* p : parts) {
+    const io::Polygon2 outline = apply(p->outline.outer, mirrored_for_milling(*p), 0, Vec2::Zero());
+    const io::Polygon2 hull = inflated_hull(outline, rep.tool_radius_mm + half);
+    const std::vector<io::Region2> grown{io::Region2{hull, {}}};
+    // Fit check before nesting, so the error names the part (libnest2d silently drops it).
+    bool fits = false;
+    for (double r : opt.rotations_deg) {
+      core::BoundingBox b;
+      for (const auto& q : grown.front().outer.points) {
+        const Vec2 t = apply(q, false, r, Vec2::Zero());
+        b.extend({t.x(), t.y(), 0});
+      }
+      fits = fits || (b.hi.x() - b.lo.x() < bw && b.hi.y() - b.lo.y() < bh);
+    }
+    UMBRELLA_REQUIRE(fits, p->name, ": footprint does not fit on a ", rep.sheet_width_mm, " x ",
+                     rep.sheet_height_mm, " mm sheet with ", rep.margin_mm,
+                     " mm margin at any allowed rotation (--sheet, --margin, --rotations)");
+    items.push_back(to_item(grown.front().outer));
+  }
+  libnest2d::NestConfig<libnest2d::NfpPlacer, libnest2d::FirstFitSelection> cfg;
+  cfg.placer_config.rotations.clear();
+  for (double r : opt.rotations_deg) cfg.placer_config.rotations.emplace_back(r * kPi / 180.0);
+  cfg.placer_config.alignment = libnest2d::NfpPlacer::Config::Alignment::BOTTOM_LEFT;
+  cfg.placer_config.starting_point = libnest2d::NfpPlacer::Config::Alignment::BOTTOM_LEFT;
+  cfg.placer_config.accuracy = static_cast<float>(opt.accuracy);
+  cfg.placer_config.parallel = false;  // deterministic and polite on shared cores
+  const auto lo = static_cast<ClipperLib::cInt>(std::llround(inset * kNm));
+  const libnest2d::Box bin({lo, lo}, {static_cast<ClipperLib::cInt>(std::llround((inset + bw) * kNm)),
+                                      static_cast<ClipperLib::cInt>(std::llround((inset + bh) * kNm))});
+  const std::size_t nbins = libnest2d::nest(items, bin, 0, cfg);
+  const int first_sheet = static_cast<int>(rep.sheets.size());
+  for (std::size_t b = 0; b < nbins; ++b) {
+    LayoutSheet s;
+    s.material = g.material;
+    s.thickness_mm = g.thickness;
+    rep.sheets.push_back(s);
+  }
+  for (std::size_t i = 0; i < items.size(); ++i) {
+    const int bin_id = items[i].binId();
+    UMBRELLA_REQUIRE_AS(Error, bin_id >= 0 && bin_id < static_cast<int>(nbins), parts[i]->name,
+                        ": libnest2d left the part unplaced");
+    PlacedPart pp;
+    pp.part = parts[i]->name;
+    pp.sheet = first_sheet + bin_id;
+    pp.mirrored = mirrored_for_milling(*parts[i]);
+    pp.rotation_deg = static_cast<double>(items[i].rotation()) * 180.0 / kPi;
+    const auto t = items[i].translation();
+    pp.offset = Vec2(static_cast<double>(t.X) / kNm, static_cast<double>(t.Y) / kNm);
+    pp.area_mm2 = io::area(parts[i]->outline);
+    rep.sheets[pp.sheet].parts.push_back(static_cast<int>(rep.placed.size()));
+    rep.sheets[pp.sheet].part_area_mm2 += pp.area_mm2;
+    rep.placed.push_back(pp);
+  }
+}
+}  // namespace
+
+LayoutReport nest_cnc_sheets(const PartSet& set, const ProcessProfile& prof, const LayoutOptions& opt) {
+  UMBRELLA_REQUIRE(prof.process == Process::Cnc, "--process: sheet layouts need a cnc profile (", prof.name,
+                   " is a ", to_string(prof.process), " profile)");
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  LayoutReport rep;
+  rep.sheet_width_mm = opt.sheet_width_mm;
+  rep.sheet_height_mm = opt.sheet_height_mm;
+  rep.margin_mm = opt.margin(prof);
+  rep.spacing_mm = opt.spacing(prof);
+  rep.tool_radius_mm = 0.5 * prof.tool.diameter_mm;
+  std::map<std::pair<std::string, double>, Group> groups;
+  for (const auto& p : set.parts) {
+    if (!is_flat(p)) continue;
+    Group& g = groups[{material_of(prof, p).name, p.thickness()}];
+    g.material = material_of(prof, p).name;
+    g.thickness = p.thickness();
+    g.parts.push_back(&p);
+  }
+  for (const auto& [key, g] : groups) nest_group(g, opt, rep);
+  double area = 0;
+  const double sheet_area = rep.sheet_width_mm * rep.sheet_height_mm;
+  for (auto& s : rep.sheets) {
+    core::BoundingBox pile;
+    for (int i : s.parts)
+      for (const auto& q :
+           placed_footprint(*set.find(rep.placed[i].part), rep.placed[i], rep.tool_radius_mm).points)
+        pile.extend({q.x(), q.y(), 0});
+    s.pile_width_mm = pile.hi.x() - pile.lo.x();
+    s.pile_height_mm = pile.hi.y() - pile.lo.y();
+    s.pile_utilisation = s.part_area_mm2 / (s.pile_width_mm * s.pile_height_mm);
+    s.utilisation = s.part_area_mm2 / sheet_area;
+    area += s.part_area_mm2;
+  }
+  rep.utilisation = rep.sheets.empty() ? 0 : area / (sheet_area * static_cast<double>(rep.sheets.size()));
+  rep.nest_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  validate_layout(set, rep);
+  spdlog::info("layout: {} parts on {} sheets, utilisation {:.1f} %, {:.2f} s", rep.placed.size(),
+               rep.sheets.size(), 100 * rep.utilisation, rep.nest_seconds);
+  return rep;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Validator (independent of libnest2d: real footprints, Clipper Booleans)
+
+void validate_layout(const PartSet& set, const LayoutReport& L) {
+  std::map<std::string, int> count;
+  for (const auto& pp : L.placed) ++count[pp.part];
+  for (const auto& p : set.parts) {
+    if (!is_flat(p)) continue;
+    const int c = count.count(p.name) ? count[p.name] : 0;
+    UMBRELLA_REQUIRE_AS(Error, c == 1, "layout: ", p.name, " is placed ", c, " times (expected once)");
+    count.erase(p.name);
+  }
+  UMBRELLA_REQUIRE_AS(Error, count.empty(), "layout: unknown part ",
+                      count.empty() ? std::string() : count.begin()->first, " placed");
+  const double half = 0.5 * L.spacing_mm - kTolMm;
+  struct Fp {
+    io::Region2 grown;
+    core::BoundingBox box;
+  };
+  std::vector<Fp> fps;
+  const double x0 = L.margin_mm - kTolMm, y0 = x0;
+  const double x1 = L.sheet_width_mm - L.margin_mm + kTolMm, y1 = L.sheet_height_mm - L.margin_mm + kTolMm;
+  for (const auto& pp : L.placed) {
+    UMBRELLA_REQUIRE_AS(Error, pp.sheet >= 0 && pp.sheet < static_cast<int>(L.sheets.size()),
+                        "layout: ", pp.part, " is on sheet ", pp.sheet, " which does not exist");
+    const io::Polygon2 fp = placed_footprint(*set.find(pp.part), pp, L.tool_radius_mm);
+    for (const auto& q : fp.points)
+      UMBRELLA_REQUIRE_AS(Error, q.x() >= x0 && q.x() <= x1 && q.y() >= y0 && q.y() <= y1,
+                          "layout: ", pp.part, " leaves the sheet minus margin at (", q.x(), ", ", q.y(),
+                          ") mm on sheet ", pp.sheet + 1);
+    Fp f;
+    const auto g = half > 0 ? poly::offset(io::Region2{fp, {}}, half) : std::vector<io::Region2>{{fp, {}}};
+    f.grown = g.front();
+    for (const auto& q : f.grown.outer.points) f.box.extend({q.x(), q.y(), 0});
+    fps.push_back(f);
+  }
+  for (std::size_t i = 0; i < fps.size(); ++i)
+    for (std::size_t j = i + 1; j < fps.size(); ++j) {
+      if (L.placed[i].sheet != L.placed[j].sheet) continue;
+      const auto &a = fps[i].box, &b = fps[j].box;
+      if (a.hi.x() < b.lo.x() || b.hi.x() < a.lo.x() || a.hi.y() < b.lo.y() || b.hi.y() < a.lo.y()) continue;
+      const double ov = poly::intersection_area(fps[i].grown, fps[j].grown);
+      UMBRELLA_REQUIRE_AS(Error, ov <= 1e-6, "layout: ", L.placed[i].part, " and ", L.placed[j].part,
+                          " are closer than the spacing ", L.spacing_mm, " mm on sheet ",
+                          L.placed[i].sheet + 1, " (overlap of the half-spacing zones ", ov, " mm²)");
+    }
+}
+
+// ---------------------------------------------------------------------------------------------
+// Outputs
+
+io::DxfDocument layout_sheet_document(const PartSet& set, const ProcessProfile& prof, const LayoutReport& L,
+                                      int sheet) {
+  // Pre-transform every part of the sheet (mirror + rotation) and let the project's sheet writer
+  // translate it: its layers, toolpath offsets, tabs and pocket rings stay in one place.
+  PartSet local;
+  local.design_name = set.design_name;
+  local.process = set.process;
+  CncSheet cs;
+  cs.material = L.sheets[sheet].material;
+  cs.thickness_mm = L.sheets[sheet].thickness_mm;
+  for (int idx : L.sheets[sheet].parts) {
+    const PlacedPart& pp = L.placed[idx];
+    Part p = *set.find(pp.part);
+    p.outline = apply(p.outline, pp.mirrored, pp.rotation_deg, Vec2::Zero());
+    for (auto& pk : p.pockets) {
+      pk.region = apply(pk.region, pp.mirrored, pp.rotation_deg, Vec2::Zero());
+      pk.machining_region = apply(pk.machining_region, pp.mirrored, pp.rotation_deg, Vec2::Zero());
+      pk.from_positive_face = pk.from_positive_face != pp.mirrored;
+    }
+    local.parts.push_back(p);
+    SheetPart sp;
+    sp.part = pp.part;
+    sp.offset = pp.offset;
+    cs.parts.push_back(sp);
+  }
+  ProcessProfile sized = prof;
+  sized.sheet_width_mm = L.sheet_width_mm;
+  sized.sheet_height_mm = L.sheet_height_mm;
+  return sheet_document(local, sized, cs);
+}
+
+std::string layout_sheet_svg(const PartSet& set, const LayoutReport& L, int sheet) {
+  const double W = L.sheet_width_mm, H = L.sheet_height_mm;
+  std::ostringstream o;
+  auto pts = [&](const io::Polygon2& p) {
+    std::string s;
+    for (const auto& q : p.points) s += fmt_num(q.x(), 3) + "," + fmt_num(H - q.y(), 3) + " ";
+    return s;
+  };
+  const LayoutSheet& S = L.sheets[sheet];
+  o << "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n"
+    << "<!-- umbrella-fab layout preview; units: mm (1 user unit = 1 mm), y axis up in the DXF -->\n"
+    << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << fmt_num(W, 3) << "mm\" height=\""
+    << fmt_num(H, 3) << "mm\" viewBox=\"0 0 " << fmt_num(W, 3) << " " << fmt_num(H, 3) << "\">\n"
+    << "<title>" << xml_escape(S.material) << " " << fmt_num(S.thickness_mm, 1) << " mm, sheet " << sheet + 1
+    << ", utilisation " << fmt_num(100 * S.utilisation, 1) << " % (mm)</title>\n"
+    << "<rect id=\"sheet\" x=\"0\" y=\"0\" width=\"" << fmt_num(W, 3) << "\" height=\"" << fmt_num(H, 3)
+    << "\" fill=\"#f4f0e8\" stroke=\"black\" stroke-width=\"0.5\"/>\n"
+    << "<rect id=\"margin\" x=\"" << fmt_num(L.margin_mm, 3) << "\" y=\"" << fmt_num(L.margin_mm, 3)
+    << "\" width=\"" << fmt_num(W - 2 * L.margin_mm, 3) << "\" height=\"" << fmt_num(H - 2 * L.margin_mm, 3)
+    << "\" fill=\"none\" stroke=\"#999\" stroke-width=\"0.3\" stroke-dasharray=\"4,2\"/>\n";
+  for (int idx : S.parts) {
+    const PlacedPart& pp = L.placed[idx];
+    const Part& p = *set.find(pp.part);
+    const io::Region2 r = apply(p.outline, pp.mirrored, pp.rotation_deg, pp.offset);
+    std::string d = "M " + pts(r.outer) + "Z";
+    for (const auto& h : r.holes) d += " M " + pts(h) + "Z";
+    o << "<g id=\"" << xml_escape(pp.part) << "\">\n<path d=\"" << d
+      << "\" fill=\"#8fb3d9\" fill-rule=\"evenodd\" stroke=\"#c00\" stroke-width=\"0.2\"/>\n"
+      << "<polygon points=\"" << pts(placed_footprint(p, pp, L.tool_radius_mm))
+      << "\" fill=\"none\" stroke=\"#c0c\" stroke-width=\"0.1\"/>\n";
+    core::BoundingBox b;
+    for (const auto& q : r.outer.points) b.extend({q.x(), q.y(), 0});
+    const Vec2 c(0.5 * (b.lo.x() + b.hi.x()), 0.5 * (b.lo.y() + b.hi.y()));
+    o << "<text x=\"" << fmt_num(c.x(), 3) << "\" y=\"" << fmt_num(H - c.y(), 3)
+      << "\" font-size=\"3\" text-anchor=\"middle\" font-family=\"sans-serif\">" << xml_escape(pp.part)
+      << "</text>\n</g>\n";
+  }
+  o << "</svg>\n";
+  return o.str();
+}
+
+}  // namespace umbrella::fab
