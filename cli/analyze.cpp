@@ -56,8 +56,8 @@ void register_analyze(CLI::App& app, Action& action) {
         const auto modes = simulate::stiffness_modes(model, scene, o->modes);
         rep["stiffness"] = {{"eigenvalues", modes.eigenvalues}, {"rigid_modes", modes.rigid_modes},
                             {"lowest_nontrivial", modes.lowest_nontrivial},
-                            {"note", "generalised eigenvalues of the Hessian (attraction omitted) w.r.t. the lumped "
-                                     "mass metric, model units"}};
+                            {"note", "generalised eigenvalues of the Hessian (attraction omitted) w.r.t. the consistent "
+                                     "mass matrix, model units"}};
         spdlog::info("stiffness: lowest non-trivial eigenvalue {:.6g}", modes.lowest_nontrivial);
       }
       if (o->path > 0) {

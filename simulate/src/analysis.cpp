@@ -114,7 +114,7 @@ StiffnessModes stiffness_modes(Model& m, const DeploymentOptions& scene, int cou
   SpMat Hfull(n, n);
   Hfull.setFromTriplets(t.begin(), t.end());
   Triplets mt;
-  m.mass_metric(mt);
+  m.mass_metric(mt, /*consistent=*/true);  // the full mass matrix, as the authors' analysis
   SpMat Mfull(n, n);
   Mfull.setFromTriplets(mt.begin(), mt.end());
   // Restrict to the free variables (rigid joints' α are not variables of the mechanism).

@@ -575,30 +575,49 @@ std::array<double, 3> Model::elastic_energy_split() const {
   return out;
 }
 
-void Model::mass_metric(Triplets& out) const {
+void Model::mass_metric(Triplets& out, bool consistent) const {
   std::vector<TerminalDerivs> td;
   td.reserve(terminals_.size());
   for (const auto& te : terminals_) td.push_back(terminal_derivatives(*this, te, x_));
-  ReducedAccumulator acc(*this, &td, nullptr, &out, nullptr);
-  std::vector<Eigen::Matrix<double, 7, 1>> dummy(terminals_.size(), Eigen::Matrix<double, 7, 1>::Zero());
-  ReducedAccumulator acc2(*this, &td, nullptr, &out, &dummy);
-  for (const auto& st : segments_) {
+  std::vector<Eigen::Matrix<double, 7, 1>> unused(terminals_.size(), Eigen::Matrix<double, 7, 1>::Zero());
+  ReducedAccumulator acc(*this, &td, nullptr, &out, &unused);
+  const RodGeometry geo = consistent ? rod_geometry() : RodGeometry{};
+  for (std::size_t s = 0; s < segments_.size(); ++s) {
+    const auto& st = segments_[s];
     const int n = st.edges;
-    const double mv = st.stiffness.area * st.rest_edge_length;  // density 1: ½ρAℓ̄ from each edge
-    const double Ith = st.rest_edge_length * (st.stiffness.inertia1 + st.stiffness.inertia2);
-    for (int v = 0; v <= n; ++v) {
-      const double m = (v == 0 || v == n) ? 0.5 * mv : mv;
-      std::array<FullVar, 3> vars{vertex_var(st, v, 0), vertex_var(st, v, 1), vertex_var(st, v, 2)};
-      const Eigen::Matrix3d M = m * Eigen::Matrix3d::Identity();
-      acc2.add<3>(vars, Eigen::Vector3d::Zero(), &M);
+    const double le = st.rest_edge_length;
+    const double mv = st.stiffness.area * le;
+    const double Ith = le * (st.stiffness.inertia1 + st.stiffness.inertia2);
+    if (!consistent) {
+      for (int v = 0; v <= n; ++v) {
+        const double m = (v == 0 || v == n) ? 0.5 * mv : mv;  // ½ρAℓ̄ from each adjacent edge
+        std::array<FullVar, 3> vars{vertex_var(st, v, 0), vertex_var(st, v, 1), vertex_var(st, v, 2)};
+        const Eigen::Matrix3d M = m * Eigen::Matrix3d::Identity();
+        acc.add<3>(vars, Eigen::Vector3d::Zero(), &M);
+      }
+    } else {
+      for (int e = 0; e < n; ++e) {
+        // Translational part of a linear element, plus the rotation of the cross-section that a
+        // transverse velocity difference of the two vertices implies.
+        const Vec3& d1 = geo.d1[s][e];
+        const Vec3& d2 = geo.d2[s][e];
+        const Eigen::Matrix3d rot =
+            (1.0 / le) * (st.stiffness.inertia1 * d2 * d2.transpose() + st.stiffness.inertia2 * d1 * d1.transpose());
+        const Eigen::Matrix3d diag = (mv / 3.0) * Eigen::Matrix3d::Identity() + rot;
+        const Eigen::Matrix3d off = (mv / 6.0) * Eigen::Matrix3d::Identity() - rot;
+        Eigen::Matrix<double, 6, 6> M;
+        M << diag, off, off, diag;
+        std::array<FullVar, 6> vars{vertex_var(st, e, 0),     vertex_var(st, e, 1),     vertex_var(st, e, 2),
+                                    vertex_var(st, e + 1, 0), vertex_var(st, e + 1, 1), vertex_var(st, e + 1, 2)};
+        acc.add<6>(vars, Eigen::Matrix<double, 6, 1>::Zero(), &M);
+      }
     }
     for (int e = 0; e < n; ++e) {
       std::array<FullVar, 1> vars{theta_var(st, e)};
       const Eigen::Matrix<double, 1, 1> M = Eigen::Matrix<double, 1, 1>::Constant(Ith);
-      acc2.add<1>(vars, Eigen::Matrix<double, 1, 1>::Zero(), &M);
+      acc.add<1>(vars, Eigen::Matrix<double, 1, 1>::Zero(), &M);
     }
   }
-  (void)acc;
 }
 
 double Model::rod_bbox_diagonal() const {

@@ -28,7 +28,8 @@ struct StiffnessModes {
   std::vector<Eigen::VectorXd> vectors;
 };
 /// Lowest `count` modes of the deployment Hessian without the attraction term, relative to the
-/// mass metric (shift-invert Lanczos, Spectra, with CHOLMOD solves). Throws SolverError.
+/// consistent mass matrix (shift-invert Lanczos, Spectra, with CHOLMOD solves; method-notes
+/// §2.11). Throws SolverError.
 StiffnessModes stiffness_modes(Model& m, const DeploymentOptions& scene, int count = 16);
 
 struct PathSample {

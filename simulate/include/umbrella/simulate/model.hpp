@@ -128,8 +128,11 @@ class Model {
   double elastic_energy(VectorXd* gradient = nullptr, Triplets* hessian = nullptr) const;
   /// Per-term split of the rod energy (stretch, bend, twist) for reports.
   std::array<double, 3> elastic_energy_split() const;
-  /// Lumped-mass metric pushed through the terminal-edge maps (method-notes §2.8), triplets.
-  void mass_metric(Triplets& out) const;
+  /// Mass metric pushed through the terminal-edge maps, triplets. Lumped (method-notes §2.8,
+  /// the Newton solver's Hessian modification, as in the authors' code) or consistent
+  /// (method-notes §2.2: ρAℓ̄[I/3, I/6; I/6, I/3] per edge plus the cross-section's rotational
+  /// inertia; used by the stiffness analysis, §2.11). Density 1, as the authors.
+  void mass_metric(Triplets& out, bool consistent = false) const;
   /// Bounding-box diagonal of all rod vertices (the attraction term's l0, method-notes §2.6).
   double rod_bbox_diagonal() const;
 

@@ -1,0 +1,230 @@
+// umbrella-fab optimize: optimise per-umbrella top/bottom heights so that the deployed structure
+// fits the target with low elastic energy (paper §5.2; method-notes §3).
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <sstream>
+
+#include "commands.hpp"
+#include "umbrella/core/design_json.hpp"
+#include "umbrella/core/error.hpp"
+#include "umbrella/design/optimization.hpp"
+#include "umbrella/io/json_io.hpp"
+
+namespace umbrella::cli {
+namespace {
+
+nlohmann::json deviation_json(const simulate::Deviation& d) {
+  return {{"max_rel", d.max_rel}, {"mean_rel", d.mean_rel}, {"bbox_diagonal_mm", d.bbox_diagonal_mm}};
+}
+
+nlohmann::json terms_json(const design::ObjectiveTerms& t) {
+  return {{"total", t.total},
+          {"energy", t.energy},
+          {"fit", t.fit},
+          {"elastic_energy_model_units", t.elastic_energy}};
+}
+
+nlohmann::json plates_json(const design::PlateSummary& p, std::size_t count) {
+  return {{"count", count},
+          {"tensile_count", p.tensile_count},
+          {"min_compressive_force", p.min_compressive_force},
+          {"force_units", "N"}};
+}
+
+// "fit,energy" -> which terms are on; "force" is not implemented yet and says so.
+void parse_objective(const std::string& s, bool& fit, bool& energy) {
+  fit = energy = false;
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    if (item == "fit")
+      fit = true;
+    else if (item == "energy")
+      energy = true;
+    else if (item == "force")
+      throw InvalidInput("--objective: the force term D̂ is not implemented yet");
+    else
+      throw InvalidInput(str_cat("--objective: \"", item, "\" is not one of fit, energy"));
+  }
+  UMBRELLA_REQUIRE(fit || energy, "--objective: no term selected");
+}
+
+// "fit=1e6,energy=1"
+void parse_weights(const std::string& s, double& fit, double& energy) {
+  std::stringstream ss(s);
+  std::string item;
+  while (std::getline(ss, item, ',')) {
+    const auto eq = item.find('=');
+    UMBRELLA_REQUIRE(eq != std::string::npos, "--weights: \"", item, "\" is not name=value");
+    const std::string name = item.substr(0, eq), value = item.substr(eq + 1);
+    double v = 0;
+    try {
+      v = std::stod(value);
+    } catch (const std::exception&) {
+      throw InvalidInput(str_cat("--weights: \"", value, "\" is not a number"));
+    }
+    UMBRELLA_REQUIRE(std::isfinite(v) && v >= 0, "--weights: ", name, " must be finite and >= 0");
+    if (name == "fit")
+      fit = v;
+    else if (name == "energy")
+      energy = v;
+    else
+      throw InvalidInput(str_cat("--weights: \"", name, "\" is not one of fit, energy"));
+  }
+}
+
+void register_optimize(CLI::App& app, Action& action) {
+  struct Opts {
+    std::string input, output, report, objective = "fit,energy", weights, algorithm = "lbfgs";
+    bool single_height = false;
+    int max_iterations = 100, subdivisions = 10;
+    double ftol = 1e-7, xtol = 1e-7;
+  };
+  auto o = std::make_shared<Opts>();
+  CLI::App* sub = add_command(
+      app, "optimize",
+      "Optimise the top and bottom height of every umbrella (paper §5.2): J = (γ/U0)·E_el + (β/l0²)·T at the "
+      "deployed equilibrium, adjoint gradients, NLopt (L-BFGS default), heights bounded below by the "
+      "design's "
+      "min_height. Deploys the input first (simulate defaults), and validates the result by deploying the "
+      "optimised design with the defaults (final check pinned, no attraction).",
+      "  umbrella-fab optimize dome.json -o dome_opt.json --report report.json\n"
+      "  umbrella-fab optimize dome.json -o opt.json --single-height --algorithm mma --max-iters 50\n"
+      "  umbrella-fab optimize dome.json -o opt.json --objective fit --weights fit=1e6\n");
+  sub->add_option("design", o->input, "design file")->required();
+  sub->add_option("-o,--output", o->output, "optimised design file to write")->required();
+  sub->add_option("--report", o->report, "report (JSON)");
+  sub->add_option("--objective", o->objective, "comma-separated terms: fit, energy")->capture_default_str();
+  sub->add_option("--weights", o->weights,
+                  "term weights as name=value, e.g. fit=1e6,energy=1 (defaults: authors')");
+  sub->add_flag("--single-height", o->single_height, "one height per umbrella (H_t = H_b)");
+  sub->add_option("--algorithm", o->algorithm, "lbfgs, mma, slsqp or tnewton")
+      ->check(CLI::IsMember({"lbfgs", "mma", "slsqp", "tnewton"}))
+      ->capture_default_str();
+  sub->add_option("--max-iters", o->max_iterations, "accepted optimisation iterations")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  sub->add_option("--ftol", o->ftol, "NLopt relative objective tolerance")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--xtol", o->xtol, "NLopt relative parameter tolerance")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")
+      ->check(CLI::Range(5, 200))
+      ->capture_default_str();
+  sub->callback([o, &action] {
+    action = [o] {
+      const auto t0 = std::chrono::steady_clock::now();
+      const core::Design d = core::read_design(o->input);
+      design::OptimizationOptions opt;
+      bool fit = true, energy = true;
+      parse_objective(o->objective, fit, energy);
+      if (!o->weights.empty()) parse_weights(o->weights, opt.fit_weight, opt.energy_weight);
+      if (!fit) opt.fit_weight = 0;
+      if (!energy) opt.energy_weight = 0;
+      opt.single_height = o->single_height;
+      opt.algorithm = design::optimization_algorithm_from_string(o->algorithm);
+      opt.max_iterations = o->max_iterations;
+      opt.relative_objective_tolerance = o->ftol;
+      opt.relative_parameter_tolerance = o->xtol;
+      opt.on_iteration = [](const design::IterationRecord& r) {
+        spdlog::info(
+            "  iter {:3d} (eval {:3d}): J {:.6e} = energy {:.6e} + fit {:.6e}, |dJ/dp| {:.3e}, deviation max "
+            "{:.4f} %",
+            r.iteration, r.evaluations, r.terms.total, r.terms.energy, r.terms.fit, r.gradient_norm,
+            100 * r.deviation_max_rel);
+      };
+      opt.validate();
+
+      simulate::DeploymentOptions dep;
+      dep.model.edges_per_segment = o->subdivisions;
+      simulate::Model model(d, dep.model);
+      spdlog::info("deploying {} ({} umbrellas, {} DoFs)", o->input, d.umbrellas.size(), model.num_dofs());
+      const simulate::DeploymentReport before = simulate::deploy(model, dep);
+      if (!before.converged) {
+        spdlog::error("deployment of the input did not converge: {}", before.reason);
+        return static_cast<int>(kNotConverged);
+      }
+      const auto plates_before = simulate::plate_forces(model);
+      spdlog::info("input deviation max {:.4f} % ({} Newton iterations)", 100 * before.deviation.max_rel,
+                   before.newton_iterations);
+
+      design::HeightOptimizer hopt(model, opt);
+      spdlog::info("optimising {} heights ({}, objective {}, β = {:g}, γ = {:g})", hopt.num_variables(),
+                   o->algorithm, o->objective, opt.fit_weight, opt.energy_weight);
+      const design::OptimizationReport rep = design::run_height_optimization(hopt, opt);
+      spdlog::info("NLopt status {} after {} iterations / {} evaluations ({} rejected), {:.1f} s", rep.status,
+                   rep.iterations, rep.evaluations, rep.rejected_evaluations, rep.wall_time_s);
+
+      const core::Design out = design::design_with_heights(d, rep.top_mm, rep.bottom_mm);
+      simulate::Model check(out, dep.model);
+      spdlog::info("validating: deploying the optimised design with the defaults");
+      const simulate::DeploymentReport val = simulate::deploy(check, dep);
+      const auto plates_after = simulate::plate_forces(check);
+      const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+      core::write_design(out, o->output);
+      if (!o->report.empty()) {
+        nlohmann::json h = nlohmann::json::array();
+        for (const auto& r : rep.history)
+          h.push_back({{"iteration", r.iteration},
+                       {"evaluation", r.evaluations},
+                       {"terms", terms_json(r.terms)},
+                       {"gradient_norm", r.gradient_norm},
+                       {"deviation_max_rel", r.deviation_max_rel}});
+        nlohmann::json j = {
+            {"format", "umbrella-fab/optimize-report"},
+            {"version", 1},
+            {"units", "mm"},
+            {"input", o->input},
+            {"output", o->output},
+            {"algorithm", o->algorithm},
+            {"objective", o->objective},
+            {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}}},
+            {"single_height", opt.single_height},
+            {"status", rep.status},
+            {"success", rep.success},
+            {"iterations", rep.iterations},
+            {"evaluations", rep.evaluations},
+            {"rejected_evaluations", rep.rejected_evaluations},
+            {"rejection_reasons", rep.rejection_reasons},
+            {"newton_iterations", rep.newton_iterations},
+            {"optimization_time_s", rep.wall_time_s},
+            {"wall_time_s", wall},
+            {"objective_before", terms_json(rep.before)},
+            {"objective_after", terms_json(rep.after)},
+            {"gradient_norm_before", rep.gradient_norm_before},
+            {"gradient_norm_after", rep.gradient_norm_after},
+            {"deviation_before", deviation_json(before.deviation)},
+            {"deviation_after", deviation_json(rep.deviation_after)},
+            {"validation",
+             {{"converged", val.converged},
+              {"reason", val.reason},
+              {"newton_iterations", val.newton_iterations},
+              {"deviation", deviation_json(val.deviation)}}},
+            {"plates_before",
+             plates_json(design::summarize_plate_forces(plates_before), plates_before.size())},
+            {"plates", plates_json(design::summarize_plate_forces(plates_after), plates_after.size())},
+            {"top_heights_mm", rep.top_mm},
+            {"bottom_heights_mm", rep.bottom_mm},
+            {"history", h}};
+        io::write_json(o->report, j);
+      }
+      spdlog::info("deviation max: input {:.4f} %, optimised equilibrium {:.4f} %, validation {:.4f} % -> {}",
+                   100 * before.deviation.max_rel, 100 * rep.deviation_after.max_rel,
+                   100 * val.deviation.max_rel, o->output);
+      if (!val.converged) {
+        spdlog::error("validation deployment did not converge: {}", val.reason);
+        return static_cast<int>(kNotConverged);
+      }
+      return static_cast<int>(kOk);
+    };
+  });
+}
+
+}  // namespace
+UMBRELLA_CLI_COMMAND(50, register_optimize);
+
+}  // namespace umbrella::cli

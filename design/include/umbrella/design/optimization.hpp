@@ -1,0 +1,153 @@
+#pragma once
+// Design optimisation of the per-umbrella top and bottom heights (paper §5.2; method-notes §3):
+//   minimise J(p) = (γ/U0)·E_el(x*(p)) + (β/l0²)·T_obj(x*(p))   subject to  p ≥ H_min,
+// where x*(p) is the equilibrium of the optimisation scene (actuators w = 1, attraction 1e-3 with
+// jp = 0.1, angle barrier; method-notes §2.6 "optimization") for the arm rest lengths that the
+// heights p define, U0 the elastic energy at the start and l0 the deployed rod bounding box.
+// Gradients by the adjoint method (paper §5.2.4, method-notes §3.5); NLopt does the descent.
+//
+// Variables are heights H in model units (mm / Model::length_scale()): [top_0..top_{nu−1},
+// bottom_0..bottom_{nu−1}] or, with single_height, one H per umbrella for both sides. A TA arm
+// (top plate T-joint → X-joint) takes its owner's top variable, an ANB arm (X-joint → bottom
+// plate T-joint) the bottom variable of the umbrella whose bottom plate it reaches. Each arm's
+// rest length is L_s = H − c_s with the constant offset c_s of the design (t/2 with pivots), so
+// dL_s/dH = 1 and the rest state stays zero-energy for every p (paper §3.3.4).
+#include <Eigen/Core>
+#include <functional>
+#include <limits>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "umbrella/core/design.hpp"
+#include "umbrella/simulate/analysis.hpp"
+#include "umbrella/simulate/deployment.hpp"
+
+namespace umbrella::design {
+
+enum class OptimizationAlgorithm { Lbfgs, Mma, Slsqp, TNewton };
+const char* to_string(OptimizationAlgorithm a);
+/// "lbfgs", "mma", "slsqp", "tnewton"; throws InvalidInput naming the value otherwise.
+OptimizationAlgorithm optimization_algorithm_from_string(const std::string& s);
+
+/// Objective value and its terms (already weighted), at one equilibrium.
+struct ObjectiveTerms {
+  double total = std::numeric_limits<double>::infinity();
+  double energy = 0;          ///< (γ/U0)·E_el
+  double fit = 0;             ///< (β/l0²)·T_obj
+  double elastic_energy = 0;  ///< raw E_el, model units
+};
+
+struct IterationRecord {
+  int iteration = 0;
+  int evaluations = 0;
+  ObjectiveTerms terms;
+  double gradient_norm = 0;
+  double deviation_max_rel = 0;
+};
+
+struct OptimizationOptions {
+  /// γ: weight of the elastic energy, normalised by U0 (authors: 1; 0 = "fit only").
+  double energy_weight = 1.0;
+  /// β: weight of the fitting term, normalised by l0² (authors: 1e6; 0 = "energy only").
+  double fit_weight = 1e6;
+  /// jp of the fitting term (share of the weight on the correspondences m̄; authors: 0.1).
+  double fit_rest_share = 0.1;
+  /// Attraction weight and jp of the simulation scene during optimisation (authors: 1e-3, 0.1).
+  double simulation_attraction = 1e-3;
+  double simulation_rest_share = 0.1;
+  /// One height per umbrella (H_t = H_b), the comparison of paper Fig. 7.
+  bool single_height = false;
+  OptimizationAlgorithm algorithm = OptimizationAlgorithm::Lbfgs;
+  /// Stop after this many accepted (objective-decreasing) iterations. Default 100.
+  int max_iterations = 100;
+  /// Hard cap on objective evaluations (each needs an equilibrium solve); <= 0: 5 × max_iterations.
+  int max_evaluations = 0;
+  /// NLopt stopping rules, set explicitly (loose defaults end L-BFGS/SLSQP "roundoff-limited").
+  double relative_objective_tolerance = 1e-7;
+  double relative_parameter_tolerance = 1e-7;
+  /// Newton settings of every equilibrium re-solve (authors: 50 iterations, limit 2.5, 1e-8).
+  simulate::NewtonOptions equilibrium = default_equilibrium();
+  /// Called once per accepted iteration with a progress record.
+  std::function<void(const IterationRecord&)> on_iteration;
+  void validate() const;
+  static simulate::NewtonOptions default_equilibrium();
+};
+
+/// The optimisation problem: owns a copy of the model (at a deployed state) and the simulation
+/// Problem, which stay alive across evaluations so that every equilibrium is warm-started from the
+/// last accepted one.
+class HeightOptimizer {
+ public:
+  /// `deployed` must be near a deployed equilibrium of its design (e.g. after simulate::deploy).
+  /// Re-solves it in the optimisation scene; throws SolverError when that fails.
+  HeightOptimizer(const simulate::Model& deployed, const OptimizationOptions& options);
+  ~HeightOptimizer();
+  HeightOptimizer(const HeightOptimizer&) = delete;
+  HeightOptimizer& operator=(const HeightOptimizer&) = delete;
+
+  int num_variables() const;
+  /// Heights (model units) of the input design, clamped to the lower bound.
+  Eigen::VectorXd initial_parameters() const;
+  Eigen::VectorXd lower_bounds() const;
+  /// Arm rest lengths L = Mᵀp − c for heights p (one entry per segment; plates keep theirs).
+  Eigen::VectorXd segment_rest_lengths(const Eigen::VectorXd& p) const;
+  /// Sums ∂J/∂L over the arms each variable controls (∂J/∂p = M ∂J/∂L).
+  Eigen::VectorXd to_parameter_gradient(const Eigen::VectorXd& dJ_dL) const;
+
+  /// J at the equilibrium for heights p, solved from the last accepted equilibrium. On a failed
+  /// solve, returns total = +∞ with `reason` set and restores the last accepted state.
+  ObjectiveTerms evaluate(const Eigen::VectorXd& p, std::string* reason = nullptr);
+  /// dJ/dp by the adjoint method at the equilibrium of the last successful evaluate().
+  Eigen::VectorXd gradient();
+  /// J's explicit and total derivative pieces at the current state (exposed for tests):
+  /// ∂E_el/∂p at fixed x.
+  Eigen::VectorXd elastic_parameter_gradient() const;
+
+  const simulate::Model& model() const;
+  double initial_elastic_energy() const;
+  double fit_l0() const;
+  /// Deviation of the current equilibrium from the target (mm-based, paper Fig. 10).
+  simulate::Deviation deviation() const;
+  /// Top and bottom heights in mm for heights p (single-height: the same vector twice).
+  std::pair<std::vector<double>, std::vector<double>> heights_mm(const Eigen::VectorXd& p) const;
+  int equilibrium_solves() const;
+  int newton_iterations() const;
+
+ private:
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct OptimizationReport {
+  std::string status;    ///< NLopt result ("FTOL_REACHED", "ROUNDOFF_LIMITED", ...)
+  bool success = false;  ///< NLopt returned a success code (> 0)
+  int iterations = 0;    ///< accepted, objective-decreasing iterations
+  int evaluations = 0;   ///< objective evaluations (equilibrium solves)
+  int newton_iterations = 0;
+  int rejected_evaluations = 0;  ///< failed equilibria (returned +∞, never accepted)
+  std::vector<std::string> rejection_reasons;
+  ObjectiveTerms before, after;
+  double gradient_norm_before = 0, gradient_norm_after = 0;
+  double wall_time_s = 0;
+  simulate::Deviation deviation_before;   ///< validated deployment of the input design
+  simulate::Deviation deviation_after;    ///< optimisation equilibrium at the final heights
+  std::vector<double> top_mm, bottom_mm;  ///< final heights
+  std::vector<IterationRecord> history;
+};
+
+/// Runs NLopt on an optimizer from p0 (defaults to initial_parameters()). The optimizer is left
+/// at the best equilibrium found.
+OptimizationReport run_height_optimization(HeightOptimizer& opt, const OptimizationOptions& options);
+
+/// The input design with its heights replaced (core::set_heights), source kind "optimize".
+core::Design design_with_heights(const core::Design& d, const std::vector<double>& top_mm,
+                                 const std::vector<double>& bottom_mm);
+
+struct PlateSummary {
+  int tensile_count = 0;             ///< plates whose arms pull the spacer apart (sep > 0)
+  double min_compressive_force = 0;  ///< N
+};
+PlateSummary summarize_plate_forces(const std::vector<simulate::PlateForce>& f);
+
+}  // namespace umbrella::design

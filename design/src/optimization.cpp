@@ -1,0 +1,556 @@
+#include "umbrella/design/optimization.hpp"
+
+#include <spdlog/spdlog.h>
+#include <Eigen/CholmodSupport>
+#include <Eigen/SparseCore>
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlopt.hpp>
+#include <tuple>
+
+#include "umbrella/core/error.hpp"
+
+namespace umbrella::design {
+
+using Eigen::VectorXd;
+using SpMat = Eigen::SparseMatrix<double>;
+
+const char* to_string(OptimizationAlgorithm a) {
+  switch (a) {
+    case OptimizationAlgorithm::Lbfgs:
+      return "lbfgs";
+    case OptimizationAlgorithm::Mma:
+      return "mma";
+    case OptimizationAlgorithm::Slsqp:
+      return "slsqp";
+    case OptimizationAlgorithm::TNewton:
+      return "tnewton";
+  }
+  return "?";
+}
+
+OptimizationAlgorithm optimization_algorithm_from_string(const std::string& s) {
+  for (auto a : {OptimizationAlgorithm::Lbfgs, OptimizationAlgorithm::Mma, OptimizationAlgorithm::Slsqp,
+                 OptimizationAlgorithm::TNewton})
+    if (s == to_string(a)) return a;
+  throw InvalidInput(str_cat("--algorithm: \"", s, "\" is not one of lbfgs, mma, slsqp, tnewton"));
+}
+
+simulate::NewtonOptions OptimizationOptions::default_equilibrium() {
+  simulate::NewtonOptions n;
+  n.max_iterations = 50;  // method-notes §3.5: design evaluations allow 50 iterations
+  n.energy_increase_limit = 2.5;
+  n.gradient_tolerance = 1e-8;
+  return n;
+}
+
+void OptimizationOptions::validate() const {
+  UMBRELLA_REQUIRE(std::isfinite(energy_weight) && energy_weight >= 0,
+                   "optimize: energy weight must be >= 0, got ", energy_weight);
+  UMBRELLA_REQUIRE(std::isfinite(fit_weight) && fit_weight >= 0, "optimize: fit weight must be >= 0, got ",
+                   fit_weight);
+  UMBRELLA_REQUIRE(energy_weight > 0 || fit_weight > 0, "optimize: every objective term is switched off");
+  UMBRELLA_REQUIRE(fit_rest_share >= 0 && fit_rest_share <= 1, "optimize: fit jp must lie in [0, 1]");
+  UMBRELLA_REQUIRE(simulation_rest_share >= 0 && simulation_rest_share <= 1,
+                   "optimize: simulation jp must lie in [0, 1]");
+  UMBRELLA_REQUIRE(std::isfinite(simulation_attraction) && simulation_attraction > 0,
+                   "optimize: simulation attraction must be > 0 (it fixes the rigid motion), got ",
+                   simulation_attraction);
+  UMBRELLA_REQUIRE(max_iterations >= 1 && max_iterations <= 100000,
+                   "optimize: --max-iters must lie in [1, 100000], got ", max_iterations);
+  UMBRELLA_REQUIRE(relative_objective_tolerance >= 0 && relative_parameter_tolerance >= 0,
+                   "optimize: tolerances must be >= 0");
+  equilibrium.validate();
+}
+
+namespace {
+
+core::TriangleMesh scaled(const core::TriangleMesh& t, double s) {
+  core::TriangleMesh r = t;
+  for (auto& v : r.vertices) v *= s;
+  return r;
+}
+
+// Rows/columns of fixed variables become identity rows (as in the Newton solver).
+void apply_fixed(SpMat& H, const std::vector<bool>& fixed) {
+  for (int k = 0; k < H.outerSize(); ++k)
+    for (SpMat::InnerIterator it(H, k); it; ++it)
+      if (fixed[it.row()] || fixed[it.col()]) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
+}
+
+double max_row_sum(const SpMat& A) {
+  VectorXd rs = VectorXd::Zero(A.rows());
+  for (int k = 0; k < A.outerSize(); ++k)
+    for (SpMat::InnerIterator it(A, k); it; ++it) rs[it.row()] += std::abs(it.value());
+  return rs.size() ? rs.maxCoeff() : 0.0;
+}
+
+}  // namespace
+
+struct HeightOptimizer::Impl {
+  simulate::Model model;
+  OptimizationOptions opt;
+  std::unique_ptr<simulate::Problem> problem;
+  std::shared_ptr<const simulate::TargetSurface> target_model, target_mm;
+  std::unique_ptr<simulate::AttractionTerm> fit;  // the objective's own fitter (re-projects every call)
+  double U0 = 1;
+  int nu = 0, nvars = 0;
+  std::vector<int> var_of_segment;  // −1: plate segment (rest length not a design variable)
+  std::vector<double> arm_offset;   // c_s = H_s − L_s (model units)
+  VectorXd p0, lower;
+  simulate::ModelState accepted;
+  VectorXd accepted_rest;  // rest lengths of the accepted state
+  int solves = 0, newton_iterations = 0;
+
+  explicit Impl(const simulate::Model& m) : model(m) {}
+
+  void apply_rest_lengths(const VectorXd& L) {
+    for (int s = 0; s < L.size(); ++s) model.set_segment_rest_length(s, L[s]);
+  }
+  VectorXd rest_lengths() const {
+    VectorXd L(static_cast<int>(model.segments().size()));
+    for (int s = 0; s < L.size(); ++s) L[s] = model.segment_rest_length(s);
+    return L;
+  }
+  ObjectiveTerms terms() const {
+    ObjectiveTerms t;
+    t.elastic_energy = model.elastic_energy();
+    t.energy = opt.energy_weight / U0 * t.elastic_energy;
+    t.fit = fit->evaluate(model, nullptr, nullptr);
+    t.total = t.energy + t.fit;
+    return t;
+  }
+  // Fixed variables of the adjoint system: the problem's, plus terminal lengths at their bound
+  // with the gradient pushing down (the Newton solver's active set).
+  std::vector<bool> fixed_variables(const VectorXd& g) const {
+    std::vector<bool> fixed = problem->fixed();
+    const double lo = model.terminal_length_lower_bound();
+    for (const auto& te : model.terminals())
+      if (model.x()[te.length_dof] <= lo * (1 + 1e-12) && g[te.length_dof] > 0) fixed[te.length_dof] = true;
+    return fixed;
+  }
+};
+
+HeightOptimizer::HeightOptimizer(const simulate::Model& deployed, const OptimizationOptions& options)
+    : impl_(std::make_unique<Impl>(deployed)) {
+  options.validate();
+  Impl& I = *impl_;
+  I.opt = options;
+  simulate::Model& m = I.model;
+  const core::Design& d = m.design();
+  const double D = m.length_scale();
+  I.nu = static_cast<int>(d.umbrellas.size());
+  I.nvars = options.single_height ? I.nu : 2 * I.nu;
+  I.target_mm = std::make_shared<simulate::TargetSurface>(d.target);
+  I.target_model = std::make_shared<simulate::TargetSurface>(scaled(d.target, 1.0 / D));
+
+  // Variable map M (method-notes §3.1): every arm hangs off exactly one plate T-joint (PT/PB).
+  const int ns = static_cast<int>(d.segments.size());
+  I.var_of_segment.assign(ns, -1);
+  I.arm_offset.assign(ns, 0.0);
+  I.p0 = VectorXd::Zero(I.nvars);
+  for (int s = 0; s < ns; ++s) {
+    const auto& seg = d.segments[s];
+    if (seg.kind != core::SegmentKind::Arm) continue;
+    int plate_joint = -1;
+    for (int j : seg.joints)
+      if (d.joints[j].label == "PT" || d.joints[j].label == "PB") plate_joint = j;
+    UMBRELLA_REQUIRE(plate_joint >= 0 && !d.joints[plate_joint].umbrellas.empty(), "optimize: arm segment ",
+                     s, " (", seg.label, ") does not end at a plate T-joint (PT/PB)");
+    const bool top = d.joints[plate_joint].label == "PT";
+    const int u = d.joints[plate_joint].umbrellas[0];
+    UMBRELLA_REQUIRE(u >= 0 && u < I.nu, "optimize: joint ", plate_joint, " names umbrella ", u,
+                     " which does not exist");
+    const int v = top || options.single_height ? u : I.nu + u;
+    const double H = (top ? d.umbrellas[u].top_height : d.umbrellas[u].bottom_height) / D;
+    I.var_of_segment[s] = v;
+    I.arm_offset[s] = H - m.segment_rest_length(s);
+  }
+  // Initial heights; single height starts from the top heights (as the authors' variant does).
+  for (int u = 0; u < I.nu; ++u) {
+    I.p0[u] = d.umbrellas[u].top_height / D;
+    if (!options.single_height) I.p0[I.nu + u] = d.umbrellas[u].bottom_height / D;
+  }
+  I.lower = VectorXd::Constant(I.nvars, d.params.min_height / D);
+  I.p0 = I.p0.cwiseMax(I.lower);
+
+  // The optimisation scene (method-notes §2.6 "optimization"): actuators at full weight,
+  // barrier, attraction 1e-3 with jp = 0.1 and l0 = the *rest* rod bounding box (as in deploy()).
+  I.problem = std::make_unique<simulate::Problem>(m);
+  I.problem->add(std::make_unique<simulate::RodElasticTerm>(m));
+  simulate::ActuatorSettings act;
+  const double s_target = d.params.target_spacing() / D;
+  for (int u = 0; u < I.nu; ++u) act.umbrellas.push_back(u);
+  act.weights.assign(I.nu, 1.0);
+  act.target_spacing.assign(I.nu, s_target);
+  I.problem->add(std::make_unique<simulate::ActuatorTerm>(act));
+  I.problem->add(std::make_unique<simulate::AngleBarrierTerm>(m));
+  {
+    const simulate::Model rest(d, m.options());
+    I.problem->add(std::make_unique<simulate::AttractionTerm>(
+        rest, I.target_model,
+        simulate::AttractionSettings{options.simulation_attraction, options.simulation_rest_share, 1.0}));
+  }
+  I.problem->fix_rigid_angles();
+
+  I.apply_rest_lengths(segment_rest_lengths(I.p0));
+  simulate::NewtonOptions first = options.equilibrium;
+  first.max_iterations = std::max(first.max_iterations, 600);  // authors: 600 to start an optimisation
+  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, first);
+  ++I.solves;
+  I.newton_iterations += r.iterations;
+  if (!r.converged)
+    throw SolverError(
+        str_cat("optimize: the initial equilibrium of the optimisation scene failed: ", r.reason));
+  m.reset_parametrization();
+  I.accepted = m.state();
+  I.accepted_rest = I.rest_lengths();
+  I.U0 = m.elastic_energy();
+  UMBRELLA_REQUIRE(I.U0 > 0, "optimize: the deployed elastic energy is zero (is the model deployed?)");
+  // The objective's fitter: l0 = the deployed rod bounding box (method-notes §3.2).
+  I.fit = std::make_unique<simulate::AttractionTerm>(
+      m, I.target_model, simulate::AttractionSettings{options.fit_weight, options.fit_rest_share, 1.0});
+}
+
+HeightOptimizer::~HeightOptimizer() = default;
+
+int HeightOptimizer::num_variables() const {
+  return impl_->nvars;
+}
+VectorXd HeightOptimizer::initial_parameters() const {
+  return impl_->p0;
+}
+VectorXd HeightOptimizer::lower_bounds() const {
+  return impl_->lower;
+}
+const simulate::Model& HeightOptimizer::model() const {
+  return impl_->model;
+}
+double HeightOptimizer::initial_elastic_energy() const {
+  return impl_->U0;
+}
+double HeightOptimizer::fit_l0() const {
+  return impl_->model.rod_bbox_diagonal();
+}
+int HeightOptimizer::equilibrium_solves() const {
+  return impl_->solves;
+}
+int HeightOptimizer::newton_iterations() const {
+  return impl_->newton_iterations;
+}
+
+simulate::Deviation HeightOptimizer::deviation() const {
+  return simulate::measure_deviation(impl_->model, *impl_->target_mm);
+}
+
+VectorXd HeightOptimizer::segment_rest_lengths(const VectorXd& p) const {
+  const Impl& I = *impl_;
+  UMBRELLA_REQUIRE(p.size() == I.nvars, "optimize: expected ", I.nvars, " variables, got ", p.size());
+  VectorXd L(static_cast<int>(I.var_of_segment.size()));
+  for (int s = 0; s < L.size(); ++s) {
+    const int v = I.var_of_segment[s];
+    L[s] = v < 0 ? (I.accepted_rest.size() ? I.accepted_rest[s] : I.model.segment_rest_length(s))
+                 : p[v] - I.arm_offset[s];
+  }
+  return L;
+}
+
+VectorXd HeightOptimizer::to_parameter_gradient(const VectorXd& dJ_dL) const {
+  const Impl& I = *impl_;
+  VectorXd g = VectorXd::Zero(I.nvars);
+  for (int s = 0; s < dJ_dL.size(); ++s)
+    if (I.var_of_segment[s] >= 0) g[I.var_of_segment[s]] += dJ_dL[s];  // dL_s/dp_v = 1
+  return g;
+}
+
+std::pair<std::vector<double>, std::vector<double>> HeightOptimizer::heights_mm(const VectorXd& p) const {
+  const Impl& I = *impl_;
+  const double D = I.model.length_scale();
+  // Variables at their bound map back to exactly min_height (not min_height·(1 − 1e-16)).
+  const double h_min = I.model.design().params.min_height;
+  auto to_mm = [&](int v) { return p[v] <= I.lower[v] ? h_min : D * p[v]; };
+  std::vector<double> top(I.nu), bottom(I.nu);
+  for (int u = 0; u < I.nu; ++u) {
+    top[u] = to_mm(u);
+    bottom[u] = to_mm(I.opt.single_height ? u : I.nu + u);
+  }
+  return {top, bottom};
+}
+
+ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason) {
+  Impl& I = *impl_;
+  UMBRELLA_REQUIRE(p.size() == I.nvars, "optimize: expected ", I.nvars, " variables, got ", p.size());
+  auto reject = [&](const std::string& why) {
+    I.model.set_state(I.accepted);
+    I.apply_rest_lengths(I.accepted_rest);
+    if (reason) *reason = why;
+    return ObjectiveTerms{};
+  };
+  if (!p.allFinite()) return reject("non-finite heights");
+  const VectorXd L = segment_rest_lengths(p);
+  if (L.minCoeff() <= 0) return reject("an arm rest length would be <= 0");
+  // Warm start from the last accepted equilibrium (method-notes §3.5).
+  I.model.set_state(I.accepted);
+  I.apply_rest_lengths(L);
+  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, I.opt.equilibrium);
+  ++I.solves;
+  I.newton_iterations += r.iterations;
+  if (!r.converged) return reject("equilibrium failed: " + r.reason);
+  I.model.reset_parametrization();
+  const ObjectiveTerms t = I.terms();
+  if (!std::isfinite(t.total)) return reject("objective is not finite at the equilibrium");
+  I.accepted = I.model.state();
+  I.accepted_rest = L;
+  if (reason) reason->clear();
+  return t;
+}
+
+VectorXd HeightOptimizer::elastic_parameter_gradient() const {
+  return to_parameter_gradient(impl_->model.elastic_energy_rest_length_gradient());
+}
+
+VectorXd HeightOptimizer::gradient() {
+  Impl& I = *impl_;
+  simulate::Model& m = I.model;
+  m.set_state(I.accepted);
+  m.reset_parametrization();
+  const int n = m.num_dofs();
+  // H = ∂²U/∂x² of the simulation scene at x* (paper §5.2.4).
+  VectorXd gU = VectorXd::Zero(n);
+  simulate::Triplets trip;
+  I.problem->evaluate(&gU, &trip);
+  const std::vector<bool> fixed = I.fixed_variables(gU);
+  SpMat H(n, n);
+  H.setFromTriplets(trip.begin(), trip.end());
+  SpMat M(n, n);
+  {
+    simulate::Triplets mt;
+    m.mass_metric(mt);
+    M.setFromTriplets(mt.begin(), mt.end());
+  }
+  H += 0.0 * M;  // share the metric's pattern so a shifted matrix has the same structure
+  apply_fixed(H, fixed);
+  apply_fixed(M, fixed);
+  // ∂J/∂x = (γ/U0) ∂E/∂x + ∂T/∂x (closest points re-projected: envelope theorem, §2.6).
+  VectorXd gE = VectorXd::Zero(n), gT = VectorXd::Zero(n);
+  m.elastic_energy(&gE, nullptr);
+  I.fit->evaluate(m, &gT, nullptr);
+  VectorXd dJdx = (I.opt.energy_weight / I.U0) * gE + gT;
+  for (int i = 0; i < n; ++i)
+    if (fixed[i]) dJdx[i] = 0;
+
+  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> chol;
+  chol.cholmod().print = 0;
+  chol.analyzePattern(H);
+  chol.factorize(H);
+  double tau = 0;
+  const double scale = max_row_sum(H) / std::max(max_row_sum(M), 1e-300);
+  for (int tries = 0; chol.info() != Eigen::Success && tries < 60; ++tries) {
+    // Indefinite at x*: shift by the metric (the adjoint is then only approximate; logged).
+    tau = tau == 0 ? 1e-10 : 4 * tau;
+    chol.factorize(SpMat(H + (tau * scale) * M));
+  }
+  if (chol.info() != Eigen::Success)
+    throw SolverError("optimize: the equilibrium Hessian could not be factorised");
+  if (tau > 0)
+    spdlog::warn("optimize: equilibrium Hessian indefinite, adjoint solved with metric shift {:.2e}", tau);
+  const VectorXd w = chol.solve(dJdx);
+
+  // ∂J/∂L explicit part: (γ/U0) ∂E/∂L at fixed x (the fit term does not depend on p).
+  VectorXd dJdL = (I.opt.energy_weight / I.U0) * m.elastic_energy_rest_length_gradient();
+  // Mixed term (∂²U/∂L∂x)·w = d/dh [∂E/∂L(x + h w)] at h = 0, by a central difference along w.
+  // U depends on p only through E_el. The central difference is exact up to O(h²) (its
+  // truncation error is h²/6 times the third directional derivative); h is chosen so that the
+  // largest variable moves by 1e-6 model units, far above round-off of ∂E/∂L.
+  const double wmax = w.lpNorm<Eigen::Infinity>();
+  if (wmax > 0) {
+    const double h = 1e-6 / wmax;
+    const VectorXd x = m.x();
+    m.set_x(x + h * w);
+    const VectorXd plus = m.elastic_energy_rest_length_gradient();
+    m.set_x(x - h * w);
+    const VectorXd minus = m.elastic_energy_rest_length_gradient();
+    m.set_x(x);
+    dJdL -= (plus - minus) / (2 * h);
+  }
+  return to_parameter_gradient(dJdL);
+}
+
+namespace {
+
+std::string nlopt_status(nlopt::result r) {
+  switch (r) {
+    case nlopt::SUCCESS:
+      return "SUCCESS";
+    case nlopt::STOPVAL_REACHED:
+      return "STOPVAL_REACHED";
+    case nlopt::FTOL_REACHED:
+      return "FTOL_REACHED";
+    case nlopt::XTOL_REACHED:
+      return "XTOL_REACHED";
+    case nlopt::MAXEVAL_REACHED:
+      return "MAXEVAL_REACHED";
+    case nlopt::MAXTIME_REACHED:
+      return "MAXTIME_REACHED";
+    case nlopt::FAILURE:
+      return "FAILURE";
+    case nlopt::INVALID_ARGS:
+      return "INVALID_ARGS";
+    case nlopt::OUT_OF_MEMORY:
+      return "OUT_OF_MEMORY";
+    case nlopt::ROUNDOFF_LIMITED:
+      return "ROUNDOFF_LIMITED";
+    case nlopt::FORCED_STOP:
+      return "FORCED_STOP";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+nlopt::algorithm nlopt_algorithm(OptimizationAlgorithm a) {
+  switch (a) {
+    case OptimizationAlgorithm::Lbfgs:
+      return nlopt::LD_LBFGS;
+    case OptimizationAlgorithm::Mma:
+      return nlopt::LD_MMA;
+    case OptimizationAlgorithm::Slsqp:
+      return nlopt::LD_SLSQP;
+    case OptimizationAlgorithm::TNewton:
+      return nlopt::LD_TNEWTON_PRECOND_RESTART;
+  }
+  return nlopt::LD_LBFGS;
+}
+
+}  // namespace
+
+OptimizationReport run_height_optimization(HeightOptimizer& hopt, const OptimizationOptions& options) {
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  OptimizationReport rep;
+  const int nv = hopt.num_variables();
+  const VectorXd lower = hopt.lower_bounds();
+  VectorXd p = hopt.initial_parameters();
+  const int solves0 = hopt.equilibrium_solves(), newton0 = hopt.newton_iterations();
+
+  std::string why;
+  rep.before = hopt.evaluate(p, &why);
+  if (!std::isfinite(rep.before.total)) throw SolverError("optimize: the initial equilibrium failed: " + why);
+  VectorXd g = hopt.gradient();
+  rep.gradient_norm_before = g.norm();
+  VectorXd best_p = p;
+  double best_J = rep.before.total;
+  {
+    IterationRecord rec{0, 1, rep.before, rep.gradient_norm_before, hopt.deviation().max_rel};
+    rep.history.push_back(rec);
+    if (options.on_iteration) options.on_iteration(rec);
+  }
+
+  nlopt::opt o(nlopt_algorithm(options.algorithm), static_cast<unsigned>(nv));
+  o.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + nv));
+  // No upper bound in the authors' problem; MMA/SLSQP need a finite box, so 10× the largest start.
+  o.set_upper_bounds(std::vector<double>(nv, 10 * p.maxCoeff()));
+  o.set_ftol_rel(options.relative_objective_tolerance);
+  o.set_xtol_rel(options.relative_parameter_tolerance);
+  o.set_maxeval(options.max_evaluations > 0 ? options.max_evaluations : 5 * options.max_iterations);
+  bool hit_max_iterations = false;
+  struct Ctx {
+    HeightOptimizer* h;
+    nlopt::opt* o;
+    const OptimizationOptions* options;
+    OptimizationReport* rep;
+    VectorXd* best_p;
+    double* best_J;
+    bool* hit_max;
+    int evaluations = 1;
+  } ctx{&hopt, &o, &options, &rep, &best_p, &best_J, &hit_max_iterations};
+  auto objective = [](const std::vector<double>& xv, std::vector<double>& grad, void* data) -> double {
+    auto& c = *static_cast<Ctx*>(data);
+    const VectorXd x = Eigen::Map<const VectorXd>(xv.data(), static_cast<int>(xv.size()));
+    ++c.evaluations;
+    std::string reason;
+    const ObjectiveTerms t = c.h->evaluate(x, &reason);
+    if (!std::isfinite(t.total)) {
+      // Rejected: +∞ makes NLopt's line search back off; never accepted as an iterate.
+      ++c.rep->rejected_evaluations;
+      c.rep->rejection_reasons.push_back(reason);
+      spdlog::warn("optimize: evaluation {} rejected: {}", c.evaluations, reason);
+      std::fill(grad.begin(), grad.end(), 0.0);
+      return HUGE_VAL;
+    }
+    double gnorm = 0;
+    if (!grad.empty()) {
+      const VectorXd gp = c.h->gradient();
+      std::copy(gp.data(), gp.data() + gp.size(), grad.begin());
+      gnorm = gp.norm();
+    }
+    if (t.total < *c.best_J) {
+      *c.best_J = t.total;
+      *c.best_p = x;
+      ++c.rep->iterations;
+      IterationRecord rec{c.rep->iterations, c.evaluations, t, gnorm, c.h->deviation().max_rel};
+      c.rep->history.push_back(rec);
+      if (c.options->on_iteration) c.options->on_iteration(rec);
+      if (c.rep->iterations >= c.options->max_iterations) {
+        *c.hit_max = true;
+        c.o->force_stop();
+      }
+    }
+    return t.total;
+  };
+  o.set_min_objective(objective, &ctx);
+
+  std::vector<double> xv(p.data(), p.data() + nv);
+  double fmin = 0;
+  try {
+    const nlopt::result r = o.optimize(xv, fmin);
+    rep.status = nlopt_status(r);
+    rep.success = r > 0;
+  } catch (const nlopt::forced_stop&) {
+    rep.status = hit_max_iterations ? "MAX_ITERATIONS" : "FORCED_STOP";
+    rep.success = hit_max_iterations;  // our own stopping rule on accepted iterations
+  } catch (const nlopt::roundoff_limited&) {
+    rep.status = "ROUNDOFF_LIMITED";  // a failure code of NLopt, reported as such
+    rep.success = false;
+  } catch (const std::invalid_argument& e) {
+    rep.status = std::string("INVALID_ARGS: ") + e.what();
+  } catch (const std::bad_alloc&) {
+    rep.status = "OUT_OF_MEMORY";
+  } catch (const std::runtime_error& e) {
+    rep.status = std::string("FAILURE: ") + e.what();
+  }
+  rep.evaluations = ctx.evaluations;
+
+  // Leave the optimizer at the best equilibrium (warm start: usually zero or one Newton step).
+  rep.after = hopt.evaluate(best_p, &why);
+  if (!std::isfinite(rep.after.total))
+    throw SolverError("optimize: re-solving the best heights failed: " + why);
+  rep.gradient_norm_after = hopt.gradient().norm();
+  rep.deviation_after = hopt.deviation();
+  std::tie(rep.top_mm, rep.bottom_mm) = hopt.heights_mm(best_p);
+  rep.newton_iterations = hopt.newton_iterations() - newton0;
+  (void)solves0;
+  rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  return rep;
+}
+
+core::Design design_with_heights(const core::Design& d, const std::vector<double>& top_mm,
+                                 const std::vector<double>& bottom_mm) {
+  core::Design out = d;
+  core::set_heights(out, top_mm, bottom_mm);
+  out.source.kind = "optimize";
+  core::validate(out);
+  return out;
+}
+
+PlateSummary summarize_plate_forces(const std::vector<simulate::PlateForce>& f) {
+  PlateSummary s;
+  s.min_compressive_force = f.empty() ? 0.0 : std::numeric_limits<double>::infinity();
+  for (const auto& p : f) {
+    if (p.separation_n > 0) ++s.tensile_count;
+    s.min_compressive_force = std::min(s.min_compressive_force, p.compressive_n);
+  }
+  return s;
+}
+
+}  // namespace umbrella::design

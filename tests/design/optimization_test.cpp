@@ -1,0 +1,252 @@
+// Design optimisation of umbrella heights (paper §5.2): the rest-length derivative of the rod
+// energy, the adjoint gradient dJ/dp against finite differences of J on the dome, and short
+// optimisation runs (decrease, bounds, single-height variant).
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <random>
+
+#include "umbrella/core/design_json.hpp"
+#include "umbrella/core/error.hpp"
+#include "umbrella/design/optimization.hpp"
+#include "umbrella/design/reference_import.hpp"
+
+namespace umbrella::design {
+namespace {
+
+const core::Design& dome() {
+  static const core::Design d =
+      import_reference_file(std::string(UMBRELLA_DATA_DIR) + "/hemisphere_5t.json.gz");
+  return d;
+}
+
+// Deployed once for the whole binary. 5 edges per segment (the minimum) keeps the tests fast;
+// the derivatives do not depend on the discretisation.
+const simulate::Model& deployed_dome() {
+  static const simulate::Model m = [] {
+    simulate::DeploymentOptions o;
+    o.model.edges_per_segment = 5;
+    o.final_check = false;    // the optimiser re-solves in its own scene anyway
+    o.weights = {1e-2, 1.0};  // a shorter continuation than the authors' four rounds: test time
+    simulate::Model model(dome(), o.model);
+    const auto rep = simulate::deploy(model, o);
+    EXPECT_TRUE(rep.converged) << rep.reason;
+    std::printf("deployed test dome: %d Newton iterations, %.1f s\n", rep.newton_iterations, rep.wall_time_s);
+    // Settle it once in the optimisation scene so that every HeightOptimizer below starts at its
+    // equilibrium (a warm start of zero or one Newton step).
+    const HeightOptimizer settle(model, OptimizationOptions{});
+    return settle.model();
+  }();
+  return m;
+}
+
+TEST(RestLengthGradient, MatchesFiniteDifferencesPerSegment) {
+  simulate::ModelOptions mo;
+  mo.edges_per_segment = 6;
+  simulate::Model m(dome(), mo);
+  // A generic bent, twisted and stretched state: perturb every variable.
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> u(-1, 1);
+  Eigen::VectorXd x = m.x();
+  for (int i = 0; i < x.size(); ++i) x[i] += 2e-4 * u(rng);
+  m.set_x(x);
+  const Eigen::VectorXd g = m.elastic_energy_rest_length_gradient();
+  ASSERT_EQ(g.size(), static_cast<int>(dome().segments.size()));
+  // Per-segment split sums to the model's totals.
+  const auto per = m.elastic_energy_per_segment();
+  const auto tot = m.elastic_energy_split();
+  std::array<double, 3> sum{0, 0, 0};
+  for (const auto& s : per)
+    for (int k = 0; k < 3; ++k) sum[k] += s[k];
+  for (int k = 0; k < 3; ++k) EXPECT_NEAR(sum[k], tot[k], 1e-12 * std::abs(tot[k]) + 1e-300);
+  EXPECT_NEAR(sum[0] + sum[1] + sum[2], m.elastic_energy(), 1e-11 * m.elastic_energy());
+  int checked = 0;
+  for (int s : {0, 1, 5, 17, 100, 222, 223, 300, 413}) {
+    const double L = m.segment_rest_length(s), h = 1e-6 * L;
+    m.set_segment_rest_length(s, L + h);
+    const double Ep = m.elastic_energy();
+    m.set_segment_rest_length(s, L - h);
+    const double Em = m.elastic_energy();
+    m.set_segment_rest_length(s, L);
+    const double fd = (Ep - Em) / (2 * h);
+    EXPECT_NEAR(g[s], fd, 1e-6 * std::abs(fd) + 1e-12) << "segment " << s;
+    EXPECT_NE(g[s], 0.0);
+    ++checked;
+  }
+  EXPECT_EQ(checked, 9);
+}
+
+TEST(RestLengthGradient, SetterRoundTripsAndRejectsBadInput) {
+  simulate::Model m(dome());
+  const double L = m.segment_rest_length(3);
+  m.set_segment_rest_length(3, 1.25 * L);
+  EXPECT_NEAR(m.segment_rest_length(3), 1.25 * L, 1e-15);
+  EXPECT_NEAR(m.segments()[3].rest_edge_length, 1.25 * L / (m.segments()[3].edges - 1), 1e-15);
+  EXPECT_NEAR(m.terminals()[m.segments()[3].terminal[0]].rest_length, m.segments()[3].rest_edge_length, 0);
+  try {
+    m.set_segment_rest_length(3, -1.0);
+    FAIL() << "negative rest length accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(), "segment 3: rest length must be finite and > 0, got -1");
+  }
+  EXPECT_THROW(m.set_segment_rest_length(9999, 1.0), InvalidInput);
+}
+
+TEST(HeightOptimizer, VariableMapAssignsEveryArmOnce) {
+  OptimizationOptions o;
+  HeightOptimizer opt(deployed_dome(), o);
+  ASSERT_EQ(opt.num_variables(), 74);
+  std::printf("optimisation-scene start: %d Newton iterations\n", opt.newton_iterations());
+  const int ns = static_cast<int>(dome().segments.size());
+  const Eigen::VectorXd counts = opt.to_parameter_gradient(Eigen::VectorXd::Ones(ns));
+  EXPECT_EQ(counts.sum(), 192.0);  // 96 TA + 96 ANB arms; plates are not design variables
+  // Rest lengths reproduce the input design at p0: L = H − c.
+  const Eigen::VectorXd L = opt.segment_rest_lengths(opt.initial_parameters());
+  for (int s = 0; s < ns; ++s) EXPECT_NEAR(L[s], opt.model().segment_rest_length(s), 1e-12);
+  // A TA arm follows its owner's top height, an ANB arm the bottom height of the plate it reaches.
+  Eigen::VectorXd p = opt.initial_parameters();
+  const double D = opt.model().length_scale();
+  p[0] += 1.0 / D;
+  const Eigen::VectorXd L1 = opt.segment_rest_lengths(p);
+  int moved = 0;
+  for (int s = 0; s < ns; ++s)
+    if (std::abs(L1[s] - L[s]) > 1e-12) {
+      ++moved;
+      EXPECT_EQ(dome().segments[s].label, "TA");
+      EXPECT_NEAR((L1[s] - L[s]) * D, 1.0, 1e-9);
+    }
+  EXPECT_GE(moved, 1);
+  EXPECT_NEAR(opt.lower_bounds()[0] * D, dome().params.min_height, 1e-9);
+}
+
+TEST(HeightOptimizer, AdjointGradientMatchesFiniteDifferencesOfJ) {
+  OptimizationOptions o;
+  o.equilibrium.gradient_tolerance = 1e-11;
+  o.equilibrium.max_iterations = 100;
+  HeightOptimizer opt(deployed_dome(), o);
+  const Eigen::VectorXd p0 = opt.initial_parameters();
+  std::string why;
+  const ObjectiveTerms t0 = opt.evaluate(p0, &why);
+  ASSERT_TRUE(std::isfinite(t0.total)) << why;
+  EXPECT_GT(t0.fit, 0);
+  EXPECT_NEAR(t0.energy, 1.0, 1e-6);  // γ E/U0 with U0 the start energy
+  const Eigen::VectorXd g = opt.gradient();
+  ASSERT_EQ(g.size(), p0.size());
+  ASSERT_GT(g.norm(), 0);
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> u(-1, 1);
+  const double h = 2e-6;  // model units (the dome: ~1.5e-3 mm)
+  for (int k = 0; k < 2; ++k) {
+    Eigen::VectorXd d(p0.size());
+    for (int i = 0; i < d.size(); ++i) d[i] = u(rng);
+    d.normalize();
+    const double Jp = opt.evaluate(p0 + h * d, &why).total;
+    ASSERT_TRUE(std::isfinite(Jp)) << why;
+    const double Jm = opt.evaluate(p0 - h * d, &why).total;
+    ASSERT_TRUE(std::isfinite(Jm)) << why;
+    const double fd = (Jp - Jm) / (2 * h), adj = g.dot(d);
+    EXPECT_NEAR(adj, fd, 2e-3 * std::abs(fd) + 1e-6 * g.norm()) << "direction " << k;
+  }
+}
+
+TEST(HeightOptimizer, ShortRunDecreasesJAndRespectsBounds) {
+  OptimizationOptions o;
+  o.max_iterations = 3;
+  HeightOptimizer opt(deployed_dome(), o);
+  const OptimizationReport r = run_height_optimization(opt, o);
+  EXPECT_EQ(r.iterations, 3) << r.status;
+  EXPECT_EQ(r.status, "MAX_ITERATIONS");
+  EXPECT_LT(r.after.total, r.before.total);
+  EXPECT_LT(r.deviation_after.max_rel, 0.02);
+  ASSERT_EQ(r.top_mm.size(), 37u);
+  for (std::size_t u = 0; u < r.top_mm.size(); ++u) {
+    EXPECT_GE(r.top_mm[u], dome().params.min_height);
+    EXPECT_GE(r.bottom_mm[u], dome().params.min_height);
+  }
+  // The optimised design carries the heights.
+  const core::Design out = design_with_heights(dome(), r.top_mm, r.bottom_mm);
+  EXPECT_EQ(out.source.kind, "optimize");
+  for (std::size_t u = 0; u < r.top_mm.size(); ++u) {
+    EXPECT_NEAR(out.umbrellas[u].top_height, r.top_mm[u], 1e-9);
+    const auto h = core::measured_heights(out, static_cast<int>(u));
+    EXPECT_NEAR(h.top, r.top_mm[u], 1e-6);
+    EXPECT_NEAR(h.bottom, r.bottom_mm[u], 1e-6);
+  }
+  ASSERT_EQ(r.history.size(), 4u);
+  for (std::size_t i = 1; i < r.history.size(); ++i)
+    EXPECT_LT(r.history[i].terms.total, r.history[i - 1].terms.total);
+}
+
+TEST(HeightOptimizer, SingleHeightKeepsTopEqualToBottom) {
+  OptimizationOptions o;
+  o.single_height = true;
+  o.max_iterations = 1;
+  HeightOptimizer opt(deployed_dome(), o);
+  EXPECT_EQ(opt.num_variables(), 37);
+  const OptimizationReport r = run_height_optimization(opt, o);
+  EXPECT_LT(r.after.total, r.before.total);
+  ASSERT_EQ(r.top_mm.size(), 37u);
+  bool changed = false;
+  for (std::size_t u = 0; u < r.top_mm.size(); ++u) {
+    EXPECT_EQ(r.top_mm[u], r.bottom_mm[u]);
+    changed |= std::abs(r.top_mm[u] - dome().umbrellas[u].top_height) > 1e-6;
+  }
+  EXPECT_TRUE(changed);
+}
+
+TEST(HeightOptimizer, OptionsRejectBadValues) {
+  OptimizationOptions o;
+  o.energy_weight = 0;
+  o.fit_weight = 0;
+  try {
+    o.validate();
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(), "optimize: every objective term is switched off");
+  }
+  EXPECT_EQ(optimization_algorithm_from_string("mma"), OptimizationAlgorithm::Mma);
+  try {
+    optimization_algorithm_from_string("knitro");
+    FAIL();
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(), "--algorithm: \"knitro\" is not one of lbfgs, mma, slsqp, tnewton");
+  }
+}
+
+// The CLI refuses bad objective/weight options with exit code 2 and the reason, before any solve.
+std::pair<int, std::string> run_cli(const std::string& args) {
+  const std::string cmd = std::string(UMBRELLA_CLI) + " " + args + " 2>&1";
+  FILE* p = popen(cmd.c_str(), "r");
+  std::string out;
+  if (!p) return {-1, out};
+  char buf[4096];
+  while (std::fgets(buf, sizeof buf, p)) out += buf;
+  const int status = pclose(p);
+  return {WIFEXITED(status) ? WEXITSTATUS(status) : -1, out};
+}
+
+TEST(OptimizeCli, BadObjectiveAndWeightsAreBadInput) {
+  if (!std::filesystem::exists(UMBRELLA_CLI)) GTEST_SKIP() << "umbrella-fab is not built";
+  const auto dir = std::filesystem::temp_directory_path() / "umbrella_optimize_cli_test";
+  std::filesystem::create_directories(dir);
+  const std::string in = (dir / "dome.json").string(), out = (dir / "out.json").string();
+  core::write_design(dome(), in);
+  auto r = run_cli("optimize " + in + " -o " + out + " --objective force");
+  EXPECT_EQ(r.first, 2) << r.second;
+  EXPECT_NE(r.second.find("--objective: the force term D̂ is not implemented yet"), std::string::npos)
+      << r.second;
+  r = run_cli("optimize " + in + " -o " + out + " --weights fit=abc");
+  EXPECT_EQ(r.first, 2) << r.second;
+  EXPECT_NE(r.second.find("--weights: \"abc\" is not a number"), std::string::npos) << r.second;
+  r = run_cli("optimize " + in + " -o " + out + " --weights stress=1");
+  EXPECT_EQ(r.first, 2) << r.second;
+  EXPECT_NE(r.second.find("--weights: \"stress\" is not one of fit, energy"), std::string::npos) << r.second;
+  EXPECT_FALSE(std::filesystem::exists(out));
+  std::filesystem::remove_all(dir);
+}
+
+}  // namespace
+}  // namespace umbrella::design
