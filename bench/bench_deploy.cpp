@@ -17,7 +17,9 @@ using namespace umbrella;
 using Clock = std::chrono::steady_clock;
 
 namespace {
-double since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double since(Clock::time_point t) {
+  return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 core::Design load(const std::string& path) {
   if (path.find(".json.gz") != std::string::npos || path.find("_5t") != std::string::npos)
@@ -84,15 +86,18 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "deploying %s ...\n", in.c_str());
     rows.push_back(run(in));
   }
-  std::printf("%-28s %5s %7s %6s %8s %6s %6s %9s %9s %9s %8s %6s\n", "design", "umbr", "dofs", "iters", "wall_s",
-              "asm%", "fac%", "s/iter", "1asm_s", "1fac_s", "dev_%", "ratio");
+  std::printf("%-28s %5s %7s %6s %8s %6s %6s %9s %9s %9s %8s %6s\n", "design", "umbr", "dofs", "iters",
+              "wall_s", "asm%", "fac%", "s/iter", "1asm_s", "1fac_s", "dev_%", "ratio");
   for (const auto& r : rows)
-    std::printf("%-28s %5d %7d %6d %8.2f %6.1f %6.1f %9.4f %9.4f %9.4f %8.3f %6.2f%s\n", r.name.c_str(), r.umbrellas,
-                r.dofs, r.iterations, r.wall, 100 * r.assembly / r.wall, 100 * r.factorization / r.wall,
-                r.wall / std::max(1, r.iterations), r.one_assembly, r.one_factorization, 100 * r.deviation,
-                r.wall / rows.front().wall, r.converged ? "" : "  (NOT CONVERGED)");
-  std::printf("# ratio: wall time relative to the first design (baseline run in this process).\n"
-              "# Authors' code on a 2-core machine (issue 3): dome 4.8-5.1 s, 116-120 iterations, one assembly ~18 ms,\n"
-              "# one factorisation ~11 ms; saddle 2.95 s.\n");
+    std::printf("%-28s %5d %7d %6d %8.2f %6.1f %6.1f %9.4f %9.4f %9.4f %8.3f %6.2f%s\n", r.name.c_str(),
+                r.umbrellas, r.dofs, r.iterations, r.wall, 100 * r.assembly / r.wall,
+                100 * r.factorization / r.wall, r.wall / std::max(1, r.iterations), r.one_assembly,
+                r.one_factorization, 100 * r.deviation, r.wall / rows.front().wall,
+                r.converged ? "" : "  (NOT CONVERGED)");
+  std::printf(
+      "# ratio: wall time relative to the first design (baseline run in this process).\n"
+      "# Authors' code on a 2-core machine (issue 3): dome 4.8-5.1 s, 116-120 iterations, one assembly ~18 "
+      "ms,\n"
+      "# one factorisation ~11 ms; saddle 2.95 s.\n");
   return 0;
 }

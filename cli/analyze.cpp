@@ -17,17 +17,23 @@ void register_analyze(CLI::App& app, Action& action) {
     int modes = 16, path = 0;
   };
   auto o = std::make_shared<Opts>();
-  CLI::App* sub = add_command(
-      app, "analyze",
-      "Analyse a deployed state: per-plate forces (spacer compression, paper §5.2.3), the lowest stiffness modes "
-      "(H v = λ M v without the attraction term) and, with --path, the elastic energy along the deployment path "
-      "(bistability, Fig. 13).",
-      "  umbrella-fab analyze deployed.json --modes 16 --report analysis.json\n"
-      "  umbrella-fab analyze deployed.json --path 20 --plot path.svg --csv path.csv --report analysis.json\n");
+  CLI::App* sub = add_command(app, "analyze",
+                              "Analyse a deployed state: per-plate forces (spacer compression, paper "
+                              "§5.2.3), the lowest stiffness modes "
+                              "(H v = λ M v without the attraction term) and, with --path, the elastic "
+                              "energy along the deployment path "
+                              "(bistability, Fig. 13).",
+                              "  umbrella-fab analyze deployed.json --modes 16 --report analysis.json\n"
+                              "  umbrella-fab analyze deployed.json --path 20 --plot path.svg --csv path.csv "
+                              "--report analysis.json\n");
   sub->add_option("deployed", o->input, "deployed state written by `deploy`")->required();
   sub->add_option("--report", o->report, "analysis report (JSON)")->required();
-  sub->add_option("--modes", o->modes, "number of stiffness modes (0: skip)")->check(CLI::Range(0, 200))->capture_default_str();
-  sub->add_option("--path", o->path, "deployment-path intervals (0: skip)")->check(CLI::Range(0, 1000))->capture_default_str();
+  sub->add_option("--modes", o->modes, "number of stiffness modes (0: skip)")
+      ->check(CLI::Range(0, 200))
+      ->capture_default_str();
+  sub->add_option("--path", o->path, "deployment-path intervals (0: skip)")
+      ->check(CLI::Range(0, 1000))
+      ->capture_default_str();
   sub->add_option("--plot", o->plot, "SVG plot of the deployment-path energy");
   sub->add_option("--csv", o->path_csv, "CSV of the deployment-path energy");
   sub->callback([o, &action] {
@@ -37,27 +43,34 @@ void register_analyze(CLI::App& app, Action& action) {
       model.set_state(ds.state);
       simulate::DeploymentOptions scene;
       scene.model = ds.options;
-      nlohmann::json rep{{"units", "mm"}, {"force_units", "N"}, {"torque_units", "N*mm"}, {"input", o->input}};
+      nlohmann::json rep{
+          {"units", "mm"}, {"force_units", "N"}, {"torque_units", "N*mm"}, {"input", o->input}};
       const auto forces = simulate::plate_forces(model);
       nlohmann::json plates = nlohmann::json::array();
       int tensile = 0;
       double min_comp = 1e300;
       for (const auto& f : forces) {
-        plates.push_back({{"umbrella", f.umbrella}, {"plate", f.top ? "top" : "bottom"},
-                          {"compressive_force", f.compressive_n}, {"tangential_force", f.tangential_n},
+        plates.push_back({{"umbrella", f.umbrella},
+                          {"plate", f.top ? "top" : "bottom"},
+                          {"compressive_force", f.compressive_n},
+                          {"tangential_force", f.tangential_n},
                           {"torque", f.torque_nmm}});
         if (f.separation_n > 0) ++tensile;
         min_comp = std::min(min_comp, f.compressive_n);
       }
-      rep["plates"] = {{"tensile_count", tensile}, {"min_compressive_force", min_comp}, {"per_plate", plates}};
-      spdlog::info("plates: {} of {} in tension (spacer would not hold); min compressive force {:.4g} N", tensile,
-                   forces.size(), min_comp);
+      rep["plates"] = {
+          {"tensile_count", tensile}, {"min_compressive_force", min_comp}, {"per_plate", plates}};
+      spdlog::info("plates: {} of {} in tension (spacer would not hold); min compressive force {:.4g} N",
+                   tensile, forces.size(), min_comp);
       if (o->modes > 0) {
         const auto modes = simulate::stiffness_modes(model, scene, o->modes);
-        rep["stiffness"] = {{"eigenvalues", modes.eigenvalues}, {"rigid_modes", modes.rigid_modes},
-                            {"lowest_nontrivial", modes.lowest_nontrivial},
-                            {"note", "generalised eigenvalues of the Hessian (attraction omitted) w.r.t. the consistent "
-                                     "mass matrix, model units"}};
+        rep["stiffness"] = {
+            {"eigenvalues", modes.eigenvalues},
+            {"rigid_modes", modes.rigid_modes},
+            {"lowest_nontrivial", modes.lowest_nontrivial},
+            {"note",
+             "generalised eigenvalues of the Hessian (attraction omitted) w.r.t. the consistent "
+             "mass matrix, model units"}};
         spdlog::info("stiffness: lowest non-trivial eigenvalue {:.6g}", modes.lowest_nontrivial);
       }
       if (o->path > 0) {
@@ -65,7 +78,8 @@ void register_analyze(CLI::App& app, Action& action) {
         const double e_scale = std::pow(model.length_scale(), 3);  // model energy -> N·mm
         nlohmann::json samples = nlohmann::json::array();
         for (const auto& s : path.samples)
-          samples.push_back({{"deployment_fraction", 1 - s.lambda}, {"elastic_energy_nmm", e_scale * s.elastic_energy},
+          samples.push_back({{"deployment_fraction", 1 - s.lambda},
+                             {"elastic_energy_nmm", e_scale * s.elastic_energy},
                              {"converged", s.converged}});
         rep["deployment_path"] = {{"samples", samples}, {"has_interior_barrier", path.has_interior_barrier}};
         if (!o->plot.empty()) {
@@ -80,8 +94,8 @@ void register_analyze(CLI::App& app, Action& action) {
             for (const auto& s : path.samples)
               os << 1 - s.lambda << ',' << e_scale * s.elastic_energy << ',' << (s.converged ? 1 : 0) << '\n';
           });
-        spdlog::info("deployment path: {} samples, energy barrier between rest and deployed: {}", path.samples.size(),
-                     path.has_interior_barrier ? "yes (bistable)" : "no");
+        spdlog::info("deployment path: {} samples, energy barrier between rest and deployed: {}",
+                     path.samples.size(), path.has_interior_barrier ? "yes (bistable)" : "no");
       }
       io::write_json(o->report, rep);
       return static_cast<int>(kOk);

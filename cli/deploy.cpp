@@ -4,11 +4,11 @@
 #include <sstream>
 
 #include "commands.hpp"
-#include "umbrella/core/error.hpp"
 #include "umbrella/core/design_json.hpp"
-#include "umbrella/simulate/deployed_state.hpp"
+#include "umbrella/core/error.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/mesh_io.hpp"
+#include "umbrella/simulate/deployed_state.hpp"
 
 namespace umbrella::cli {
 namespace {
@@ -24,8 +24,10 @@ void register_deploy(CLI::App& app, Action& action) {
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
       app, "deploy",
-      "Simulate the deployment of a design to its target plate separation (discrete elastic rods + hinge joints, "
-      "Newton equilibrium). Defaults reproduce the authors' settings (method-notes §2): attraction 0.1 during "
+      "Simulate the deployment of a design to its target plate separation (discrete elastic rods + hinge "
+      "joints, "
+      "Newton equilibrium). Defaults reproduce the authors' settings (method-notes §2): attraction 0.1 "
+      "during "
       "deployment, actuator weights 1e-3..1 in 4 rounds, energy-increase limit 2.5, gradient tolerance 1e-8, "
       "10 edges per segment, then a final check with the attraction switched off.",
       "  umbrella-fab deploy dome.json -o deployed.json --report report.json\n"
@@ -33,21 +35,35 @@ void register_deploy(CLI::App& app, Action& action) {
   sub->add_option("design", o->input, "design file")->required();
   sub->add_option("-o,--output", o->output, "deployed state to write (JSON, mm)")->required();
   sub->add_option("--report", o->report, "deployment report (JSON)");
-  sub->add_option("--mesh", o->mesh, "deployed beams and plates as a triangle mesh (.ply, .obj, .gltf, .glb; mm)");
+  sub->add_option("--mesh", o->mesh,
+                  "deployed beams and plates as a triangle mesh (.ply, .obj, .gltf, .glb; mm)");
   sub->add_option("--mode", o->mode, "direct (one shot, weight continuation) or staged")
       ->check(CLI::IsMember({"direct", "staged"}))
       ->capture_default_str();
-  sub->add_option("--steps", o->steps, "stages of the staged mode")->check(CLI::Range(1, 1000))->capture_default_str();
-  sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")->check(CLI::Range(5, 200))->capture_default_str();
-  sub->add_option("--spacing-factor", o->spacing_factor, "target plate separation / thickness (default: the design's)");
+  sub->add_option("--steps", o->steps, "stages of the staged mode")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")
+      ->check(CLI::Range(5, 200))
+      ->capture_default_str();
+  sub->add_option("--spacing-factor", o->spacing_factor,
+                  "target plate separation / thickness (default: the design's)");
   sub->add_option("--attraction", o->attraction, "target attraction weight during deployment")
-      ->check(CLI::Range(0.0, 1e6))->capture_default_str();
-  sub->add_option("--weights", o->weights, "comma-separated actuator weight schedule (default 1e-3,1e-2,1e-1,1)");
+      ->check(CLI::Range(0.0, 1e6))
+      ->capture_default_str();
+  sub->add_option("--weights", o->weights,
+                  "comma-separated actuator weight schedule (default 1e-3,1e-2,1e-1,1)");
   sub->add_option("--energy-limit", o->energy_limit, "max elastic-energy growth factor per Newton step")
-      ->check(CLI::Range(1.01, 1e6))->capture_default_str();
-  sub->add_option("--tolerance", o->tolerance, "Newton gradient tolerance")->check(CLI::Range(1e-14, 1.0))->capture_default_str();
-  sub->add_option("--max-iterations", o->max_iterations, "Newton iterations per round")->check(CLI::Range(1, 100000))->capture_default_str();
-  sub->add_flag("--pin", o->pin, "pin the central joint during deployment too (the final check always pins it)");
+      ->check(CLI::Range(1.01, 1e6))
+      ->capture_default_str();
+  sub->add_option("--tolerance", o->tolerance, "Newton gradient tolerance")
+      ->check(CLI::Range(1e-14, 1.0))
+      ->capture_default_str();
+  sub->add_option("--max-iterations", o->max_iterations, "Newton iterations per round")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  sub->add_flag("--pin", o->pin,
+                "pin the central joint during deployment too (the final check always pins it)");
   sub->add_flag("--no-check", o->no_check, "skip the final solve without attraction");
   sub->callback([o, &action] {
     action = [o] {
@@ -77,7 +93,8 @@ void register_deploy(CLI::App& app, Action& action) {
       }
       int last_logged = -1;
       opt.newton.on_iteration = [&last_logged](int it, double U, double g) {
-        if (it % 10 == 0 && it != last_logged) spdlog::info("  Newton {:4d}: energy {:.6e}, |g| {:.3e}", it, U, g);
+        if (it % 10 == 0 && it != last_logged)
+          spdlog::info("  Newton {:4d}: energy {:.6e}, |g| {:.3e}", it, U, g);
         last_logged = it;
       };
       simulate::Model model(d, opt.model);
@@ -86,16 +103,18 @@ void register_deploy(CLI::App& app, Action& action) {
       const nlohmann::json rj = simulate::deployment_report_to_json(rep);
       if (!o->report.empty()) io::write_json(o->report, rj);
       if (!rep.converged) {
-        spdlog::error("deployment did not converge: {} (|g| = {:.3e} after {} Newton iterations); {} not written",
-                      rep.reason, rep.gradient_norm, rep.newton_iterations, o->output);
+        spdlog::error(
+            "deployment did not converge: {} (|g| = {:.3e} after {} Newton iterations); {} not written",
+            rep.reason, rep.gradient_norm, rep.newton_iterations, o->output);
         return static_cast<int>(kNotConverged);
       }
       io::write_json(o->output, simulate::deployed_state_to_json(model));
       if (!o->mesh.empty()) io::write_triangle_mesh(o->mesh, simulate::deployed_mesh(model));
-      spdlog::info("converged in {} Newton iterations, {:.2f} s; deviation max {:.3f} %, mean {:.3f} % of the target "
-                   "diagonal ({:.1f} mm) -> {}",
-                   rep.newton_iterations, rep.wall_time_s, 100 * rep.deviation.max_rel, 100 * rep.deviation.mean_rel,
-                   rep.deviation.bbox_diagonal_mm, o->output);
+      spdlog::info(
+          "converged in {} Newton iterations, {:.2f} s; deviation max {:.3f} %, mean {:.3f} % of the target "
+          "diagonal ({:.1f} mm) -> {}",
+          rep.newton_iterations, rep.wall_time_s, 100 * rep.deviation.max_rel, 100 * rep.deviation.mean_rel,
+          rep.deviation.bbox_diagonal_mm, o->output);
       return static_cast<int>(kOk);
     };
   });

@@ -70,11 +70,12 @@ void register_import_reference(CLI::App& app, Action& action) {
         if (!o->summary.empty()) std::remove(o->summary.c_str());
         throw;
       }
-      spdlog::info("imported {}: {} umbrellas, {} joints, {} segments; scale factors {:.3f}..{:.3f}; heights "
-                   "{:.2f}..{:.2f} mm -> {}",
-                   d.name, d.umbrellas.size(), d.joints.size(), d.segments.size(),
-                   s["scale_factor"]["min"].get<double>(), s["scale_factor"]["max"].get<double>(),
-                   s["height_mm"]["min"].get<double>(), s["height_mm"]["max"].get<double>(), o->output);
+      spdlog::info(
+          "imported {}: {} umbrellas, {} joints, {} segments; scale factors {:.3f}..{:.3f}; heights "
+          "{:.2f}..{:.2f} mm -> {}",
+          d.name, d.umbrellas.size(), d.joints.size(), d.segments.size(),
+          s["scale_factor"]["min"].get<double>(), s["scale_factor"]["max"].get<double>(),
+          s["height_mm"]["min"].get<double>(), s["height_mm"]["max"].get<double>(), o->output);
       return static_cast<int>(kOk);
     };
   });

@@ -51,8 +51,9 @@ void configure_logging(const GlobalOptions& g) {
 
 int main(int argc, char** argv) {
   using namespace umbrella::cli;
-  CLI::App app{"umbrella-fab: target surface -> umbrella mesh design -> deployment simulation -> fabrication files.\n"
-               "All user-facing lengths are millimetres."};
+  CLI::App app{
+      "umbrella-fab: target surface -> umbrella mesh design -> deployment simulation -> fabrication files.\n"
+      "All user-facing lengths are millimetres."};
   app.set_version_flag("--version", std::string("umbrella-fab ") + UMBRELLA_VERSION);
   GlobalOptions g;
   app.add_option("--log-level", g.log_level, "trace, debug, info, warn, error or off")

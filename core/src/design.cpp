@@ -10,10 +10,14 @@ namespace umbrella::core {
 
 const char* to_string(JointKind k) {
   switch (k) {
-    case JointKind::PlateCenter: return "plate_center";
-    case JointKind::PlateEdgeRigid: return "plate_edge_rigid";
-    case JointKind::TJoint: return "t_joint";
-    case JointKind::XJoint: return "x_joint";
+    case JointKind::PlateCenter:
+      return "plate_center";
+    case JointKind::PlateEdgeRigid:
+      return "plate_edge_rigid";
+    case JointKind::TJoint:
+      return "t_joint";
+    case JointKind::XJoint:
+      return "x_joint";
   }
   return "?";
 }
@@ -27,7 +31,9 @@ JointKind joint_kind_from_string(const std::string& s) {
                              "\" (expected plate_center, plate_edge_rigid, t_joint or x_joint)"));
 }
 
-const char* to_string(SegmentKind k) { return k == SegmentKind::Arm ? "arm" : "plate"; }
+const char* to_string(SegmentKind k) {
+  return k == SegmentKind::Arm ? "arm" : "plate";
+}
 
 SegmentKind segment_kind_from_string(const std::string& s) {
   if (s == "arm") return SegmentKind::Arm;
@@ -41,7 +47,9 @@ double Design::rest_bbox_diagonal() const {
   return b.diagonal();
 }
 
-double Design::target_bbox_diagonal() const { return bounding_box(target.vertices).diagonal(); }
+double Design::target_bbox_diagonal() const {
+  return bounding_box(target.vertices).diagonal();
+}
 
 std::vector<std::array<int, 2>> Design::umbrella_connectivity() const {
   std::set<std::array<int, 2>> pairs;
@@ -93,7 +101,8 @@ void validate(const Design& d) {
                      "].young_modulus_mpa must be > 0");
     UMBRELLA_REQUIRE(std::isfinite(mat.poisson_ratio) && mat.poisson_ratio > -1 && mat.poisson_ratio < 0.5,
                      "materials[", m, "].poisson_ratio must lie in (-1, 0.5)");
-    UMBRELLA_REQUIRE(std::isfinite(mat.density) && mat.density >= 0, "materials[", m, "].density must be >= 0");
+    UMBRELLA_REQUIRE(std::isfinite(mat.density) && mat.density >= 0, "materials[", m,
+                     "].density must be >= 0");
   }
   // Segment ends first, so that a segment naming a missing joint is reported as such (and not as
   // a joint listing a segment whose ends do not match).
@@ -108,7 +117,8 @@ void validate(const Design& d) {
     require_finite(j.position, w + ".position");
     require_unit(j.frame.b, w + ".bisector");
     require_unit(j.frame.n, w + ".normal");
-    UMBRELLA_REQUIRE(std::abs(j.frame.b.dot(j.frame.n)) < 1e-6, w, ": normal is not perpendicular to bisector");
+    UMBRELLA_REQUIRE(std::abs(j.frame.b.dot(j.frame.n)) < 1e-6, w,
+                     ": normal is not perpendicular to bisector");
     UMBRELLA_REQUIRE(std::isfinite(j.alpha), w, ".alpha is not finite");
     UMBRELLA_REQUIRE(j.valence() > 0, w, ": no segment attached");
     for (int u : j.umbrellas)
@@ -152,7 +162,8 @@ void validate(const Design& d) {
     const std::string w = str_cat("umbrellas[", u, "]");
     for (int jj : {um.top_joint, um.bottom_joint}) {
       UMBRELLA_REQUIRE(jj >= 0 && jj < nj, w, " names joint ", jj, " but the design has ", nj);
-      UMBRELLA_REQUIRE(d.joints[jj].kind == JointKind::PlateCenter, w, ": joint ", jj, " is not a plate centre");
+      UMBRELLA_REQUIRE(d.joints[jj].kind == JointKind::PlateCenter, w, ": joint ", jj,
+                       " is not a plate centre");
     }
     UMBRELLA_REQUIRE(std::isfinite(um.top_height) && std::isfinite(um.bottom_height) && um.top_height > 0 &&
                          um.bottom_height > 0,
@@ -197,9 +208,10 @@ void set_heights(Design& d, const std::vector<double>& top, const std::vector<do
   // Check every height before changing anything: a refused call leaves the design as it was.
   const double min_h = d.params.pivots ? d.params.thickness : 0.5 * d.params.thickness;
   for (std::size_t u = 0; u < nu; ++u) {
-    UMBRELLA_REQUIRE(std::isfinite(top[u]) && std::isfinite(bottom[u]), "umbrella ", u, ": height is not finite");
-    UMBRELLA_REQUIRE(top[u] > min_h && bottom[u] > min_h, "umbrella ", u, ": heights (", top[u], ", ", bottom[u],
-                     ") mm must exceed ", min_h, " mm");
+    UMBRELLA_REQUIRE(std::isfinite(top[u]) && std::isfinite(bottom[u]), "umbrella ", u,
+                     ": height is not finite");
+    UMBRELLA_REQUIRE(top[u] > min_h && bottom[u] > min_h, "umbrella ", u, ": heights (", top[u], ", ",
+                     bottom[u], ") mm must exceed ", min_h, " mm");
   }
   // Each plate-centre joint and the plate-edge joints of its plate move rigidly in z.
   std::vector<double> shift(d.joints.size(), 0.0);

@@ -12,7 +12,9 @@ using nlohmann::json;
 namespace {
 
 // ---- writing -------------------------------------------------------------------------------
-json vec(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+json vec(const Vec3& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
 
 json mesh_to_json(const TriangleMesh& m) {
   json v = json::array(), f = json::array();
@@ -97,7 +99,8 @@ TriangleMesh mesh_from_json(const json& j, const std::string& where) {
   const json& v = array(j, where, "vertices");
   const json& f = array(j, where, "faces");
   m.vertices.reserve(v.size());
-  for (std::size_t i = 0; i < v.size(); ++i) m.vertices.push_back(vec3(v[i], str_cat(where, ".vertices[", i, "]")));
+  for (std::size_t i = 0; i < v.size(); ++i)
+    m.vertices.push_back(vec3(v[i], str_cat(where, ".vertices[", i, "]")));
   for (std::size_t i = 0; i < f.size(); ++i) {
     const std::string w = str_cat(where, ".faces[", i, "]");
     if (!f[i].is_array() || f[i].size() != 3) bad(w, "expected 3 vertex indices");
@@ -130,7 +133,8 @@ json design_to_json(const Design& d) {
   j["version"] = Design::kVersion;
   j["units"] = "mm";
   j["name"] = d.name;
-  j["source"] = {{"kind", d.source.kind}, {"file", d.source.file}, {"reference_scale_mm", d.source.reference_scale_mm}};
+  j["source"] = {
+      {"kind", d.source.kind}, {"file", d.source.file}, {"reference_scale_mm", d.source.reference_scale_mm}};
   const auto& p = d.params;
   j["params"] = {{"thickness_mm", p.thickness},
                  {"width_mm", p.width},
@@ -199,7 +203,8 @@ Design design_from_json(const json& j) {
     bad("format", str_cat("expected \"", Design::kFormat, "\", got \"", format, "\""));
   const int version = integer(j, root, "version");
   if (version != Design::kVersion)
-    bad("version", str_cat("this program reads version ", Design::kVersion, ", the file is version ", version));
+    bad("version",
+        str_cat("this program reads version ", Design::kVersion, ", the file is version ", version));
   const std::string units = text(j, root, "units", "mm");
   if (units != "mm") bad("units", str_cat("expected \"mm\", got \"", units, "\""));
 

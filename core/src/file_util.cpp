@@ -50,8 +50,7 @@ void write_path_atomically(const std::string& path,
   }
 }
 
-void write_file_atomically(const std::string& path,
-                           const std::function<void(std::ostream&)>& write) {
+void write_file_atomically(const std::string& path, const std::function<void(std::ostream&)>& write) {
   write_path_atomically(path, [&](const std::string& tmp) {
     std::ofstream out(tmp, std::ios::binary);
     if (!out) throw IoError(str_cat("cannot open ", path, " for writing"));

@@ -13,7 +13,9 @@ using nlohmann::json;
 
 namespace {
 
-[[noreturn]] void bad(const std::string& what) { throw InvalidInput(what); }
+[[noreturn]] void bad(const std::string& what) {
+  throw InvalidInput(what);
+}
 
 const json& key(const json& r, const char* k) {
   auto it = r.find(k);
@@ -35,7 +37,9 @@ double number(const json& v, const std::string& where) {
   return x;
 }
 
-double scalar(const json& r, const char* k) { return number(key(r, k), str_cat("\"", k, "\"")); }
+double scalar(const json& r, const char* k) {
+  return number(key(r, k), str_cat("\"", k, "\""));
+}
 
 Vec3 vec3(const json& v, const std::string& where) {
   if (!v.is_array() || v.size() != 3) bad(str_cat(where, " is not a 3-vector"));
@@ -69,13 +73,14 @@ core::TriangleMesh mesh(const json& r, const char* kv, const char* kf, double sc
   core::TriangleMesh m;
   const json& v = sized_array(r, kv, 0);
   const json& f = sized_array(r, kf, 0);
-  for (std::size_t i = 0; i < v.size(); ++i) m.vertices.push_back(scale * vec3(v[i], str_cat(kv, "[", i, "]")));
+  for (std::size_t i = 0; i < v.size(); ++i)
+    m.vertices.push_back(scale * vec3(v[i], str_cat(kv, "[", i, "]")));
   const int nv = static_cast<int>(m.vertices.size());
   for (std::size_t i = 0; i < f.size(); ++i) {
     const std::string w = str_cat(kf, "[", i, "]");
     if (!f[i].is_array() || f[i].size() != 3) bad(str_cat(w, " is not a triangle"));
-    m.faces.push_back({index(f[i][0], w, nv, "vertex"), index(f[i][1], w, nv, "vertex"),
-                       index(f[i][2], w, nv, "vertex")});
+    m.faces.push_back(
+        {index(f[i][0], w, nv, "vertex"), index(f[i][1], w, nv, "vertex"), index(f[i][2], w, nv, "vertex")});
   }
   return m;
 }
@@ -112,7 +117,8 @@ core::Design import_reference(const json& r, const std::string& name) {
   const json& sigma = sized_array(r, "scale_factors", nu);
   const json& corr = sized_array(r, "correspondence", nv);
   const json& pcorr = sized_array(r, "plate_correspondence", nu);
-  const json* bcorr = r.contains("boundary_correspondence") ? &sized_array(r, "boundary_correspondence", nu) : nullptr;
+  const json* bcorr =
+      r.contains("boundary_correspondence") ? &sized_array(r, "boundary_correspondence", nu) : nullptr;
 
   core::Design d;
   d.name = name;
@@ -126,7 +132,8 @@ core::Design import_reference(const json& r, const std::string& name) {
   p.margin = r.contains("margin_length") ? D * scalar(r, "margin_length") : 0.0;
   p.target_spacing_factor = scalar(r, "target_spacing_factor");
   p.min_height = p.plate_edge * 32.0 / 30.0;  // method-notes §3.4
-  if (!(p.thickness > 0 && p.width > 0 && p.plate_edge > 0)) bad("thickness, width and plate_edge_length must be > 0");
+  if (!(p.thickness > 0 && p.width > 0 && p.plate_edge > 0))
+    bad("thickness, width and plate_edge_length must be > 0");
   // Materials of the authors' release (method-notes §1.6): arms polypropylene, plate rods 10x stiffer.
   d.materials = {{"arm-polypropylene", 1400.0, 0.35, 905.0}, {"plate-stiff", 14000.0, 0.35, 1180.0}};
 
@@ -175,7 +182,8 @@ core::Design import_reference(const json& r, const std::string& name) {
         const int s = index(segs[k], ws, ine, "segment");
         const auto& seg = d.segments[s];
         if (seg.joints[0] != static_cast<int>(i) && seg.joints[1] != static_cast<int>(i))
-          bad(str_cat(ws, " lists segment ", s, ", whose edge joins joints ", seg.joints[0], " and ", seg.joints[1]));
+          bad(str_cat(ws, " lists segment ", s, ", whose edge joins joints ", seg.joints[0], " and ",
+                      seg.joints[1]));
         out.push_back({s, D * vec3(offs[k], str_cat("midpoint_offsets_", which, "[", i, "][", k, "]"))});
       }
       return out;
@@ -188,7 +196,8 @@ core::Design import_reference(const json& r, const std::string& name) {
     if (c == 'O') {
       jt.kind = core::JointKind::PlateCenter;
     } else if (c == 'P') {
-      jt.kind = (jt.leaf_a.empty() || jt.leaf_b.empty()) ? core::JointKind::PlateEdgeRigid : core::JointKind::TJoint;
+      jt.kind = (jt.leaf_a.empty() || jt.leaf_b.empty()) ? core::JointKind::PlateEdgeRigid
+                                                         : core::JointKind::TJoint;
       // Only a hinge has angle bounds (a rigid joint's stay {0, 0}, as the design file stores them).
       if (jt.kind == core::JointKind::TJoint) jt.bounds = {0.0, M_PI / 2};
     } else if (c == 'A') {
@@ -215,24 +224,31 @@ core::Design import_reference(const json& r, const std::string& name) {
   for (std::size_t i = 0; i < nv; ++i) {
     const auto& jt = d.joints[i];
     if (jt.kind != core::JointKind::PlateCenter) continue;
-    if (jt.umbrellas.size() != 1) bad(str_cat("uid[", i, "]: a plate centre must belong to exactly one umbrella"));
+    if (jt.umbrellas.size() != 1)
+      bad(str_cat("uid[", i, "]: a plate centre must belong to exactly one umbrella"));
     auto& u = d.umbrellas[jt.umbrellas[0]];
     int& slot = jt.label == "OT" ? u.top_joint : u.bottom_joint;
-    if (slot != -1) bad(str_cat("umbrella ", jt.umbrellas[0], " has two ", jt.label, " plate centres (joints ", slot, " and ", i, ")"));
+    if (slot != -1)
+      bad(str_cat("umbrella ", jt.umbrellas[0], " has two ", jt.label, " plate centres (joints ", slot,
+                  " and ", i, ")"));
     slot = static_cast<int>(i);
   }
   for (std::size_t u = 0; u < nu; ++u) {
     auto& um = d.umbrellas[u];
-    if (um.top_joint < 0 || um.bottom_joint < 0) bad(str_cat("umbrella ", u, " lacks a top (OT) or bottom (OB) plate centre"));
+    if (um.top_joint < 0 || um.bottom_joint < 0)
+      bad(str_cat("umbrella ", u, " lacks a top (OT) or bottom (OB) plate centre"));
     const core::RestHeights h = core::measured_heights(d, static_cast<int>(u));
     um.top_height = h.top;
     um.bottom_height = h.bottom;
-    if (!(h.top > 0 && h.bottom > 0)) bad(str_cat("umbrella ", u, ": plate centres are not above/below the X-joint plane"));
+    if (!(h.top > 0 && h.bottom > 0))
+      bad(str_cat("umbrella ", u, ": plate centres are not above/below the X-joint plane"));
     um.scale_factor = number(sigma[u], str_cat("scale_factors[", u, "]"));
-    if (!flips[u].is_boolean() && !flips[u].is_number_integer()) bad(str_cat("flip_bits[", u, "] is not a bit"));
+    if (!flips[u].is_boolean() && !flips[u].is_number_integer())
+      bad(str_cat("flip_bits[", u, "] is not a bit"));
     um.flip = flips[u].is_boolean() ? flips[u].get<bool>() : flips[u].get<int>() != 0;
     um.plate_target = D * vec3(pcorr[u], str_cat("plate_correspondence[", u, "]"));
-    if (bcorr && !(*bcorr)[u].is_null()) um.boundary_target = D * vec3((*bcorr)[u], str_cat("boundary_correspondence[", u, "]"));
+    if (bcorr && !(*bcorr)[u].is_null())
+      um.boundary_target = D * vec3((*bcorr)[u], str_cat("boundary_correspondence[", u, "]"));
   }
   // Pivots (milled hinges) show as non-zero T-joint arm offsets (method-notes §1.5).
   p.pivots = false;
@@ -311,8 +327,8 @@ core::Design import_reference_file(const std::string& path) {
     const NonFiniteLiteral nf = find_non_finite_literal(bytes);
     if (nf.byte != std::string::npos)
       throw InvalidInput(str_cat(path, ": the file contains a non-finite number (", nf.word, ")",
-                                 nf.key.empty() ? std::string() : str_cat(" in \"", nf.key, "\""), " at byte ",
-                                 nf.byte, "; a reference design must hold finite numbers only"));
+                                 nf.key.empty() ? std::string() : str_cat(" in \"", nf.key, "\""),
+                                 " at byte ", nf.byte, "; a reference design must hold finite numbers only"));
     throw InvalidInput(str_cat(path, ": not valid JSON (", e.what(), ")"));
   }
   const std::string name = std::filesystem::path(path).filename().string();

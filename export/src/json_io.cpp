@@ -25,7 +25,8 @@ std::string find_non_finite(const nlohmann::json& j) {
 
 void write_json(const std::string& path, const nlohmann::json& j, int indent) {
   const std::string bad = find_non_finite(j);
-  if (!bad.empty()) throw InvalidInput(str_cat("refusing to write ", path, ": ", bad, " is not a finite number"));
+  if (!bad.empty())
+    throw InvalidInput(str_cat("refusing to write ", path, ": ", bad, " is not a finite number"));
   const std::string text = j.dump(indent);
   core::write_file_atomically(path, [&](std::ostream& os) { os << text << '\n'; });
 }

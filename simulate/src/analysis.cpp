@@ -1,8 +1,8 @@
 #include "umbrella/simulate/analysis.hpp"
 
-#include <Eigen/CholmodSupport>
 #include <Spectra/MatOp/SparseSymMatProd.h>
 #include <Spectra/SymGEigsShiftSolver.h>
+#include <Eigen/CholmodSupport>
 
 #include <algorithm>
 #include <cmath>
@@ -54,7 +54,8 @@ class CholmodShiftInvert {
     chol_.cholmod().print = 0;
     chol_.compute(K);
     if (chol_.info() != Eigen::Success)
-      throw SolverError("stiffness analysis: H − σM is not positive definite (the state is not a stable equilibrium)");
+      throw SolverError(
+          "stiffness analysis: H − σM is not positive definite (the state is not a stable equilibrium)");
   }
   void perform_op(const double* x_in, double* y_out) const {
     Eigen::Map<const VectorXd> x(x_in, rows());
@@ -69,7 +70,8 @@ class CholmodShiftInvert {
 };
 
 // Problem of the scene without attraction (stiffness is a property of the physical structure).
-void add_physical_terms(Problem& p, Model& m, const DeploymentOptions& scene, const std::vector<double>& spacing) {
+void add_physical_terms(Problem& p, Model& m, const DeploymentOptions& scene,
+                        const std::vector<double>& spacing) {
   p.add(std::make_unique<RodElasticTerm>(m));
   ActuatorSettings act;
   const auto& ums = m.design().umbrellas;
@@ -127,7 +129,8 @@ StiffnessModes stiffness_modes(Model& m, const DeploymentOptions& scene, int cou
     Triplets r;
     for (int k = 0; k < A.outerSize(); ++k)
       for (SpMat::InnerIterator it(A, k); it; ++it)
-        if (map[it.row()] >= 0 && map[it.col()] >= 0) r.emplace_back(map[it.row()], map[it.col()], it.value());
+        if (map[it.row()] >= 0 && map[it.col()] >= 0)
+          r.emplace_back(map[it.row()], map[it.col()], it.value());
     SpMat B(free_idx.size(), free_idx.size());
     B.setFromTriplets(r.begin(), r.end());
     return B;
@@ -137,7 +140,8 @@ StiffnessModes stiffness_modes(Model& m, const DeploymentOptions& scene, int cou
   Spectra::SparseSymMatProd<double> Bop(M);
   const int nev = std::min<int>(count, static_cast<int>(free_idx.size()) - 2);
   const int ncv = std::min<int>(std::max(2 * nev + 1, 20), static_cast<int>(free_idx.size()));
-  Spectra::SymGEigsShiftSolver<CholmodShiftInvert, Spectra::SparseSymMatProd<double>, Spectra::GEigsMode::ShiftInvert>
+  Spectra::SymGEigsShiftSolver<CholmodShiftInvert, Spectra::SparseSymMatProd<double>,
+                               Spectra::GEigsMode::ShiftInvert>
       solver(op, Bop, nev, ncv, -1e-6);
   solver.init();
   solver.compute(Spectra::SortRule::LargestMagn, 1000, 1e-10);
@@ -165,7 +169,8 @@ DeploymentPath deployment_path(Model& m, const DeploymentOptions& scene, int ste
   m.reset_parametrization();
   const std::vector<double> deployed = measured_spacing(m);
   std::vector<double> rest;
-  for (const auto& u : m.design().umbrellas) rest.push_back((u.top_height + u.bottom_height) / m.length_scale());
+  for (const auto& u : m.design().umbrellas)
+    rest.push_back((u.top_height + u.bottom_height) / m.length_scale());
   Problem p(m);
   add_physical_terms(p, m, scene, deployed);
   p.pin_joint(central_joint(m));
@@ -194,8 +199,9 @@ DeploymentPath deployment_path(Model& m, const DeploymentOptions& scene, int ste
   int arg = 0;
   for (int i = 0; i <= last; ++i)
     if (path.samples[i].elastic_energy > path.samples[arg].elastic_energy) arg = i;
-  path.has_interior_barrier = arg > 0 && arg < last &&
-                              path.samples[arg].elastic_energy > path.samples[last].elastic_energy * (1 + 1e-9);
+  path.has_interior_barrier =
+      arg > 0 && arg < last &&
+      path.samples[arg].elastic_energy > path.samples[last].elastic_energy * (1 + 1e-9);
   return path;
 }
 
@@ -209,21 +215,27 @@ std::string deployment_path_svg(const DeploymentPath& p) {
   }
   if (emax <= 0) emax = 1;
   // x axis: deployment fraction 1 − λ (0 = rest, 1 = deployed).
-  auto X = [&](double lam) { return ml + (1 - lam - (1 - lmax)) / ((1 - lmin) - (1 - lmax)) * (W - ml - mr); };
+  auto X = [&](double lam) {
+    return ml + (1 - lam - (1 - lmax)) / ((1 - lmin) - (1 - lmax)) * (W - ml - mr);
+  };
   auto Y = [&](double e) { return Hh - mb - e / emax * (Hh - mt - mb); };
   std::ostringstream os;
-  os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << Hh << "\" viewBox=\"0 0 " << W << ' '
-     << Hh << "\">\n<!-- units: energy in N*mm; x: deployment fraction (0 = rest, 1 = deployed) -->\n";
+  os << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << W << "\" height=\"" << Hh
+     << "\" viewBox=\"0 0 " << W << ' ' << Hh
+     << "\">\n<!-- units: energy in N*mm; x: deployment fraction (0 = rest, 1 = deployed) -->\n";
   os << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n";
-  os << "<line x1=\"" << ml << "\" y1=\"" << Hh - mb << "\" x2=\"" << W - mr << "\" y2=\"" << Hh - mb << "\" stroke=\"black\"/>\n";
-  os << "<line x1=\"" << ml << "\" y1=\"" << mt << "\" x2=\"" << ml << "\" y2=\"" << Hh - mb << "\" stroke=\"black\"/>\n";
+  os << "<line x1=\"" << ml << "\" y1=\"" << Hh - mb << "\" x2=\"" << W - mr << "\" y2=\"" << Hh - mb
+     << "\" stroke=\"black\"/>\n";
+  os << "<line x1=\"" << ml << "\" y1=\"" << mt << "\" x2=\"" << ml << "\" y2=\"" << Hh - mb
+     << "\" stroke=\"black\"/>\n";
   os << "<polyline fill=\"none\" stroke=\"#c0306a\" stroke-width=\"2\" points=\"";
   for (const auto& s : p.samples) os << X(s.lambda) << ',' << Y(s.elastic_energy) << ' ';
   os << "\"/>\n";
   for (const auto& s : p.samples)
     os << "<circle cx=\"" << X(s.lambda) << "\" cy=\"" << Y(s.elastic_energy) << "\" r=\"3\" fill=\""
        << (s.converged ? "#c0306a" : "gray") << "\"/>\n";
-  os << "<text x=\"" << W / 2 << "\" y=\"" << Hh - 12 << "\" text-anchor=\"middle\" font-family=\"sans-serif\" font-size=\"13\">"
+  os << "<text x=\"" << W / 2 << "\" y=\"" << Hh - 12
+     << "\" text-anchor=\"middle\" font-family=\"sans-serif\" font-size=\"13\">"
      << "deployment fraction (rest = 0, deployed = 1)</text>\n";
   os << "<text x=\"15\" y=\"" << Hh / 2 << "\" transform=\"rotate(-90 15 " << Hh / 2
      << ")\" text-anchor=\"middle\" font-family=\"sans-serif\" font-size=\"13\">elastic energy (max " << emax

@@ -163,9 +163,13 @@ inline D2<N> atan2(const D2<N>& y, const D2<N>& x) {
 }
 
 // Scalar overloads so that templated energy code compiles for double as well.
-inline double inv(double a) { return 1.0 / a; }
+inline double inv(double a) {
+  return 1.0 / a;
+}
 
-inline double value(double x) { return x; }
+inline double value(double x) {
+  return x;
+}
 template <int N>
 inline double value(const D2<N>& x) {
   return x.v;

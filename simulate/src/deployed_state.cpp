@@ -7,10 +7,15 @@ namespace umbrella::simulate {
 using nlohmann::json;
 
 namespace {
-json vec(const Vec3& v) { return json::array({v.x(), v.y(), v.z()}); }
+json vec(const Vec3& v) {
+  return json::array({v.x(), v.y(), v.z()});
+}
 json deviation_json(const Deviation& d) {
-  return {{"max_rel", d.max_rel}, {"mean_rel", d.mean_rel}, {"bbox_diagonal", d.bbox_diagonal_mm},
-          {"max_mm", d.max_rel * d.bbox_diagonal_mm}, {"mean_mm", d.mean_rel * d.bbox_diagonal_mm}};
+  return {{"max_rel", d.max_rel},
+          {"mean_rel", d.mean_rel},
+          {"bbox_diagonal", d.bbox_diagonal_mm},
+          {"max_mm", d.max_rel * d.bbox_diagonal_mm},
+          {"mean_mm", d.mean_rel * d.bbox_diagonal_mm}};
 }
 }  // namespace
 
@@ -25,23 +30,28 @@ json deployed_state_to_json(const Model& m) {
     for (const auto& p : poly) pl.push_back(vec(D * p));
     segs.push_back(pl);
   }
-  for (std::size_t j = 0; j < m.joints().size(); ++j) normals.push_back(vec(m.joint_normal(static_cast<int>(j))));
+  for (std::size_t j = 0; j < m.joints().size(); ++j)
+    normals.push_back(vec(m.joint_normal(static_cast<int>(j))));
   return {{"format", "umbrella-fab/deployed"},
           {"version", 1},
           {"units", "mm"},
           {"edges_per_segment", m.options().edges_per_segment},
           {"joints", joints},
           {"joint_normals", normals},
-          {"joint_angles", [&] {
+          {"joint_angles",
+           [&] {
              json a = json::array();
-             for (std::size_t j = 0; j < m.joints().size(); ++j) a.push_back(m.joint_angle(static_cast<int>(j)));
+             for (std::size_t j = 0; j < m.joints().size(); ++j)
+               a.push_back(m.joint_angle(static_cast<int>(j)));
              return a;
            }()},
           {"midsurface_points", mid},
-          {"state", [&] {
+          {"state",
+           [&] {
              const ModelState st = m.state();
              json frames = json::array(), tangents = json::array(), directors = json::array();
-             for (const auto& F : st.joint_frames) frames.push_back({vec(F.col(0)), vec(F.col(1)), vec(F.col(2))});
+             for (const auto& F : st.joint_frames)
+               frames.push_back({vec(F.col(0)), vec(F.col(1)), vec(F.col(2))});
              for (std::size_t i = 0; i < st.ref_tangents.size(); ++i) {
                json t = json::array(), d = json::array();
                for (const auto& v : st.ref_tangents[i]) t.push_back(vec(v));
@@ -50,7 +60,9 @@ json deployed_state_to_json(const Model& m) {
                directors.push_back(d);
              }
              return json{{"x", std::vector<double>(st.x.data(), st.x.data() + st.x.size())},
-                         {"joint_frames", frames}, {"ref_tangents", tangents}, {"ref_directors", directors}};
+                         {"joint_frames", frames},
+                         {"ref_tangents", tangents},
+                         {"ref_directors", directors}};
            }()},
           {"segments", segs},
           {"design", core::design_to_json(m.design())}};
@@ -92,7 +104,8 @@ core::TriangleMesh deployed_mesh(const Model& m) {
 
 namespace {
 Vec3 vec3(const json& v, const char* what) {
-  if (!v.is_array() || v.size() != 3) throw InvalidInput(str_cat("deployed state: ", what, " is not a 3-vector"));
+  if (!v.is_array() || v.size() != 3)
+    throw InvalidInput(str_cat("deployed state: ", what, " is not a 3-vector"));
   return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
 }
 }  // namespace
@@ -136,8 +149,11 @@ json deployment_report_to_json(const DeploymentReport& r) {
   energy["total"] = total;
   json rounds = json::array();
   for (const auto& n : r.rounds)
-    rounds.push_back({{"converged", n.converged}, {"iterations", n.iterations}, {"gradient_norm", n.gradient_norm},
-                      {"reason", n.reason}, {"indefinite_iterations", n.indefinite_iterations},
+    rounds.push_back({{"converged", n.converged},
+                      {"iterations", n.iterations},
+                      {"gradient_norm", n.gradient_norm},
+                      {"reason", n.reason},
+                      {"indefinite_iterations", n.indefinite_iterations},
                       {"time_s", n.time_total_s}});
   return {{"units", "mm"},
           {"energy_units", "MPa * (model length unit)^3; model length unit = rest bbox diagonal"},

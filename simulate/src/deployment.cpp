@@ -1,8 +1,8 @@
 #include "umbrella/simulate/deployment.hpp"
 
+#include <spdlog/spdlog.h>
 #include <chrono>
 #include <cmath>
-#include <spdlog/spdlog.h>
 
 #include "umbrella/core/error.hpp"
 
@@ -11,11 +11,14 @@ namespace umbrella::simulate {
 void DeploymentOptions::validate() const {
   model.validate();
   newton.validate();
-  UMBRELLA_REQUIRE(mode != DeploymentMode::Direct || !weights.empty(), "deployment: the weight schedule is empty");
-  for (double w : weights) UMBRELLA_REQUIRE(w > 0 && std::isfinite(w), "deployment: weights must be > 0, got ", w);
+  UMBRELLA_REQUIRE(mode != DeploymentMode::Direct || !weights.empty(),
+                   "deployment: the weight schedule is empty");
+  for (double w : weights)
+    UMBRELLA_REQUIRE(w > 0 && std::isfinite(w), "deployment: weights must be > 0, got ", w);
   UMBRELLA_REQUIRE(staged_steps >= 1 && staged_steps <= 1000, "deployment: --steps must lie in [1, 1000]");
   UMBRELLA_REQUIRE(std::isfinite(spacing_factor) && spacing_factor <= 1000, "deployment: bad spacing factor");
-  UMBRELLA_REQUIRE(attraction >= 0 && std::isfinite(attraction), "deployment: attraction weight must be >= 0");
+  UMBRELLA_REQUIRE(attraction >= 0 && std::isfinite(attraction),
+                   "deployment: attraction weight must be >= 0");
   UMBRELLA_REQUIRE(std::isfinite(symmetry_break_angle) && std::abs(symmetry_break_angle) < 0.1,
                    "deployment: symmetry-break angle must be small");
 }
@@ -41,7 +44,8 @@ Deviation measure_deviation(const Model& m, const TargetSurface& target) {
 
 std::vector<Vec3> joint_positions_mm(const Model& m) {
   std::vector<Vec3> out;
-  for (std::size_t j = 0; j < m.joints().size(); ++j) out.push_back(m.length_scale() * m.joint_position(static_cast<int>(j)));
+  for (std::size_t j = 0; j < m.joints().size(); ++j)
+    out.push_back(m.length_scale() * m.joint_position(static_cast<int>(j)));
   return out;
 }
 
@@ -80,14 +84,16 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
     for (std::size_t u = 0; u < d.umbrellas.size(); ++u) act.umbrellas.push_back(static_cast<int>(u));
   } else {
     for (int u : opt.actuated) {
-      UMBRELLA_REQUIRE(u >= 0 && u < static_cast<int>(d.umbrellas.size()), "actuated umbrella ", u, " does not exist");
+      UMBRELLA_REQUIRE(u >= 0 && u < static_cast<int>(d.umbrellas.size()), "actuated umbrella ", u,
+                       " does not exist");
       act.umbrellas.push_back(u);
     }
   }
   act.weights.assign(act.umbrellas.size(), opt.weights.front());
   act.target_spacing.assign(act.umbrellas.size(), s_target);
   std::vector<double> rest_sep;
-  for (int u : act.umbrellas) rest_sep.push_back((d.umbrellas[u].top_height + d.umbrellas[u].bottom_height) / D);
+  for (int u : act.umbrellas)
+    rest_sep.push_back((d.umbrellas[u].top_height + d.umbrellas[u].bottom_height) / D);
   ActuatorTerm* actuators = nullptr;
   if (!act.umbrellas.empty()) {
     auto a = std::make_unique<ActuatorTerm>(act);
@@ -97,8 +103,8 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   if (opt.barrier) problem.add(std::make_unique<AngleBarrierTerm>(model));
   AttractionTerm* attraction = nullptr;
   if (opt.attraction > 0) {
-    auto t = std::make_unique<AttractionTerm>(model, target_model,
-                                              AttractionSettings{opt.attraction, opt.attraction_rest_share, 1.0});
+    auto t = std::make_unique<AttractionTerm>(
+        model, target_model, AttractionSettings{opt.attraction, opt.attraction_rest_share, 1.0});
     attraction = t.get();
     problem.add(std::move(t));
   }

@@ -40,10 +40,13 @@ double ActuatorTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const {
       continue;
     }
     using S = D2<12>;
-    auto var3 = [&](int d, int i) { return V3<S>(S::variable(x[d], i), S::variable(x[d + 1], i + 1), S::variable(x[d + 2], i + 2)); };
+    auto var3 = [&](int d, int i) {
+      return V3<S>(S::variable(x[d], i), S::variable(x[d + 1], i + 1), S::variable(x[d + 2], i + 2));
+    };
     const S e = energy(var3(dt, 0), var3(dt + 3, 3), var3(db, 6), var3(db + 3, 9));
     total += e.v;
-    const int idx[12] = {dt, dt + 1, dt + 2, dt + 3, dt + 4, dt + 5, db, db + 1, db + 2, db + 3, db + 4, db + 5};
+    const int idx[12] = {dt, dt + 1, dt + 2, dt + 3, dt + 4, dt + 5,
+                         db, db + 1, db + 2, db + 3, db + 4, db + 5};
     if (g)
       for (int a = 0; a < 12; ++a) (*g)[idx[a]] += e.g[a];
     if (H)
@@ -54,7 +57,8 @@ double ActuatorTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const {
 }
 
 // ---- angle barrier ---------------------------------------------------------------------------
-AngleBarrierTerm::AngleBarrierTerm(const Model& m, double activation, double infinite) : A_(activation), B_(infinite) {
+AngleBarrierTerm::AngleBarrierTerm(const Model& m, double activation, double infinite)
+    : A_(activation), B_(infinite) {
   UMBRELLA_REQUIRE(activation < 0 && infinite > 0, "angle barrier: need activation < 0 < infinite");
   for (std::size_t j = 0; j < m.joints().size(); ++j)
     if (m.joints()[j].hinge) joints_.push_back(static_cast<int>(j));
@@ -111,13 +115,16 @@ std::vector<QueryPoint> midsurface_query_points(const Model& m) {
 }
 
 Vec3 query_position(const Model& m, const QueryPoint& p) {
-  return p.joint_b < 0 ? m.joint_position(p.joint_a) : Vec3(0.5 * (m.joint_position(p.joint_a) + m.joint_position(p.joint_b)));
+  return p.joint_b < 0 ? m.joint_position(p.joint_a)
+                       : Vec3(0.5 * (m.joint_position(p.joint_a) + m.joint_position(p.joint_b)));
 }
 
-AttractionTerm::AttractionTerm(const Model& m, std::shared_ptr<const TargetSurface> target, AttractionSettings s)
+AttractionTerm::AttractionTerm(const Model& m, std::shared_ptr<const TargetSurface> target,
+                               AttractionSettings s)
     : target_(std::move(target)), s_(s), points_(midsurface_query_points(m)) {
   UMBRELLA_REQUIRE(s_.weight >= 0 && std::isfinite(s_.weight), "attraction weight must be finite and >= 0");
-  UMBRELLA_REQUIRE(s_.rest_target_share >= 0 && s_.rest_target_share <= 1, "attraction: jp must lie in [0, 1]");
+  UMBRELLA_REQUIRE(s_.rest_target_share >= 0 && s_.rest_target_share <= 1,
+                   "attraction: jp must lie in [0, 1]");
   int n_int = 0, n_bdry = 0;
   for (const auto& p : points_) (p.boundary ? n_bdry : n_int)++;
   const double jp = s_.rest_target_share, bm = s_.boundary_multiplier;
@@ -189,7 +196,10 @@ std::pair<core::Mat3, Vec3> AttractionTerm::best_rigid_motion(const Model& m, in
       const Vec3 P = points_[i].boundary ? target_->closest_on_boundary(y).point : target_->closest(y).point;
       const double wr = points_[i].rest_target ? w_rest_[i] : 0.0;
       w[i] = wr + w_surface_[i];
-      C[i] = w[i] > 0 ? Vec3((wr * (points_[i].rest_target ? *points_[i].rest_target : Vec3::Zero()) + w_surface_[i] * P) / w[i]) : P;
+      C[i] = w[i] > 0 ? Vec3((wr * (points_[i].rest_target ? *points_[i].rest_target : Vec3::Zero()) +
+                              w_surface_[i] * P) /
+                             w[i])
+                      : P;
       wsum += w[i];
       qc += w[i] * Q[i];
       cc += w[i] * C[i];
@@ -212,13 +222,15 @@ std::pair<core::Mat3, Vec3> AttractionTerm::best_rigid_motion(const Model& m, in
 }
 
 // ---- gravity ---------------------------------------------------------------------------------
-GravityTerm::GravityTerm(const Model& m, double g_mm_s2, Vec3 direction) : force_dir_(direction.normalized()), g_(g_mm_s2) {
+GravityTerm::GravityTerm(const Model& m, double g_mm_s2, Vec3 direction)
+    : force_dir_(direction.normalized()), g_(g_mm_s2) {
   const double D = m.length_scale();
   for (std::size_t s = 0; s < m.segments().size(); ++s) {
     const auto& st = m.segments()[s];
     const double rho = m.design().materials[m.design().segments[s].material].density;  // kg/m³
     // Energy in model units is N·mm / D³; mass per vertex ρ·A·ℓ̄ (1e-9 m³/mm³), g in m/s².
-    mass_.push_back(rho * 1e-9 * st.stiffness.area * st.rest_edge_length * D * D * D * (g_ / 1000.0) / (D * D));
+    mass_.push_back(rho * 1e-9 * st.stiffness.area * st.rest_edge_length * D * D * D * (g_ / 1000.0) /
+                    (D * D));
   }
 }
 
@@ -244,8 +256,9 @@ double GravityTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const {
       using S = D2<8>;
       const V3<S> q(S::variable(x[d], 0), S::variable(x[d + 1], 1), S::variable(x[d + 2], 2));
       const V3<S> w(S::variable(x[d + 3], 3), S::variable(x[d + 4], 4), S::variable(x[d + 5], 5));
-      const auto out = kernels::terminal_map<S>(js.frame, te, st.ref_tangent[edge], st.ref_director[edge], q, w,
-                                                S::variable(x[d + 6], 6), S::variable(x[te.length_dof], 7));
+      const auto out =
+          kernels::terminal_map<S>(js.frame, te, st.ref_tangent[edge], st.ref_director[edge], q, w,
+                                   S::variable(x[d + 6], 6), S::variable(x[te.length_dof], 7));
       const V3<S> sum = out.xa + out.xb;
       const S en = -(f.x() * sum.x + f.y() * sum.y + f.z() * sum.z);
       total += en.v;
@@ -293,7 +306,8 @@ int Problem::num_free() const {
 int central_joint(const Model& m) {
   Vec3 c = Vec3::Zero();
   const auto& d = m.design();
-  for (const auto& u : d.umbrellas) c += 0.5 * (m.joint_position(u.top_joint) + m.joint_position(u.bottom_joint));
+  for (const auto& u : d.umbrellas)
+    c += 0.5 * (m.joint_position(u.top_joint) + m.joint_position(u.bottom_joint));
   c /= static_cast<double>(std::max<std::size_t>(1, d.umbrellas.size()));
   int best = -1;
   double bd = 1e300;

@@ -45,7 +45,9 @@ Vec3 rotate_vec(const Vec3& w, const Vec3& v) {
   const V3<double> r = ad::rotate(V3<double>::constant(w), V3<double>::constant(v));
   return {r.x, r.y, r.z};
 }
-Vec3 to_vec(const V3<double>& v) { return {v.x, v.y, v.z}; }
+Vec3 to_vec(const V3<double>& v) {
+  return {v.x, v.y, v.z};
+}
 template <int N>
 Vec3 value_of(const V3<D2<N>>& v) {
   return {v.x.v, v.y.v, v.z.v};
@@ -77,7 +79,8 @@ Model::Model(const core::Design& design, const ModelOptions& options) : design_(
     st.is_arm = segs[s].kind == core::SegmentKind::Arm;
     const auto& mat = design_.materials[segs[s].material];
     double E = mat.young_modulus;
-    if (!st.is_arm && options_.plate_stiffness_ratio > 0 && arm_E > 0) E = arm_E * options_.plate_stiffness_ratio;
+    if (!st.is_arm && options_.plate_stiffness_ratio > 0 && arm_E > 0)
+      E = arm_E * options_.plate_stiffness_ratio;
     st.stiffness = rectangle_stiffness(E, mat.poisson_ratio, segs[s].width / D, segs[s].thickness / D);
   }
   joints_.resize(joints.size());
@@ -135,7 +138,8 @@ Model::Model(const core::Design& design, const ModelOptions& options) : design_(
     for (int e = 0; e < 2; ++e) {
       TerminalEdge& te = terminals_[st.terminal[e]];
       const auto& jt = joints[te.joint];
-      const Eigen::Matrix3d to_local = rotation_z(-0.5 * te.leaf_sign * jt.alpha) * joints_[te.joint].frame.transpose();
+      const Eigen::Matrix3d to_local =
+          rotation_z(-0.5 * te.leaf_sign * jt.alpha) * joints_[te.joint].frame.transpose();
       te.local_tangent = to_local * tangent;
       te.local_normal = to_local * d2;
       te.local_offset = to_local * te.local_offset;
@@ -190,7 +194,8 @@ void Model::apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t) {
     js.frame = R * js.frame;
   }
   for (auto& st : segments_) {
-    for (int v = 0; v < st.edges - 3; ++v) x_.segment<3>(st.dof + 3 * v) = R * x_.segment<3>(st.dof + 3 * v) + t;
+    for (int v = 0; v < st.edges - 3; ++v)
+      x_.segment<3>(st.dof + 3 * v) = R * x_.segment<3>(st.dof + 3 * v) + t;
     for (auto& r : st.ref_tangent) r = R * r;
     for (auto& r : st.ref_director) r = R * r;
   }
@@ -209,8 +214,8 @@ kernels::TerminalOut<double> terminal_value(const Model& m, const TerminalEdge& 
   const int e = te.at_start ? 0 : seg.edges - 1;
   const int d = js.dof;
   return kernels::terminal_map<double>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e],
-                                       V3<double>(x[d], x[d + 1], x[d + 2]), V3<double>(x[d + 3], x[d + 4], x[d + 5]),
-                                       x[d + 6], x[te.length_dof]);
+                                       V3<double>(x[d], x[d + 1], x[d + 2]),
+                                       V3<double>(x[d + 3], x[d + 4], x[d + 5]), x[d + 6], x[te.length_dof]);
 }
 
 // Where a full-coordinate rod variable lives in the reduced vector x.
@@ -252,7 +257,8 @@ TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& te, cons
   V3<S> w(S::variable(x[d + 3], 3), S::variable(x[d + 4], 4), S::variable(x[d + 5], 5));
   const S alpha = S::variable(x[d + 6], 6);
   const S len = S::variable(x[te.length_dof], 7);
-  const auto out = kernels::terminal_map<S>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e], q, w, alpha, len);
+  const auto out =
+      kernels::terminal_map<S>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e], q, w, alpha, len);
   TerminalDerivs r;
   const S* comps[7] = {&out.xa.x, &out.xa.y, &out.xa.z, &out.xb.x, &out.xb.y, &out.xb.z, &out.theta};
   for (int c = 0; c < 7; ++c) {
@@ -304,15 +310,13 @@ class ReducedAccumulator {
     }
     if (identity) {
       for (int a = 0; a < K; ++a)
-        for (int b = 0; b < K; ++b)
-          H_->emplace_back(vars[a].free_index, vars[b].free_index, (*hess)(a, b));
+        for (int b = 0; b < K; ++b) H_->emplace_back(vars[a].free_index, vars[b].free_index, (*hess)(a, b));
       return;
     }
     const Eigen::MatrixXd Jr = J.leftCols(r);
     const Eigen::MatrixXd Hr = Jr.transpose() * (*hess) * Jr;
     for (int a = 0; a < r; ++a)
-      for (int b = 0; b < r; ++b)
-        H_->emplace_back(idx[a], idx[b], Hr(a, b));
+      for (int b = 0; b < r; ++b) H_->emplace_back(idx[a], idx[b], Hr(a, b));
   }
 
  private:
@@ -360,8 +364,8 @@ RodGeometry Model::rod_geometry() const {
       else if (e == n - 1)
         d1 = to_vec(b.d1);
       else
-        d1 = to_vec(kernels::material_d1(V3<double>::constant(t), x_[st.dof + 3 * (n - 3) + e - 1], st.ref_tangent[e],
-                                         st.ref_director[e]));
+        d1 = to_vec(kernels::material_d1(V3<double>::constant(t), x_[st.dof + 3 * (n - 3) + e - 1],
+                                         st.ref_tangent[e], st.ref_director[e]));
       g.d1[s][e] = d1;
       g.d2[s][e] = t.cross(d1);
     }
@@ -421,106 +425,108 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
 #pragma omp parallel num_threads(num_threads) reduction(+ : energy)
   {
 #ifdef _OPENMP
-  const int tid = omp_get_thread_num();
+    const int tid = omp_get_thread_num();
 #else
-  const int tid = 0;
+    const int tid = 0;
 #endif
-  Triplets* my_h = hessian ? &local_triplets[tid] : nullptr;
-  ReducedAccumulator acc(*this, &td, gradient, my_h, &tgrad);
-  std::vector<Vec3> V;
-  std::vector<double> th;
+    Triplets* my_h = hessian ? &local_triplets[tid] : nullptr;
+    ReducedAccumulator acc(*this, &td, gradient, my_h, &tgrad);
+    std::vector<Vec3> V;
+    std::vector<double> th;
 #pragma omp for schedule(static)
-  for (int s = 0; s < num_segments; ++s) {
-    const auto& st = segments_[s];
-    const int n = st.edges;
-    const auto& k = st.stiffness;
-    const double rest = st.rest_edge_length;
-    V.assign(n + 1, Vec3::Zero());
-    th.assign(n, 0.0);
-    const auto& a = tv[st.terminal[0]];
-    const auto& b = tv[st.terminal[1]];
-    V[0] = to_vec(a.xa);
-    V[1] = to_vec(a.xb);
-    V[n - 1] = to_vec(b.xa);
-    V[n] = to_vec(b.xb);
-    th[0] = a.theta;
-    th[n - 1] = b.theta;
-    for (int v = 2; v <= n - 2; ++v) V[v] = x_.segment<3>(st.dof + 3 * (v - 2));
-    for (int e = 1; e <= n - 2; ++e) th[e] = x_[st.dof + 3 * (n - 3) + e - 1];
+    for (int s = 0; s < num_segments; ++s) {
+      const auto& st = segments_[s];
+      const int n = st.edges;
+      const auto& k = st.stiffness;
+      const double rest = st.rest_edge_length;
+      V.assign(n + 1, Vec3::Zero());
+      th.assign(n, 0.0);
+      const auto& a = tv[st.terminal[0]];
+      const auto& b = tv[st.terminal[1]];
+      V[0] = to_vec(a.xa);
+      V[1] = to_vec(a.xb);
+      V[n - 1] = to_vec(b.xa);
+      V[n] = to_vec(b.xb);
+      th[0] = a.theta;
+      th[n - 1] = b.theta;
+      for (int v = 2; v <= n - 2; ++v) V[v] = x_.segment<3>(st.dof + 3 * (v - 2));
+      for (int e = 1; e <= n - 2; ++e) th[e] = x_[st.dof + 3 * (n - 3) + e - 1];
 
-    // Stretching. Terminal edges stretch through their length variable l (exactly |e|).
-    for (int e = 0; e < n; ++e) {
-      if (e == 0 || e == n - 1) {
-        const TerminalEdge& te = terminals_[st.terminal[e == 0 ? 0 : 1]];
-        const double l = x_[te.length_dof];
+      // Stretching. Terminal edges stretch through their length variable l (exactly |e|).
+      for (int e = 0; e < n; ++e) {
+        if (e == 0 || e == n - 1) {
+          const TerminalEdge& te = terminals_[st.terminal[e == 0 ? 0 : 1]];
+          const double l = x_[te.length_dof];
+          energy += stretch_energy(l, rest, k.stretch);
+          if (gradient) (*gradient)[te.length_dof] += k.stretch * (l / rest - 1.0);
+          if (my_h) my_h->emplace_back(te.length_dof, te.length_dof, k.stretch / rest);
+          continue;
+        }
+        const Vec3 ev = V[e + 1] - V[e];
+        const double l = ev.norm();
         energy += stretch_energy(l, rest, k.stretch);
-        if (gradient) (*gradient)[te.length_dof] += k.stretch * (l / rest - 1.0);
-        if (my_h) my_h->emplace_back(te.length_dof, te.length_dof, k.stretch / rest);
-        continue;
+        if (!derivs) continue;
+        const Vec3 t = ev / l;
+        const Vec3 ge = k.stretch * (l / rest - 1.0) * t;
+        Eigen::Matrix<double, 6, 1> g6;
+        g6 << -ge, ge;
+        std::array<FullVar, 6> vars{vertex_var(st, e, 0),     vertex_var(st, e, 1),
+                                    vertex_var(st, e, 2),     vertex_var(st, e + 1, 0),
+                                    vertex_var(st, e + 1, 1), vertex_var(st, e + 1, 2)};
+        if (hessian) {
+          const Eigen::Matrix3d He =
+              (k.stretch / rest) * t * t.transpose() +
+              (k.stretch * (l / rest - 1.0) / l) * (Eigen::Matrix3d::Identity() - t * t.transpose());
+          Eigen::Matrix<double, 6, 6> H6;
+          H6 << He, -He, -He, He;
+          acc.add<6>(vars, g6, &H6);
+        } else {
+          acc.add<6>(vars, g6, nullptr);
+        }
       }
-      const Vec3 ev = V[e + 1] - V[e];
-      const double l = ev.norm();
-      energy += stretch_energy(l, rest, k.stretch);
-      if (!derivs) continue;
-      const Vec3 t = ev / l;
-      const Vec3 ge = k.stretch * (l / rest - 1.0) * t;
-      Eigen::Matrix<double, 6, 1> g6;
-      g6 << -ge, ge;
-      std::array<FullVar, 6> vars{vertex_var(st, e, 0),     vertex_var(st, e, 1),     vertex_var(st, e, 2),
-                                  vertex_var(st, e + 1, 0), vertex_var(st, e + 1, 1), vertex_var(st, e + 1, 2)};
-      if (hessian) {
-        const Eigen::Matrix3d He = (k.stretch / rest) * t * t.transpose() +
-                                   (k.stretch * (l / rest - 1.0) / l) * (Eigen::Matrix3d::Identity() - t * t.transpose());
-        Eigen::Matrix<double, 6, 6> H6;
-        H6 << He, -He, -He, He;
-        acc.add<6>(vars, g6, &H6);
-      } else {
-        acc.add<6>(vars, g6, nullptr);
-      }
-    }
-    // Bending and twisting at interior vertices.
-    for (int i = 1; i <= n - 1; ++i) {
-      const Vec3 e0 = V[i] - V[i - 1], e1 = V[i + 1] - V[i];
-      if (!derivs) {
-        const auto bt = kernels::bend_twist<double>(V3<double>::constant(e0), V3<double>::constant(e1), th[i - 1], th[i],
-                                                    st.ref_tangent[i - 1], st.ref_director[i - 1], st.ref_tangent[i],
-                                                    st.ref_director[i], rest, rest, k);
-        energy += bt.bend + bt.twist;
-        continue;
-      }
-      using S = D2<8>;
-      V3<S> E0(S::variable(e0.x(), 0), S::variable(e0.y(), 1), S::variable(e0.z(), 2));
-      V3<S> E1(S::variable(e1.x(), 3), S::variable(e1.y(), 4), S::variable(e1.z(), 5));
-      const auto bt = kernels::bend_twist<S>(E0, E1, S::variable(th[i - 1], 6), S::variable(th[i], 7),
-                                             st.ref_tangent[i - 1], st.ref_director[i - 1], st.ref_tangent[i],
-                                             st.ref_director[i], rest, rest, k);
-      const S total = bt.bend + bt.twist;
-      energy += total.v;
-      // e0 = x_i − x_{i−1}, e1 = x_{i+1} − x_i: local full variables [x_{i−1}, x_i, x_{i+1}, θ_{i−1}, θ_i].
-      Eigen::Matrix<double, 8, 11> A = Eigen::Matrix<double, 8, 11>::Zero();
-      A.block<3, 3>(0, 0) = -Eigen::Matrix3d::Identity();
-      A.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity();
-      A.block<3, 3>(3, 3) = -Eigen::Matrix3d::Identity();
-      A.block<3, 3>(3, 6) = Eigen::Matrix3d::Identity();
-      A(6, 9) = 1.0;
-      A(7, 10) = 1.0;
-      const Eigen::Matrix<double, 11, 1> g11 = A.transpose() * total.g;
-      std::array<FullVar, 11> vars;
-      for (int c = 0; c < 3; ++c) {
-        vars[c] = vertex_var(st, i - 1, c);
-        vars[3 + c] = vertex_var(st, i, c);
-        vars[6 + c] = vertex_var(st, i + 1, c);
-      }
-      vars[9] = theta_var(st, i - 1);
-      vars[10] = theta_var(st, i);
-      if (hessian) {
-        const Eigen::Matrix<double, 11, 11> H11 = A.transpose() * total.h * A;
-        acc.add<11>(vars, g11, &H11);
-      } else {
-        acc.add<11>(vars, g11, nullptr);
+      // Bending and twisting at interior vertices.
+      for (int i = 1; i <= n - 1; ++i) {
+        const Vec3 e0 = V[i] - V[i - 1], e1 = V[i + 1] - V[i];
+        if (!derivs) {
+          const auto bt = kernels::bend_twist<double>(
+              V3<double>::constant(e0), V3<double>::constant(e1), th[i - 1], th[i], st.ref_tangent[i - 1],
+              st.ref_director[i - 1], st.ref_tangent[i], st.ref_director[i], rest, rest, k);
+          energy += bt.bend + bt.twist;
+          continue;
+        }
+        using S = D2<8>;
+        V3<S> E0(S::variable(e0.x(), 0), S::variable(e0.y(), 1), S::variable(e0.z(), 2));
+        V3<S> E1(S::variable(e1.x(), 3), S::variable(e1.y(), 4), S::variable(e1.z(), 5));
+        const auto bt = kernels::bend_twist<S>(E0, E1, S::variable(th[i - 1], 6), S::variable(th[i], 7),
+                                               st.ref_tangent[i - 1], st.ref_director[i - 1],
+                                               st.ref_tangent[i], st.ref_director[i], rest, rest, k);
+        const S total = bt.bend + bt.twist;
+        energy += total.v;
+        // e0 = x_i − x_{i−1}, e1 = x_{i+1} − x_i: local full variables [x_{i−1}, x_i, x_{i+1}, θ_{i−1}, θ_i].
+        Eigen::Matrix<double, 8, 11> A = Eigen::Matrix<double, 8, 11>::Zero();
+        A.block<3, 3>(0, 0) = -Eigen::Matrix3d::Identity();
+        A.block<3, 3>(0, 3) = Eigen::Matrix3d::Identity();
+        A.block<3, 3>(3, 3) = -Eigen::Matrix3d::Identity();
+        A.block<3, 3>(3, 6) = Eigen::Matrix3d::Identity();
+        A(6, 9) = 1.0;
+        A(7, 10) = 1.0;
+        const Eigen::Matrix<double, 11, 1> g11 = A.transpose() * total.g;
+        std::array<FullVar, 11> vars;
+        for (int c = 0; c < 3; ++c) {
+          vars[c] = vertex_var(st, i - 1, c);
+          vars[3 + c] = vertex_var(st, i, c);
+          vars[6 + c] = vertex_var(st, i + 1, c);
+        }
+        vars[9] = theta_var(st, i - 1);
+        vars[10] = theta_var(st, i);
+        if (hessian) {
+          const Eigen::Matrix<double, 11, 11> H11 = A.transpose() * total.h * A;
+          acc.add<11>(vars, g11, &H11);
+        } else {
+          acc.add<11>(vars, g11, nullptr);
+        }
       }
     }
-  }
   }  // omp parallel
   if (hessian)
     for (const auto& lt : local_triplets) hessian->insert(hessian->end(), lt.begin(), lt.end());
@@ -536,8 +542,9 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
         for (int c = 0; c < 7; ++c) Hj += tgrad[t][c] * td[t].hess[c];
         for (int a = 0; a < 8; ++a)
           for (int b = 0; b < 8; ++b)
-            
-              hessian->emplace_back(terminal_var_index(*this, te, a), terminal_var_index(*this, te, b), Hj(a, b));
+
+            hessian->emplace_back(terminal_var_index(*this, te, a), terminal_var_index(*this, te, b),
+                                  Hj(a, b));
       }
     }
   }
@@ -565,9 +572,9 @@ std::array<double, 3> Model::elastic_energy_split() const {
         return x_[st.dof + 3 * (n - 3) + e - 1];
       };
       const auto bt = kernels::bend_twist<double>(
-          V3<double>::constant(Vec3(V[i] - V[i - 1])), V3<double>::constant(Vec3(V[i + 1] - V[i])), theta(i - 1),
-          theta(i), st.ref_tangent[i - 1], st.ref_director[i - 1], st.ref_tangent[i], st.ref_director[i],
-          st.rest_edge_length, st.rest_edge_length, st.stiffness);
+          V3<double>::constant(Vec3(V[i] - V[i - 1])), V3<double>::constant(Vec3(V[i + 1] - V[i])),
+          theta(i - 1), theta(i), st.ref_tangent[i - 1], st.ref_director[i - 1], st.ref_tangent[i],
+          st.ref_director[i], st.rest_edge_length, st.rest_edge_length, st.stiffness);
       out[1] += bt.bend;
       out[2] += bt.twist;
     }
@@ -601,14 +608,15 @@ void Model::mass_metric(Triplets& out, bool consistent) const {
         // transverse velocity difference of the two vertices implies.
         const Vec3& d1 = geo.d1[s][e];
         const Vec3& d2 = geo.d2[s][e];
-        const Eigen::Matrix3d rot =
-            (1.0 / le) * (st.stiffness.inertia1 * d2 * d2.transpose() + st.stiffness.inertia2 * d1 * d1.transpose());
+        const Eigen::Matrix3d rot = (1.0 / le) * (st.stiffness.inertia1 * d2 * d2.transpose() +
+                                                  st.stiffness.inertia2 * d1 * d1.transpose());
         const Eigen::Matrix3d diag = (mv / 3.0) * Eigen::Matrix3d::Identity() + rot;
         const Eigen::Matrix3d off = (mv / 6.0) * Eigen::Matrix3d::Identity() - rot;
         Eigen::Matrix<double, 6, 6> M;
         M << diag, off, off, diag;
-        std::array<FullVar, 6> vars{vertex_var(st, e, 0),     vertex_var(st, e, 1),     vertex_var(st, e, 2),
-                                    vertex_var(st, e + 1, 0), vertex_var(st, e + 1, 1), vertex_var(st, e + 1, 2)};
+        std::array<FullVar, 6> vars{vertex_var(st, e, 0),     vertex_var(st, e, 1),
+                                    vertex_var(st, e, 2),     vertex_var(st, e + 1, 0),
+                                    vertex_var(st, e + 1, 1), vertex_var(st, e + 1, 2)};
         acc.add<6>(vars, Eigen::Matrix<double, 6, 1>::Zero(), &M);
       }
     }
@@ -641,8 +649,8 @@ double Model::segment_rest_length(int s) const {
 
 void Model::set_segment_rest_length(int s, double L_model) {
   UMBRELLA_REQUIRE(s >= 0 && s < static_cast<int>(segments_.size()), "segment index ", s, " out of range");
-  UMBRELLA_REQUIRE(std::isfinite(L_model) && L_model > 0, "segment ", s, ": rest length must be finite and > 0, got ",
-                   L_model);
+  UMBRELLA_REQUIRE(std::isfinite(L_model) && L_model > 0, "segment ", s,
+                   ": rest length must be finite and > 0, got ", L_model);
   auto& st = segments_[s];
   st.rest_edge_length = L_model / (st.edges - 1);
   for (int e = 0; e < 2; ++e) terminals_[st.terminal[e]].rest_length = st.rest_edge_length;
@@ -667,9 +675,9 @@ std::vector<std::array<double, 3>> Model::elastic_energy_per_segment() const {
     }
     for (int i = 1; i <= n - 1; ++i) {
       const auto bt = kernels::bend_twist<double>(
-          V3<double>::constant(Vec3(V[i] - V[i - 1])), V3<double>::constant(Vec3(V[i + 1] - V[i])), th[i - 1], th[i],
-          st.ref_tangent[i - 1], st.ref_director[i - 1], st.ref_tangent[i], st.ref_director[i], rest, rest,
-          st.stiffness);
+          V3<double>::constant(Vec3(V[i] - V[i - 1])), V3<double>::constant(Vec3(V[i + 1] - V[i])), th[i - 1],
+          th[i], st.ref_tangent[i - 1], st.ref_director[i - 1], st.ref_tangent[i], st.ref_director[i], rest,
+          rest, st.stiffness);
       out[s][1] += bt.bend;
       out[s][2] += bt.twist;
     }

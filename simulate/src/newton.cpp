@@ -2,9 +2,9 @@
 
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCore>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <algorithm>
 #include <limits>
 
 #include "umbrella/core/error.hpp"
@@ -13,7 +13,8 @@ namespace umbrella::simulate {
 
 void NewtonOptions::validate() const {
   UMBRELLA_REQUIRE(max_iterations >= 0, "newton: max_iterations must be >= 0");
-  UMBRELLA_REQUIRE(gradient_tolerance > 0 && std::isfinite(gradient_tolerance), "newton: gradient tolerance must be > 0");
+  UMBRELLA_REQUIRE(gradient_tolerance > 0 && std::isfinite(gradient_tolerance),
+                   "newton: gradient tolerance must be > 0");
   UMBRELLA_REQUIRE(energy_increase_limit > 1, "newton: the energy-increase limit must be > 1, got ",
                    energy_increase_limit);
   UMBRELLA_REQUIRE(beta > 0, "newton: beta must be > 0");
@@ -22,7 +23,9 @@ void NewtonOptions::validate() const {
 namespace {
 using Clock = std::chrono::steady_clock;
 using SpMat = Eigen::SparseMatrix<double>;
-double seconds(Clock::time_point a) { return std::chrono::duration<double>(Clock::now() - a).count(); }
+double seconds(Clock::time_point a) {
+  return std::chrono::duration<double>(Clock::now() - a).count();
+}
 
 // Rows/columns of fixed (and active-bound) variables become identity rows so that the pattern,
 // and CHOLMOD's symbolic analysis, stay the same every iteration.
@@ -163,8 +166,8 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
     }
     rep.time_factorization_s += seconds(tf);
     if (chol.info() != Eigen::Success) {
-      rep.reason = str_cat("Hessian could not be made positive definite (finite: ", Eigen::VectorXd(H.coeffs()).allFinite(),
-                           ", shift ", tau, ", scale ", scale, ")");
+      rep.reason = str_cat("Hessian could not be made positive definite (finite: ",
+                           Eigen::VectorXd(H.coeffs()).allFinite(), ", shift ", tau, ", scale ", scale, ")");
       break;
     }
     if (indefinite) {

@@ -30,9 +30,9 @@ inline V3<S> material_d1(const V3<S>& t, const S& theta, const Vec3& t_ref, cons
 }
 
 template <typename S>
-inline BendTwist<S> bend_twist(const V3<S>& e0, const V3<S>& e1, const S& th0, const S& th1, const Vec3& t_ref0,
-                               const Vec3& u_ref0, const Vec3& t_ref1, const Vec3& u_ref1, double rest0, double rest1,
-                               const RodStiffness& k) {
+inline BendTwist<S> bend_twist(const V3<S>& e0, const V3<S>& e1, const S& th0, const S& th1,
+                               const Vec3& t_ref0, const Vec3& u_ref0, const Vec3& t_ref1, const Vec3& u_ref1,
+                               double rest0, double rest1, const RodStiffness& k) {
   const S l0 = ad::norm(e0), l1 = ad::norm(e1);
   const V3<S> t0 = (1.0 / l0) * e0, t1 = (1.0 / l1) * e1;
   const V3<S> d1_0 = material_d1(t0, th0, t_ref0, u_ref0);

@@ -20,7 +20,9 @@ using Iterator = std::vector<Triangle>::const_iterator;
 using Primitive = CGAL::AABB_triangle_primitive<K, Iterator>;
 using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
 
-Vec3 to_vec(const K::Point_3& p) { return {p.x(), p.y(), p.z()}; }
+Vec3 to_vec(const K::Point_3& p) {
+  return {p.x(), p.y(), p.z()};
+}
 
 // Closest point on segment [a, b] with the projection's Jacobian (eeᵀ inside, 0 at the ends).
 ClosestPoint closest_on_segment(const Vec3& q, const Vec3& a, const Vec3& b) {
@@ -78,8 +80,12 @@ TargetSurface::~TargetSurface() = default;
 TargetSurface::TargetSurface(TargetSurface&&) noexcept = default;
 TargetSurface& TargetSurface::operator=(TargetSurface&&) noexcept = default;
 
-bool TargetSurface::has_boundary() const { return !impl_->boundary_edges.empty(); }
-double TargetSurface::bbox_diagonal() const { return impl_->diag; }
+bool TargetSurface::has_boundary() const {
+  return !impl_->boundary_edges.empty();
+}
+double TargetSurface::bbox_diagonal() const {
+  return impl_->diag;
+}
 
 ClosestPoint TargetSurface::closest(const Vec3& q) const {
   const auto res = impl_->tree.closest_point_and_primitive(K::Point_3(q.x(), q.y(), q.z()));

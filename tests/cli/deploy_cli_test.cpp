@@ -26,14 +26,16 @@ class DeployCli : public ::testing::Test {
   test::TempDir tmp;
   std::string design() {
     const std::string d = tmp.file("saddle.json");
-    EXPECT_EQ(run("import-reference '" UMBRELLA_DATA_DIR "/saddle_5t.json.gz' -o '" + d + "'", tmp.file("log")), 0);
+    EXPECT_EQ(
+        run("import-reference '" UMBRELLA_DATA_DIR "/saddle_5t.json.gz' -o '" + d + "'", tmp.file("log")), 0);
     return d;
   }
 };
 
 TEST_F(DeployCli, NonConvergenceIsReportedWithExitCode3AndNoDeployedFile) {
   const std::string d = design(), out = tmp.file("deployed.json"), rep = tmp.file("report.json");
-  const int code = run("deploy '" + d + "' -o '" + out + "' --report '" + rep + "' --max-iterations 2", tmp.file("log"));
+  const int code =
+      run("deploy '" + d + "' -o '" + out + "' --report '" + rep + "' --max-iterations 2", tmp.file("log"));
   EXPECT_EQ(code, 3);
   EXPECT_FALSE(fs::exists(out));
   const auto r = nlohmann::json::parse(core::read_file_maybe_gzip(rep));

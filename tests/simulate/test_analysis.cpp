@@ -3,8 +3,8 @@
 #include <gtest/gtest.h>
 
 #include "shared_states.hpp"
-#include "umbrella/simulate/analysis.hpp"
 #include "umbrella/core/error.hpp"
+#include "umbrella/simulate/analysis.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
 
 namespace umbrella::simulate {
@@ -16,7 +16,8 @@ TEST(Analysis, PlateForcesBalanceAcrossEachActuator) {
   ASSERT_EQ(f.size(), 2 * m.design().umbrellas.size());
   double scale = 0;
   for (const auto& p : f) {
-    EXPECT_TRUE(std::isfinite(p.separation_n) && std::isfinite(p.tangential_n) && std::isfinite(p.torque_nmm));
+    EXPECT_TRUE(std::isfinite(p.separation_n) && std::isfinite(p.tangential_n) &&
+                std::isfinite(p.torque_nmm));
     scale = std::max(scale, std::abs(p.separation_n));
   }
   EXPECT_GT(scale, 0);

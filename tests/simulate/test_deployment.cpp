@@ -6,9 +6,9 @@
 #include <Eigen/Dense>
 #include <nlohmann/json.hpp>
 
+#include "shared_states.hpp"
 #include "umbrella/core/file_util.hpp"
 #include "umbrella/design/reference_import.hpp"
-#include "shared_states.hpp"
 #include "umbrella/simulate/deployment.hpp"
 
 namespace umbrella::simulate {
@@ -38,11 +38,13 @@ TEST(Deployment, DomeMatchesTheAuthors) {
   EXPECT_LE(r.deviation.max_rel, 0.017);
   const auto ref = nlohmann::json::parse(
       core::read_file_maybe_gzip(UMBRELLA_DATA_DIR "/hemisphere_5t_deployed_reference.json.gz"));
-  const double rms = aligned_rms(joint_positions_mm(m), ref["deformed_physical_joints"], ref["bbox_diagonal"]);
+  const double rms =
+      aligned_rms(joint_positions_mm(m), ref["deformed_physical_joints"], ref["bbox_diagonal"]);
   EXPECT_LE(rms, 0.005 * d.target_bbox_diagonal());
   EXPECT_LT(r.gradient_norm, 1e-8);
   // Every enabled term is listed; the final state has (almost) no attraction energy.
-  EXPECT_EQ(r.terms, (std::vector<std::string>{"rod_elastic", "actuators", "angle_barrier", "target_attraction"}));
+  EXPECT_EQ(r.terms,
+            (std::vector<std::string>{"rod_elastic", "actuators", "angle_barrier", "target_attraction"}));
 }
 
 TEST(Deployment, SaddleMatchesTheAuthors) {
@@ -50,8 +52,10 @@ TEST(Deployment, SaddleMatchesTheAuthors) {
   Model m(d);
   const DeploymentReport r = deploy(m, DeploymentOptions{});
   ASSERT_TRUE(r.converged) << r.reason;
-  const auto ref = nlohmann::json::parse(core::read_file_maybe_gzip(UMBRELLA_DATA_DIR "/saddle_5t_deployed_reference.json"));
-  const double rms = aligned_rms(joint_positions_mm(m), ref["deployed_joint_positions"], ref["bbox_diagonal"]);
+  const auto ref = nlohmann::json::parse(
+      core::read_file_maybe_gzip(UMBRELLA_DATA_DIR "/saddle_5t_deployed_reference.json"));
+  const double rms =
+      aligned_rms(joint_positions_mm(m), ref["deployed_joint_positions"], ref["bbox_diagonal"]);
   EXPECT_LE(rms, 0.005 * d.target_bbox_diagonal());
 }
 

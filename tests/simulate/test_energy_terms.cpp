@@ -43,7 +43,8 @@ Eigen::VectorXd perturbed(const Model& m, unsigned seed, double size = 1e-3) {
 void expect_derivatives(Model& m, const EnergyTerm& term, double gtol = 1e-6, double htol = 1e-5) {
   const Eigen::VectorXd x = perturbed(m, 3);
   for (unsigned seed : {11u, 12u}) {
-    const auto r = test::check_derivatives(term_evaluator(m, term), x, test::random_direction(m.num_dofs(), seed));
+    const auto r =
+        test::check_derivatives(term_evaluator(m, term), x, test::random_direction(m.num_dofs(), seed));
     EXPECT_LT(r.gradient_error, gtol) << term.name() << " seed " << seed;
     EXPECT_LT(r.hessian_error, htol) << term.name() << " seed " << seed;
   }
@@ -72,7 +73,8 @@ TEST(EnergyTerms, BarrierDerivativesAndShape) {
   for (double c : {-0.015, 0.0, 0.1, 1.0, 5.0}) {
     const double h = 1e-6;
     const double fd1 = (AngleBarrierTerm::barrier(c + h, A, B, nullptr, nullptr) -
-                        AngleBarrierTerm::barrier(c - h, A, B, nullptr, nullptr)) / (2 * h);
+                        AngleBarrierTerm::barrier(c - h, A, B, nullptr, nullptr)) /
+                       (2 * h);
     double a1, a2, b1, b2;
     AngleBarrierTerm::barrier(c, A, B, &d1, &d2);
     AngleBarrierTerm::barrier(c + h, A, B, &a1, &a2);

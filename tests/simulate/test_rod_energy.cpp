@@ -95,7 +95,8 @@ TEST(RodEnergy, InvariantUnderRigidRotation) {
   };
   for (const auto& st : a.segments()) {
     for (int v = 0; v < st.edges - 3; ++v) rotate_block(st.dof + 3 * v);
-    for (int e = 0; e < st.edges - 2; ++e) xb[st.dof + 3 * (st.edges - 3) + e] = xa[st.dof + 3 * (st.edges - 3) + e];
+    for (int e = 0; e < st.edges - 2; ++e)
+      xb[st.dof + 3 * (st.edges - 3) + e] = xa[st.dof + 3 * (st.edges - 3) + e];
   }
   for (const auto& js : a.joints()) {
     rotate_block(js.dof);

@@ -18,11 +18,13 @@ struct FdResult {
 };
 
 /// f(x, g*, H*) returns the energy and fills g / H (either may be null).
-using Evaluator = std::function<double(const Eigen::VectorXd&, Eigen::VectorXd*, Eigen::SparseMatrix<double>*)>;
+using Evaluator =
+    std::function<double(const Eigen::VectorXd&, Eigen::VectorXd*, Eigen::SparseMatrix<double>*)>;
 
-inline FdResult check_derivatives(const Evaluator& f, const Eigen::VectorXd& x0, const Eigen::VectorXd& direction,
-                                  const std::vector<double>& steps = {1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6, 1e-6,
-                                                                      3e-7, 1e-7}) {
+inline FdResult check_derivatives(const Evaluator& f, const Eigen::VectorXd& x0,
+                                  const Eigen::VectorXd& direction,
+                                  const std::vector<double>& steps = {1e-3, 3e-4, 1e-4, 3e-5, 1e-5, 3e-6,
+                                                                      1e-6, 3e-7, 1e-7}) {
   FdResult r;
   Eigen::VectorXd g0;
   Eigen::SparseMatrix<double> H0;

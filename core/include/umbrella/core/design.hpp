@@ -26,7 +26,7 @@ SegmentKind segment_kind_from_string(const std::string& s);
 
 /// A rod terminal edge rigidly bound to a hinge leaf.
 struct LeafAttachment {
-  int segment = -1;        ///< index into Design::segments
+  int segment = -1;            ///< index into Design::segments
   Vec3 offset = Vec3::Zero();  ///< rest vector from joint position to the terminal-edge midpoint, mm
 };
 
@@ -38,14 +38,14 @@ struct AngleBounds {
 
 struct Joint {
   JointKind kind = JointKind::PlateCenter;
-  std::string label;          ///< reference label: OT, OB, PT, PB, AAM
+  std::string label;             ///< reference label: OT, OB, PT, PB, AAM
   Vec3 position = Vec3::Zero();  ///< rest position, mm
-  Frame frame;                ///< b = ghost bisector, n = hinge axis (plate normal for centres)
-  double alpha = 0.0;         ///< rest opening angle, rad (0 = fabrication state)
-  std::vector<int> umbrellas; ///< owning umbrella(s): centre/plate edge: [owner(, neighbour)]; X: [u1, u2]
+  Frame frame;                   ///< b = ghost bisector, n = hinge axis (plate normal for centres)
+  double alpha = 0.0;            ///< rest opening angle, rad (0 = fabrication state)
+  std::vector<int> umbrellas;    ///< owning umbrella(s): centre/plate edge: [owner(, neighbour)]; X: [u1, u2]
   std::vector<LeafAttachment> leaf_a, leaf_b;
-  std::optional<Vec3> target; ///< m̄: lifted position on the target (X-joints), mm
-  bool boundary = false;      ///< a valence-2 X-joint of a boundary arm (projects to ∂S)
+  std::optional<Vec3> target;  ///< m̄: lifted position on the target (X-joints), mm
+  bool boundary = false;       ///< a valence-2 X-joint of a boundary arm (projects to ∂S)
   AngleBounds bounds;
 
   bool rigid() const { return kind == JointKind::PlateCenter || kind == JointKind::PlateEdgeRigid; }
@@ -55,49 +55,49 @@ struct Joint {
 struct Segment {
   std::array<int, 2> joints{-1, -1};  ///< start and end joint
   SegmentKind kind = SegmentKind::Arm;
-  std::string label;                  ///< PT, PB (plates), TA, ANB (arms)
-  Vec3 normal = Vec3::UnitZ();        ///< d2: the cross-section thickness direction, ⟂ tangent
-  double width = 5.0;                 ///< cross-section width, mm
-  double thickness = 3.0;             ///< cross-section thickness (along normal), mm
-  int material = 0;                   ///< index into Design::materials
+  std::string label;            ///< PT, PB (plates), TA, ANB (arms)
+  Vec3 normal = Vec3::UnitZ();  ///< d2: the cross-section thickness direction, ⟂ tangent
+  double width = 5.0;           ///< cross-section width, mm
+  double thickness = 3.0;       ///< cross-section thickness (along normal), mm
+  int material = 0;             ///< index into Design::materials
 };
 
 struct Material {
   std::string name;
   double young_modulus = 1400.0;  ///< MPa (= N/mm²)
   double poisson_ratio = 0.35;
-  double density = 900.0;         ///< kg/m³ (only used when gravity is enabled)
+  double density = 900.0;  ///< kg/m³ (only used when gravity is enabled)
 };
 
 struct Umbrella {
-  int top_joint = -1;     ///< plate-centre joint of the top plate (OT)
-  int bottom_joint = -1;  ///< plate-centre joint of the bottom plate (OB)
-  double top_height = 0;  ///< H^t: X-plane to top plate mid-plane, mm
-  double bottom_height = 0;  ///< H^b, mm
-  double scale_factor = 1;   ///< conformal scale factor σ (dimensionless)
-  bool flip = false;         ///< checkerboard colour (side of the beam the X hinge lies on)
-  std::optional<Vec3> plate_target;  ///< target of ½(q_t + q_b), mm
+  int top_joint = -1;                   ///< plate-centre joint of the top plate (OT)
+  int bottom_joint = -1;                ///< plate-centre joint of the bottom plate (OB)
+  double top_height = 0;                ///< H^t: X-plane to top plate mid-plane, mm
+  double bottom_height = 0;             ///< H^b, mm
+  double scale_factor = 1;              ///< conformal scale factor σ (dimensionless)
+  bool flip = false;                    ///< checkerboard colour (side of the beam the X hinge lies on)
+  std::optional<Vec3> plate_target;     ///< target of ½(q_t + q_b), mm
   std::optional<Vec3> boundary_target;  ///< target of a boundary-arm X-joint, mm
 };
 
 /// Global construction parameters (method-notes §1.1, §1.5).
 struct DesignParameters {
-  double thickness = 3.0;            ///< t, mm
-  double width = 5.0;                ///< w, mm
-  double plate_edge = 30.0;          ///< m, mm
+  double thickness = 3.0;               ///< t, mm
+  double width = 5.0;                   ///< w, mm
+  double plate_edge = 30.0;             ///< m, mm
   double arm_plate_edge_offset = 10.0;  ///< T-joint shift along the plate edge, mm
-  double arm_joint_offset = 10.0;    ///< half spacing of the crossing beams at an X-joint, mm
-  double margin = 0.0;               ///< plate edge to footprint edge, mm
-  double target_spacing_factor = 5;  ///< s / t
-  double min_height = 32.0;          ///< H_min per arm, mm (paper §5.2.4: m·32/30)
-  bool pivots = true;                ///< hinge axis on the rod surface (milled); false for printing
+  double arm_joint_offset = 10.0;       ///< half spacing of the crossing beams at an X-joint, mm
+  double margin = 0.0;                  ///< plate edge to footprint edge, mm
+  double target_spacing_factor = 5;     ///< s / t
+  double min_height = 32.0;             ///< H_min per arm, mm (paper §5.2.4: m·32/30)
+  bool pivots = true;                   ///< hinge axis on the rod surface (milled); false for printing
   double target_spacing() const { return target_spacing_factor * thickness; }
 };
 
 /// Where a design came from (kept for traceability; round-trips losslessly).
 struct DesignSource {
-  std::string kind;             ///< "reference-import", "design", "optimize", ...
-  std::string file;             ///< input file name (no directories)
+  std::string kind;               ///< "reference-import", "design", "optimize", ...
+  std::string file;               ///< input file name (no directories)
   double reference_scale_mm = 0;  ///< bbox_diagonal of a reference file (its unit, in mm)
 };
 

@@ -52,18 +52,18 @@ std::string str_cat(const Args&... args) {
 }  // namespace umbrella
 
 /// Always-on check of user input: throws ExceptionType with the streamed message.
-#define UMBRELLA_REQUIRE_AS(ExceptionType, cond, ...)            \
-  do {                                                           \
+#define UMBRELLA_REQUIRE_AS(ExceptionType, cond, ...)                   \
+  do {                                                                  \
     if (!(cond)) throw ExceptionType(::umbrella::str_cat(__VA_ARGS__)); \
   } while (0)
 #define UMBRELLA_REQUIRE(cond, ...) UMBRELLA_REQUIRE_AS(::umbrella::InvalidInput, cond, __VA_ARGS__)
 
 #ifndef NDEBUG
-#define UMBRELLA_ASSERT(cond)                                                                \
-  do {                                                                                       \
-    if (!(cond))                                                                             \
-      throw ::umbrella::Error(::umbrella::str_cat("internal error: ", #cond, " at ", __FILE__, \
-                                                  ":", __LINE__));                           \
+#define UMBRELLA_ASSERT(cond)                                                               \
+  do {                                                                                      \
+    if (!(cond))                                                                            \
+      throw ::umbrella::Error(                                                              \
+          ::umbrella::str_cat("internal error: ", #cond, " at ", __FILE__, ":", __LINE__)); \
   } while (0)
 #else
 #define UMBRELLA_ASSERT(cond) ((void)0)

@@ -66,6 +66,8 @@ BoundingBox bounding_box(const Points& pts) {
 }
 
 /// True when every coordinate is finite.
-inline bool all_finite(const Vec3& v) { return v.allFinite(); }
+inline bool all_finite(const Vec3& v) {
+  return v.allFinite();
+}
 
 }  // namespace umbrella::core

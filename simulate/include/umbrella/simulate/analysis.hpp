@@ -38,7 +38,7 @@ struct PathSample {
   bool converged = false;
 };
 struct DeploymentPath {
-  std::vector<PathSample> samples;  ///< ordered from rest (λ = 1) to past-deployed
+  std::vector<PathSample> samples;    ///< ordered from rest (λ = 1) to past-deployed
   bool has_interior_barrier = false;  ///< an energy maximum strictly inside the path (bistability)
 };
 /// Mode (i) of paper §4 and Fig. 13: each umbrella's separation interpolated between its

@@ -33,8 +33,8 @@ struct DeploymentOptions {
   /// which leaves Newton crawling along the nearly free rigid modes).
   bool final_check = true;
   bool place_on_target = true;
-  bool pin = false;          ///< pin the central joint during deployment as well
-  bool barrier = true;       ///< angle-bound barrier (only hinges whose bounds can activate)
+  bool pin = false;     ///< pin the central joint during deployment as well
+  bool barrier = true;  ///< angle-bound barrier (only hinges whose bounds can activate)
   bool gravity = false;
   double symmetry_break_angle = 1e-3;  ///< α on every hinge before deploying (method-notes §2.3)
   /// Umbrellas driven by actuators (empty = all; partial actuation, paper §6.3).

@@ -39,9 +39,9 @@ class RodElasticTerm : public EnergyTerm {
 ///   L_u = w_u [k_α n_t·n_b + ½k_h (a·u − s_u)² + ½k_τ (|u|² − (a·u)²)],
 ///   u = q_t − q_b, a = (n_t − n_b)/|n_t − n_b|.
 struct ActuatorSettings {
-  std::vector<int> umbrellas;         ///< actuated umbrellas (all by default)
-  std::vector<double> weights;        ///< w_u, per entry of `umbrellas`
-  std::vector<double> target_spacing; ///< s_u in model units, per entry of `umbrellas`
+  std::vector<int> umbrellas;          ///< actuated umbrellas (all by default)
+  std::vector<double> weights;         ///< w_u, per entry of `umbrellas`
+  std::vector<double> target_spacing;  ///< s_u in model units, per entry of `umbrellas`
   double k_alpha = 1, k_height = 1, k_tangent = 1;
 };
 class ActuatorTerm : public EnergyTerm {
@@ -75,9 +75,9 @@ class AngleBarrierTerm : public EnergyTerm {
 
 /// Midsurface query points (paper §5.2.2): every X-joint, then every umbrella's ½(q_t + q_b).
 struct QueryPoint {
-  int joint_a = -1, joint_b = -1;  ///< joint_b >= 0: midpoint of two plate centres
-  bool boundary = false;           ///< projects to ∂S (valence-2 X-joints)
-  std::optional<Vec3> rest_target; ///< m̄ in model units (none for boundary points)
+  int joint_a = -1, joint_b = -1;   ///< joint_b >= 0: midpoint of two plate centres
+  bool boundary = false;            ///< projects to ∂S (valence-2 X-joints)
+  std::optional<Vec3> rest_target;  ///< m̄ in model units (none for boundary points)
 };
 std::vector<QueryPoint> midsurface_query_points(const Model& m);
 Vec3 query_position(const Model& m, const QueryPoint& p);
@@ -85,7 +85,7 @@ Vec3 query_position(const Model& m, const QueryPoint& p);
 /// εT: attraction to the target surface (method-notes §2.6):
 ///   T = ½ Σ_i [W_i |Q_i − Q̄_i|² + W_s,i |Q_i − P(Q_i)|²],  E = (ε / l0²) T.
 struct AttractionSettings {
-  double weight = 0.1;           ///< ε (pre-deployment default of the authors)
+  double weight = 0.1;                 ///< ε (pre-deployment default of the authors)
   double rest_target_share = 0.99999;  ///< jp: share of W on the correspondences m̄
   double boundary_multiplier = 1.0;
 };

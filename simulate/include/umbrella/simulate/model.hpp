@@ -39,10 +39,10 @@ struct ModelOptions {
 
 /// Stiffnesses of a rectangular cross-section (method-notes §2.2), normalised units.
 struct RodStiffness {
-  double stretch = 0;     ///< k_s = E·A
-  double bend_stiff = 0;  ///< B1 = E t w³/12, pairs with (κb·d2)²
-  double bend_soft = 0;   ///< B2 = E w t³/12, pairs with (κb·d1)²
-  double twist = 0;       ///< β = G·J (rectangle torsion constant)
+  double stretch = 0;                           ///< k_s = E·A
+  double bend_stiff = 0;                        ///< B1 = E t w³/12, pairs with (κb·d2)²
+  double bend_soft = 0;                         ///< B2 = E w t³/12, pairs with (κb·d1)²
+  double twist = 0;                             ///< β = G·J (rectangle torsion constant)
   double area = 0, inertia1 = 0, inertia2 = 0;  ///< for the mass metric (density 1)
 };
 RodStiffness rectangle_stiffness(double E, double nu, double width, double thickness);
@@ -53,14 +53,15 @@ struct TerminalEdge {
   int segment = -1;
   bool at_start = true;   ///< edge 0 (true) or edge n−1 (false) of its segment
   double leaf_sign = -1;  ///< leaf A rotates by −α/2, leaf B by +α/2
-  Vec3 local_tangent = Vec3::Zero(), local_normal = Vec3::Zero(), local_offset = Vec3::Zero();  ///< joint frame, α = 0
+  Vec3 local_tangent = Vec3::Zero(), local_normal = Vec3::Zero(),
+       local_offset = Vec3::Zero();  ///< joint frame, α = 0
   double rest_length = 0;
   int length_dof = -1;
 };
 
 struct JointState {
-  Eigen::Matrix3d frame;  ///< columns b, n×b, n (world), updated at every parametrisation reset
-  int dof = -1;           ///< offset of q in x
+  Eigen::Matrix3d frame;       ///< columns b, n×b, n (world), updated at every parametrisation reset
+  int dof = -1;                ///< offset of q in x
   std::vector<int> terminals;  ///< indices into Model::terminals(), in length-dof order
   bool hinge = false;
 };
@@ -72,8 +73,8 @@ struct SegmentState {
   RodStiffness stiffness;
   std::array<int, 2> terminal{-1, -1};  ///< start and end terminal edges
   bool is_arm = true;
-  std::vector<Vec3> ref_tangent;    ///< per edge: tangent at the last reset
-  std::vector<Vec3> ref_director;   ///< per edge: material d1 at the last reset
+  std::vector<Vec3> ref_tangent;   ///< per edge: tangent at the last reset
+  std::vector<Vec3> ref_director;  ///< per edge: material d1 at the last reset
 };
 
 /// Current full-coordinate geometry (all rod vertices and material frames), normalised units.
