@@ -11,16 +11,6 @@ namespace umbrella::fab {
 using io::csv_number;
 
 namespace {
-const MaterialSpec& material_of(const ProcessProfile& prof, const Part& p) {
-  switch (p.material) {
-    case MaterialRole::Arm:
-      return prof.arm_material;
-    case MaterialRole::Plate:
-      return prof.plate_material;
-    default:
-      return prof.spacer_material;
-  }
-}
 core::BoundingBox box(const Part& p) {
   core::BoundingBox b;
   for (const auto& q : p.outline.outer.points) b.extend({q.x(), q.y(), 0});

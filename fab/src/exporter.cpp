@@ -14,16 +14,6 @@ namespace {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
-const MaterialSpec& material_of(const ProcessProfile& prof, const Part& p) {
-  switch (p.material) {
-    case MaterialRole::Arm:
-      return prof.arm_material;
-    case MaterialRole::Plate:
-      return prof.plate_material;
-    default:
-      return prof.spacer_material;
-  }
-}
 // Meshes one part and refuses a mesh that is not closed and consistently oriented.
 core::TriangleMesh checked_mesh(const io::Solid& s, const Part& p, const io::MeshOptions& mo) {
   core::TriangleMesh m = io::triangulate(s, mo, p.name);

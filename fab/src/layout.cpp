@@ -28,9 +28,6 @@ constexpr double kPi = 3.14159265358979323846;
 bool is_flat(const Part& p) {
   return p.kind != PartKind::Spacer;
 }
-const MaterialSpec& material_of(const ProcessProfile& prof, const Part& p) {
-  return p.material == MaterialRole::Arm ? prof.arm_material : prof.plate_material;
-}
 // Same convention as toolpaths.cpp: the face a pocket is milled from goes on top.
 bool mirrored_for_milling(const Part& p) {
   return !p.pockets.empty() && !p.pockets.front().from_positive_face;

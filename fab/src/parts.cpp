@@ -521,4 +521,15 @@ std::vector<io::Solid> build_solids(const PartSet& set) {
   return out;
 }
 
+const MaterialSpec& material_of(const ProcessProfile& prof, const Part& p) {
+  switch (p.material) {
+    case MaterialRole::Arm:
+      return prof.arm_material;
+    case MaterialRole::Plate:
+      return prof.plate_material;
+    default:
+      return prof.spacer_material;
+  }
+}
+
 }  // namespace umbrella::fab

@@ -55,9 +55,6 @@ std::pair<Vec2, Vec2> point_at(const io::Polygon2& p, double s) {
 bool is_flat_part(const Part& p) {
   return p.kind != PartKind::Spacer;
 }
-const MaterialSpec& material_of(const ProcessProfile& prof, const Part& p) {
-  return p.material == MaterialRole::Arm ? prof.arm_material : prof.plate_material;
-}
 // Bounding box of a part's outline in sheet coordinates for a given mirroring, before offset.
 core::BoundingBox local_box(const Part& p, bool mirrored) {
   core::BoundingBox b;

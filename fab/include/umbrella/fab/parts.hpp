@@ -118,4 +118,7 @@ std::vector<io::Solid> build_solids(const PartSet& parts);
 std::string umbrella_label(int u);  ///< "U012"
 std::string x_label(int ordinal);   ///< "X034"
 
+/// The profile material a part is made from (arm, plate or spacer material).
+const MaterialSpec& material_of(const ProcessProfile& prof, const Part& p);
+
 }  // namespace umbrella::fab
