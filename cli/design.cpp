@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "shared.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/flat_svg.hpp"
@@ -15,10 +16,6 @@
 namespace umbrella::cli {
 namespace {
 
-bool ends_with(const std::string& s, const std::string& suffix) {
-  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
-}
-
 core::Vec2 parse_offset(const std::string& s) {
   std::istringstream is(s);
   double x = 0, y = 0;
@@ -28,7 +25,9 @@ core::Vec2 parse_offset(const std::string& s) {
   return {x, y};
 }
 
-nlohmann::json summary_json(const design::DesignResult& r) {
+}  // namespace
+
+nlohmann::json design_summary_json(const design::DesignResult& r) {
   const auto& rep = r.report;
   return {{"units", "mm"},
           {"umbrellas", rep.cells},
@@ -54,6 +53,8 @@ nlohmann::json summary_json(const design::DesignResult& r) {
           {"target_bbox_diagonal_mm", r.design.target_bbox_diagonal()},
           {"warnings", rep.warnings}};
 }
+
+namespace {
 
 void register_design(CLI::App& app, Action& action) {
   struct Opts {
@@ -159,7 +160,7 @@ void register_design(CLI::App& app, Action& action) {
       r.design.source.file = std::filesystem::path(o->input).filename().string();
       core::write_design(r.design, o->output);
       if (!o->svg.empty()) design::write_flat_svg(o->svg, r);
-      const nlohmann::json s = summary_json(r);
+      const nlohmann::json s = design_summary_json(r);
       if (!o->summary.empty()) io::write_json(o->summary, s);
       for (const auto& w : r.report.warnings) spdlog::warn("{}", w);
       const auto& rep = r.report;

@@ -14,17 +14,6 @@
 namespace umbrella::cli {
 namespace {
 
-nlohmann::json deviation_json(const simulate::Deviation& d) {
-  return {{"max_rel", d.max_rel}, {"mean_rel", d.mean_rel}, {"bbox_diagonal_mm", d.bbox_diagonal_mm}};
-}
-
-nlohmann::json terms_json(const design::ObjectiveTerms& t) {
-  return {{"total", t.total},
-          {"energy", t.energy},
-          {"fit", t.fit},
-          {"elastic_energy_model_units", t.elastic_energy}};
-}
-
 nlohmann::json plates_json(const design::PlateSummary& p, std::size_t count) {
   return {{"count", count},
           {"tensile_count", p.tensile_count},
@@ -167,13 +156,6 @@ void register_optimize(CLI::App& app, Action& action) {
 
       core::write_design(out, o->output);
       if (!o->report.empty()) {
-        nlohmann::json h = nlohmann::json::array();
-        for (const auto& r : rep.history)
-          h.push_back({{"iteration", r.iteration},
-                       {"evaluation", r.evaluations},
-                       {"terms", terms_json(r.terms)},
-                       {"gradient_norm", r.gradient_norm},
-                       {"deviation_max_rel", r.deviation_max_rel}});
         nlohmann::json j = {
             {"format", "umbrella-fab/optimize-report"},
             {"version", 1},
@@ -184,32 +166,17 @@ void register_optimize(CLI::App& app, Action& action) {
             {"objective", o->objective},
             {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}}},
             {"single_height", opt.single_height},
-            {"status", rep.status},
-            {"success", rep.success},
-            {"iterations", rep.iterations},
-            {"evaluations", rep.evaluations},
-            {"rejected_evaluations", rep.rejected_evaluations},
-            {"rejection_reasons", rep.rejection_reasons},
-            {"newton_iterations", rep.newton_iterations},
-            {"optimization_time_s", rep.wall_time_s},
             {"wall_time_s", wall},
-            {"objective_before", terms_json(rep.before)},
-            {"objective_after", terms_json(rep.after)},
-            {"gradient_norm_before", rep.gradient_norm_before},
-            {"gradient_norm_after", rep.gradient_norm_after},
-            {"deviation_before", deviation_json(before.deviation)},
-            {"deviation_after", deviation_json(rep.deviation_after)},
+            {"deviation_before", design::deviation_to_json(before.deviation)},
             {"validation",
              {{"converged", val.converged},
               {"reason", val.reason},
               {"newton_iterations", val.newton_iterations},
-              {"deviation", deviation_json(val.deviation)}}},
+              {"deviation", design::deviation_to_json(val.deviation)}}},
             {"plates_before",
              plates_json(design::summarize_plate_forces(plates_before), plates_before.size())},
-            {"plates", plates_json(design::summarize_plate_forces(plates_after), plates_after.size())},
-            {"top_heights_mm", rep.top_mm},
-            {"bottom_heights_mm", rep.bottom_mm},
-            {"history", h}};
+            {"plates", plates_json(design::summarize_plate_forces(plates_after), plates_after.size())}};
+        j.update(design::optimization_report_to_json(rep));
         io::write_json(o->report, j);
       }
       spdlog::info("deviation max: input {:.4f} %, optimised equilibrium {:.4f} %, validation {:.4f} % -> {}",

@@ -2,7 +2,7 @@
 # OpenCASCADE, assimp and Clipper stay PRIVATE: public headers expose only project types.
 umbrella_add_module(export ALIAS io
   PUBLIC_DEPS umbrella::core
-  PRIVATE_DEPS assimp::assimp umbrella_deps::clipper
+  PRIVATE_DEPS assimp::assimp umbrella_deps::clipper ZLIB::ZLIB
     TKernel TKMath TKG2d TKG3d TKGeomBase TKGeomAlgo TKBRep TKTopAlgo TKPrim TKBO TKBool TKShHealing
     TKMesh TKSTL TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKXDESTEP TKXCAF TKLCAF TKCAF TKCDF TKVCAF TKService TKV3d)
 target_include_directories(umbrella_io SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_DIR})

@@ -8,7 +8,7 @@ set -euo pipefail
 
 usage() {
   echo "usage: $0 sample|test" >&2
-  echo "  sample  build umbrella-fab and run the main job on the bundled dome (outputs in out/dome/)" >&2
+  echo "  sample  build umbrella-fab and run the main job (umbrella-fab run) on the bundled dome target (out/dome/)" >&2
   echo "  test    build everything and run the whole test suite (ctest)" >&2
   exit 1
 }
@@ -40,20 +40,18 @@ cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DUMBRELLA_WERROR="$w
 if [ "$mode" = sample ]; then
   step "build umbrella-fab ($jobs jobs)"
   cmake --build "$build" --target umbrella-fab -j "$jobs"
-  step "main job on the bundled dome: import, deploy, analyse, export for SLS printing"
+  step "main job on the bundled dome: target surface -> design -> deploy -> optimise -> validate -> fabrication files -> report"
   out=out/dome
-  mkdir -p "$out"
-  fab="$build/cli/umbrella-fab"
-  "$fab" import-reference data/reference/hemisphere_5t.json.gz -o "$out/design.json" --summary "$out/summary.json"
-  "$fab" deploy "$out/design.json" -o "$out/deployed.json" --report "$out/deploy-report.json" --mesh "$out/deployed.ply"
-  "$fab" analyze "$out/deployed.json" --modes 10 --report "$out/analysis.json"
-  "$fab" export "$out/design.json" --process sls-pa12 --step "$out/dome.step" --stl "$out/dome.stl" --bom "$out/bom.csv"
+  "$build/cli/umbrella-fab" run samples/targets/hemisphere.obj -o "$out" --config samples/run/dome.json --quick
   step "done"
-  echo "outputs in $root/$out (all lengths in mm):"
-  echo "  design.json        the design (umbrella-fab/design v1)      summary.json  counts, heights, scale factors"
-  echo "  deployed.json      deployed equilibrium                      deploy-report.json  convergence, energies, deviation"
-  echo "  deployed.ply       deployed beams and plates (mesh)          analysis.json  plate forces, stiffness modes"
-  echo "  dome.step/.stl     solids for one-piece SLS printing         bom*.csv/json  bill of materials, assembly map"
+  echo "open $root/$out/report.html (self-contained). Outputs in $root/$out, all lengths in mm:"
+  echo "  design/     design.json, flat.svg (flattened grid, scale factors), summary.json"
+  echo "  preview/    deployment of the initial design: deployed.json, deployed.ply, report.json"
+  echo "  optimize/   design.json with optimised heights, report.json (history)"
+  echo "  validate/   deployment of the optimised design (pinned, no attraction), analysis.json, path.svg"
+  echo "  fab/        umbrella.step, umbrella.stl (one-piece print), spacers.stl, bom.csv/json, export.json"
+  echo "  layout/     layout.json (and sheets for CNC profiles)"
+  echo "  run.json    stages, times, deviations and the settings used"
 else
   step "build everything ($jobs jobs)"
   cmake --build "$build" -j "$jobs"

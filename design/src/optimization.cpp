@@ -553,4 +553,43 @@ PlateSummary summarize_plate_forces(const std::vector<simulate::PlateForce>& f) 
   return s;
 }
 
+nlohmann::json deviation_to_json(const simulate::Deviation& d) {
+  return {{"max_rel", d.max_rel}, {"mean_rel", d.mean_rel}, {"bbox_diagonal_mm", d.bbox_diagonal_mm}};
+}
+
+namespace {
+nlohmann::json terms_to_json(const ObjectiveTerms& t) {
+  return {{"total", t.total},
+          {"energy", t.energy},
+          {"fit", t.fit},
+          {"elastic_energy_model_units", t.elastic_energy}};
+}
+}  // namespace
+
+nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
+  nlohmann::json h = nlohmann::json::array();
+  for (const auto& it : r.history)
+    h.push_back({{"iteration", it.iteration},
+                 {"evaluation", it.evaluations},
+                 {"terms", terms_to_json(it.terms)},
+                 {"gradient_norm", it.gradient_norm},
+                 {"deviation_max_rel", it.deviation_max_rel}});
+  return {{"status", r.status},
+          {"success", r.success},
+          {"iterations", r.iterations},
+          {"evaluations", r.evaluations},
+          {"rejected_evaluations", r.rejected_evaluations},
+          {"rejection_reasons", r.rejection_reasons},
+          {"newton_iterations", r.newton_iterations},
+          {"optimization_time_s", r.wall_time_s},
+          {"objective_before", terms_to_json(r.before)},
+          {"objective_after", terms_to_json(r.after)},
+          {"gradient_norm_before", r.gradient_norm_before},
+          {"gradient_norm_after", r.gradient_norm_after},
+          {"deviation_after", deviation_to_json(r.deviation_after)},
+          {"top_heights_mm", r.top_mm},
+          {"bottom_heights_mm", r.bottom_mm},
+          {"history", h}};
+}
+
 }  // namespace umbrella::design

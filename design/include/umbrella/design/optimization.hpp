@@ -16,6 +16,7 @@
 #include <functional>
 #include <limits>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
@@ -139,6 +140,11 @@ struct OptimizationReport {
 /// Runs NLopt on an optimizer from p0 (defaults to initial_parameters()). The optimizer is left
 /// at the best equilibrium found.
 OptimizationReport run_height_optimization(HeightOptimizer& opt, const OptimizationOptions& options);
+
+/// The report as JSON (units mm; objective terms already weighted; history per accepted
+/// iteration), the part that `optimize --report` and `run` share.
+nlohmann::json optimization_report_to_json(const OptimizationReport& r);
+nlohmann::json deviation_to_json(const simulate::Deviation& d);
 
 /// The input design with its heights replaced (core::set_heights), source kind "optimize".
 core::Design design_with_heights(const core::Design& d, const std::vector<double>& top_mm,

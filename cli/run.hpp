@@ -1,0 +1,48 @@
+#pragma once
+// The `run` pipeline: target surface -> design -> preview deployment -> optimisation -> validation
+// (pinned, no attraction) -> analysis -> fabrication files -> layout -> report.html. Each stage
+// writes into its own folder of the output directory and records a stamp (its settings and
+// outputs) in <out>/.stages/; a stage is skipped when its stamp matches the current settings and
+// its outputs are newer than its inputs, so an interrupted run resumes where it stopped.
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace umbrella::cli::run {
+
+/// The pipeline's settings: built-in defaults, then --config FILE (same keys; unknown keys and
+/// wrong types are errors naming the key), then command-line flags.
+nlohmann::json default_config();
+/// Merges `user` over `base`; every key of `user` must exist in `base` with the same JSON type
+/// (numbers: any number). Throws InvalidInput naming the path of the offending key.
+nlohmann::json merge_config(const nlohmann::json& base, const nlohmann::json& user, const std::string& where);
+
+/// Folder layout of one run.
+struct RunPaths {
+  std::string root;
+  std::string path(const std::string& relative) const;
+};
+
+struct StageRecord {
+  std::string name;
+  bool skipped = false;
+  double seconds = 0;
+  std::vector<std::string> outputs;  ///< relative to the output folder
+};
+
+struct RunOptions {
+  std::string input;   ///< target surface, design .json or authors' .json.gz
+  std::string output;  ///< output folder
+  nlohmann::json config;
+  bool quick = false;
+  bool force = false;
+};
+
+/// Runs (or resumes) the pipeline; returns the exit code (0 ok, 3 when a solve failed). Writes
+/// <out>/run.json with the stages, times, key figures and the effective settings.
+int run_pipeline(const RunOptions& options);
+
+/// Writes <out>/report.html from the stage outputs (called by the last stage).
+void write_report(const RunPaths& paths, const nlohmann::json& run_summary);
+
+}  // namespace umbrella::cli::run

@@ -1,0 +1,320 @@
+// report.html of a `run`: everything a designer checks before building, in one self-contained
+// page (pictures embedded), made only from the files the stages wrote.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+
+#include "run.hpp"
+#include "umbrella/core/error.hpp"
+#include "umbrella/core/file_util.hpp"
+#include "umbrella/io/html_report.hpp"
+#include "umbrella/io/json_io.hpp"
+#include "umbrella/io/raster.hpp"
+#include "umbrella/simulate/analysis.hpp"
+#include "umbrella/simulate/deployed_state.hpp"
+#include "umbrella/simulate/target_surface.hpp"
+
+namespace umbrella::cli::run {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+namespace {
+
+std::string num(double v, int digits = 4) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+std::string pct(double rel) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.3f", 100 * rel);
+  return buf;
+}
+
+std::string read_text(const std::string& path) {
+  return core::read_file_maybe_gzip(path);
+}
+
+// A deployed state seen as a designer sees it: the beams and plates, each vertex coloured by the
+// deviation (mm) of the nearest midsurface sample of the paper's metric (X-joints and plate-centre
+// midpoints; Fig. 10), so the colours show the same numbers as the table.
+struct DeployedPicture {
+  core::TriangleMesh mesh;
+  std::vector<double> vertex_deviation_mm;
+  simulate::Deviation deviation;
+  std::vector<simulate::PlateForce> plates;
+};
+
+DeployedPicture deployed_picture(const std::string& deployed_json) {
+  const simulate::DeployedState ds = simulate::deployed_state_from_json(io::read_json(deployed_json));
+  simulate::Model model(ds.design, ds.options);
+  model.set_state(ds.state);
+  DeployedPicture pic;
+  pic.mesh = simulate::deployed_mesh(model);
+  pic.plates = simulate::plate_forces(model);
+  UMBRELLA_REQUIRE(!ds.design.target.empty(), deployed_json, ": the design has no target surface");
+  const simulate::TargetSurface target(ds.design.target);
+  pic.deviation = simulate::measure_deviation(model, target);
+  const json j = io::read_json(deployed_json);
+  std::vector<core::Vec3> mid;
+  for (const auto& q : j.at("midsurface_points"))
+    mid.emplace_back(q[0].get<double>(), q[1].get<double>(), q[2].get<double>());
+  UMBRELLA_REQUIRE(mid.size() == pic.deviation.per_point_mm.size(), deployed_json, ": ", mid.size(),
+                   " midsurface points but ", pic.deviation.per_point_mm.size(), " deviations");
+  pic.vertex_deviation_mm.resize(pic.mesh.vertices.size());
+  for (std::size_t v = 0; v < pic.mesh.vertices.size(); ++v) {
+    std::size_t best = 0;
+    double best_d = 1e300;
+    for (std::size_t i = 0; i < mid.size(); ++i) {
+      const double d = (mid[i] - pic.mesh.vertices[v]).squaredNorm();
+      if (d < best_d) best_d = d, best = i;
+    }
+    pic.vertex_deviation_mm[v] = pic.deviation.per_point_mm[best];
+  }
+  return pic;
+}
+
+std::string render_png(const DeployedPicture& pic, double hi_mm, const std::string& file) {
+  io::RenderOptions ro;
+  const io::Image img =
+      io::render_mesh(pic.mesh, io::colors_from_values(pic.vertex_deviation_mm, 0, hi_mm), ro);
+  io::write_png(file, img);
+  return io::encode_png(img);
+}
+
+std::vector<double> sorted_compression(const std::vector<simulate::PlateForce>& f) {
+  std::vector<double> v;
+  for (const auto& p : f) v.push_back(p.compressive_n);
+  std::sort(v.begin(), v.end());
+  return v;
+}
+
+int tension_count(const std::vector<simulate::PlateForce>& f) {
+  return static_cast<int>(
+      std::count_if(f.begin(), f.end(), [](const auto& p) { return p.separation_n > 0; }));
+}
+
+void flatten_settings(const json& j, const std::string& prefix,
+                      std::vector<std::pair<std::string, std::string>>& out) {
+  for (auto it = j.begin(); it != j.end(); ++it) {
+    const std::string key = prefix.empty() ? it.key() : prefix + "." + it.key();
+    if (it->is_object())
+      flatten_settings(*it, key, out);
+    else
+      out.emplace_back(key, it->is_string() ? it->get<std::string>() : it->dump());
+  }
+}
+
+}  // namespace
+
+void write_report(const RunPaths& p, const json& run) {
+  const json design_summary = io::read_json(p.path("design/summary.json"));
+  const json preview = io::read_json(p.path("preview/report.json"));
+  const json validate = io::read_json(p.path("validate/report.json"));
+  const json opt = io::read_json(p.path("optimize/report.json"));
+  const json analysis = io::read_json(p.path("validate/analysis.json"));
+  const json exported = io::read_json(p.path("fab/export.json"));
+  const json bom = io::read_json(p.path("fab/bom.json"));
+
+  const DeployedPicture before = deployed_picture(p.path("preview/deployed.json"));
+  const DeployedPicture after = deployed_picture(p.path("validate/deployed.json"));
+  const double hi_mm =
+      std::max({1e-9, *std::max_element(before.vertex_deviation_mm.begin(), before.vertex_deviation_mm.end()),
+                *std::max_element(after.vertex_deviation_mm.begin(), after.vertex_deviation_mm.end())});
+  const std::string png_before = render_png(before, hi_mm, p.path("report/deployed-initial.png"));
+  const std::string png_after = render_png(after, hi_mm, p.path("report/deployed-optimized.png"));
+
+  const std::string name = fs::path(run.value("input", std::string("design"))).filename().string();
+  io::HtmlReport html("umbrella-fab report: " + name);
+  html.paragraph(
+      "An umbrella mesh for " + name +
+      ", from the target surface to fabrication files. All lengths in mm, "
+      "forces in N. Deviations use the paper's metric (Fig. 10): distances of the deployed midsurface "
+      "samples (X-joints and plate-centre midpoints) to the target, relative to the target's bounding-box "
+      "diagonal (" +
+      num(after.deviation.bbox_diagonal_mm, 5) + " mm).");
+  if (run.value("quick", false))
+    html.note("Quick run: the optimisation stopped after " + std::to_string(opt.value("iterations", 0)) +
+                  " iterations; run without --quick for the converged design.",
+              true);
+
+  html.heading("Summary");
+  const double tens_before = tension_count(before.plates), tens_after = tension_count(after.plates);
+  html.key_values({{"input", run.value("input", std::string())},
+                   {"process", run.value("process", std::string())},
+                   {"umbrellas", std::to_string(design_summary.value("umbrellas", 0))},
+                   {"joints", std::to_string(design_summary.value("joints", 0))},
+                   {"degrees of freedom", std::to_string(validate.value("dofs", 0))},
+                   {"deviation max, initial design (%)", pct(before.deviation.max_rel)},
+                   {"deviation max, optimised design (%)", pct(after.deviation.max_rel)},
+                   {"deviation mean, initial design (%)", pct(before.deviation.mean_rel)},
+                   {"deviation mean, optimised design (%)", pct(after.deviation.mean_rel)},
+                   {"plates in tension (spacer cannot hold), initial", num(tens_before)},
+                   {"plates in tension, optimised", num(tens_after)},
+                   {"lowest non-rigid stiffness eigenvalue (model units)",
+                    num(analysis["stiffness"].value("lowest_nontrivial", 0.0))},
+                   {"bistable (energy barrier on the deployment path)",
+                    analysis["deployment_path"].value("has_interior_barrier", false) ? "yes" : "no"},
+                   {"parts", std::to_string(exported.value("parts", 0))}});
+
+  html.heading("Deviation from the target");
+  html.table(
+      {"state", "max (%)", "mean (%)", "max (mm)", "Newton iterations", "converged"},
+      {{"initial design (preview deployment)", pct(before.deviation.max_rel), pct(before.deviation.mean_rel),
+        num(before.deviation.max_rel * before.deviation.bbox_diagonal_mm),
+        std::to_string(preview.value("newton_iterations", 0)),
+        preview.value("converged", false) ? "yes" : "no"},
+       {"optimised design (validation: pinned, no attraction)", pct(after.deviation.max_rel),
+        pct(after.deviation.mean_rel), num(after.deviation.max_rel * after.deviation.bbox_diagonal_mm),
+        std::to_string(validate.value("newton_iterations", 0)),
+        validate.value("converged", false) ? "yes" : "no"}});
+  html.pictures(
+      {{"image/png", png_before,
+        "Initial design, deployed: colour = deviation (mm) of the nearest midsurface sample"},
+       {"image/png", png_after, "Optimised design, deployed (validation solve), same colour scale"},
+       {"image/svg+xml", io::colorbar_svg(0, hi_mm, "deviation, mm"), "colour scale (viridis), mm"}});
+
+  if (fs::exists(p.path("design/flat.svg"))) {
+    html.heading("Flattened surface, grid and scale factors");
+    html.paragraph(
+        "Conformal flattening (" + design_summary["flattening"].value("method", std::string("?")) +
+        "), one umbrella per grid triangle; the colour is each cell's conformal scale factor σ, from "
+        "which its initial height follows (eq. 1). σ from " +
+        num(design_summary["scale_factor"].value("min", 0.0)) + " to " +
+        num(design_summary["scale_factor"].value("max", 0.0)) + ".");
+    html.svg(read_text(p.path("design/flat.svg")), "flattened surface",
+             "Flattened target, grid overlay and scale factors");
+  }
+
+  html.heading("Height optimisation");
+  html.paragraph("NLopt " + opt.value("algorithm", std::string()) + ": " +
+                 opt.value("status", std::string()) + " after " + std::to_string(opt.value("iterations", 0)) +
+                 " iterations (" + std::to_string(opt.value("evaluations", 0)) + " equilibrium solves, " +
+                 num(opt.value("optimization_time_s", 0.0), 3) + " s). J = (γ/U0)·E + (β/l0²)·T.");
+  std::vector<std::vector<std::string>> hist;
+  for (const auto& h : opt["history"])
+    hist.push_back({std::to_string(h.value("iteration", 0)), num(h["terms"].value("total", 0.0)),
+                    num(h["terms"].value("energy", 0.0)), num(h["terms"].value("fit", 0.0)),
+                    num(h.value("gradient_norm", 0.0), 3), pct(h.value("deviation_max_rel", 0.0))});
+  html.table({"iteration", "J", "energy term", "fit term", "|dJ/dp|", "deviation max (%), with attraction"},
+             hist);
+  const auto& top = opt["top_heights_mm"];
+  const auto& bottom = opt["bottom_heights_mm"];
+  if (top.is_array() && !top.empty()) {
+    std::vector<double> t = top.get<std::vector<double>>(), b = bottom.get<std::vector<double>>();
+    html.pictures({{"image/svg+xml", io::bar_chart_svg(t, "optimised top heights per umbrella", "mm", 0),
+                    "top heights (mm)"},
+                   {"image/svg+xml", io::bar_chart_svg(b, "optimised bottom heights per umbrella", "mm", 0),
+                    "bottom heights (mm)"}});
+  }
+
+  html.heading("Plate forces");
+  html.paragraph(
+      "Normal force of the arms on each plate (positive: compression, which a spacer holds; red: tension, "
+      "which it cannot), sorted. Initial: " +
+      num(tens_before) + " of " + std::to_string(before.plates.size()) +
+      " plates in tension; optimised: " + num(tens_after) + ".");
+  html.pictures(
+      {{"image/svg+xml", io::bar_chart_svg(sorted_compression(before.plates), "initial design", "N", 0),
+        "initial design: compressive force per plate (N)"},
+       {"image/svg+xml", io::bar_chart_svg(sorted_compression(after.plates), "optimised design", "N", 0),
+        "optimised design: compressive force per plate (N)"}});
+
+  html.heading("Energy along the deployment path");
+  html.paragraph(
+      std::string(
+          "Elastic energy (N·mm) as every umbrella's plate separation moves from the rest state to the "
+          "deployed one (Fig. 13). ") +
+      (analysis["deployment_path"].value("has_interior_barrier", false)
+           ? "There is an energy barrier: the deployed state is stable on its own (bistable)."
+           : "No energy barrier: the structure needs its spacers to stay deployed."));
+  html.svg(read_text(p.path("validate/path.svg")), "deployment path",
+           "Elastic energy along the deployment path");
+
+  html.heading("Lowest stiffness modes");
+  {
+    const auto& sm = analysis["stiffness"];
+    const auto ev = sm["eigenvalues"].get<std::vector<double>>();
+    const int rigid = sm.value("rigid_modes", 6);
+    std::vector<std::vector<std::string>> rows;
+    for (std::size_t i = 0; i < ev.size(); ++i)
+      rows.push_back(
+          {std::to_string(i + 1), num(ev[i], 5), static_cast<int>(i) < rigid ? "rigid motion" : ""});
+    html.paragraph(
+        "Generalised eigenvalues λ of H v = λ M v (Hessian without the attraction term, consistent mass "
+        "matrix), model units: the smallest non-rigid λ says how floppy the deployed structure is.");
+    html.table({"mode", "λ", ""}, rows);
+  }
+
+  html.heading("Bill of materials");
+  {
+    std::vector<std::vector<std::string>> rows;
+    for (auto it = bom["part_counts"].begin(); it != bom["part_counts"].end(); ++it)
+      rows.push_back({it.key(), it->dump()});
+    html.table({"part kind", "count"}, rows);
+    std::vector<std::vector<std::string>> vol;
+    for (auto it = bom["volume_mm3_by_material"].begin(); it != bom["volume_mm3_by_material"].end(); ++it)
+      vol.push_back({it.key(), num(it->get<double>() / 1000, 5)});
+    html.table({"material", "volume (cm³)"}, vol);
+    const auto& sp = bom["spacer_heights"];
+    if (sp.is_array() && !sp.empty()) {
+      double lo = 1e300, hi = -1e300;
+      for (const auto& s : sp)
+        lo = std::min(lo, s.value("height_mm", 0.0)), hi = std::max(hi, s.value("height_mm", 0.0));
+      html.paragraph(std::to_string(sp.size()) + " spacers, " + num(lo) + " to " + num(hi) +
+                     " mm tall (fab/bom.csv lists each).");
+    }
+    if (exported.contains("design_rules")) {
+      const auto& r = exported["design_rules"];
+      std::vector<std::vector<std::string>> failed;
+      for (const auto& c : r["checks"])
+        if (!c.value("pass", true))
+          failed.push_back({c.value("part", std::string()), c.value("rule", std::string()),
+                            num(c.value("measured_mm", 0.0)),
+                            num(c.value("min_mm", 0.0)) + " .. " + num(c.value("max_mm", 0.0))});
+      html.paragraph("Design-rule checks of the process: " + std::to_string(r["checks"].size()) +
+                     " checks, " + std::to_string(r.value("failures", 0)) + " failed.");
+      if (!failed.empty()) {
+        if (failed.size() > 40) failed.resize(40);
+        html.table({"part", "rule", "measured (mm)", "allowed (mm)"}, failed, "failed checks (first 40)");
+      }
+    }
+  }
+
+  html.heading("Layout");
+  {
+    const json layout = io::read_json(p.path("layout/layout.json"));
+    if (layout.contains("note"))
+      html.note(layout["note"].get<std::string>(), !layout.value("implemented", true));
+    if (layout.contains("utilisation"))
+      html.paragraph("Overall sheet utilisation " + pct(layout["utilisation"].get<double>()) + " %.");
+    std::vector<io::HtmlReport::Picture> pics;
+    std::vector<fs::path> svgs;
+    for (const auto& e : fs::directory_iterator(p.path("layout")))
+      if (e.path().extension() == ".svg") svgs.push_back(e.path());
+    std::sort(svgs.begin(), svgs.end());
+    for (const auto& s : svgs)
+      pics.push_back({"image/svg+xml", read_text(s.string()), s.filename().string()});
+    if (!pics.empty()) html.pictures(pics);
+  }
+
+  html.heading("Settings and run");
+  {
+    std::vector<std::pair<std::string, std::string>> kv;
+    flatten_settings(run["settings"], "", kv);
+    html.key_values(kv);
+    std::vector<std::vector<std::string>> st;
+    for (const auto& s : run["stages"])
+      st.push_back({s.value("stage", std::string()),
+                    s.value("skipped", false) ? "up to date (skipped)" : "ran",
+                    num(s.value("seconds", 0.0), 3)});
+    html.table({"stage", "status", "seconds"}, st);
+  }
+  html.write(p.path("report.html"));
+}
+
+}  // namespace umbrella::cli::run

@@ -1,0 +1,18 @@
+#pragma once
+// Small pieces several subcommands share (the `run` pipeline reuses what the single-stage
+// commands write, so both produce the same files).
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "umbrella/design/from_target.hpp"
+
+namespace umbrella::cli {
+
+inline bool ends_with(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+/// The `design --summary` document (units mm): counts, grid, scale factors, flattening quality.
+nlohmann::json design_summary_json(const design::DesignResult& r);
+
+}  // namespace umbrella::cli

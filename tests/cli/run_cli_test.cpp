@@ -1,0 +1,288 @@
+// `run` end to end, as a user meets it: a quick run on a small sample writes every promised
+// file (each parsed back), the optimised design deviates less than the initial one, a second
+// run skips every stage, a changed setting redoes only the stages it feeds, the report opens
+// in a real headless browser without broken pictures or script errors, and bad input exits 2
+// without leaving a run behind.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <map>
+#include <nlohmann/json.hpp>
+#include <regex>
+#include <set>
+
+#include "umbrella/core/design_json.hpp"
+#include "umbrella/core/file_util.hpp"
+#include "umbrella/io/html_report.hpp"
+#include "umbrella/io/mesh_io.hpp"
+#include "umbrella_test/temp_dir.hpp"
+
+namespace umbrella::cli {
+namespace {
+namespace fs = std::filesystem;
+using json = nlohmann::json;
+
+int sh(const std::string& cmd) {
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+int run_cli(const std::string& args, const std::string& log) {
+  return sh("'" + std::string(UMBRELLA_CLI) + "' " + args + " >'" + log + "' 2>&1");
+}
+
+std::string slurp(const std::string& path) {
+  return core::read_file_maybe_gzip(path);
+}
+
+json read_json(const std::string& path) {
+  return json::parse(slurp(path));
+}
+
+// Four umbrellas on a shallow spherical cap: a design that deploys and optimises in seconds.
+std::string write_small_config(const test::TempDir& tmp) {
+  const std::string cfg = tmp.file("small.json");
+  std::ofstream(cfg) << R"({"format": "umbrella-fab/run-config", "version": 1,
+    "design": {"cells": 2, "anchor": "cell", "clip": "centroid"},
+    "optimize": {"quick_max_iterations": 6},
+    "analysis": {"quick_modes": 4, "quick_path_intervals": 4}})";
+  return cfg;
+}
+
+const std::string kTarget = UMBRELLA_SOURCE_DIR "/samples/targets/cap_0.5.obj";
+
+// Every edge of a closed, consistently oriented mesh is used once in each direction.
+bool watertight(const core::TriangleMesh& m) {
+  std::map<std::pair<int, int>, int> directed;
+  for (const auto& f : m.faces)
+    for (int k = 0; k < 3; ++k) ++directed[{f[k], f[(k + 1) % 3]}];
+  for (const auto& [e, n] : directed) {
+    if (n != 1) return false;
+    const auto back = directed.find({e.second, e.first});
+    if (back == directed.end() || back->second != 1) return false;
+  }
+  return true;
+}
+
+std::map<std::string, fs::file_time_type> mtimes(const fs::path& root) {
+  std::map<std::string, fs::file_time_type> t;
+  for (const auto& e : fs::recursive_directory_iterator(root))
+    if (e.is_regular_file()) t[fs::relative(e.path(), root).string()] = e.last_write_time();
+  return t;
+}
+
+std::map<std::string, bool> skipped_stages(const std::string& run_json) {
+  std::map<std::string, bool> s;
+  for (const auto& st : read_json(run_json)["stages"]) s[st["stage"]] = st["skipped"].get<bool>();
+  return s;
+}
+
+void expect_no_nan_tokens(const std::string& file) {
+  const std::string text = slurp(file);
+  static const std::regex bad(R"((^|[^A-Za-z_])(nan|NaN|inf|Infinity)([^A-Za-z_]|$))");
+  EXPECT_FALSE(std::regex_search(text, bad)) << file << " contains a NaN/Inf token";
+}
+
+// Chromium from Debian (/usr/bin/chromium), headless: loads the page, lets its self-check settle
+// and prints the resulting DOM; the self-check marks <html data-images=N data-broken-images=M>.
+// Returns {images, broken} and the browser's log.
+struct BrowserResult {
+  int images = -1, broken = -1;
+  std::string log;
+};
+
+bool have_browser() {
+  if (fs::exists("/usr/bin/chromium")) return true;
+  const char* ci = std::getenv("CI");
+  if (ci && std::string(ci) == "true")
+    ADD_FAILURE() << "CI without /usr/bin/chromium: scripts/install-deps.sh installs it";
+  return false;
+}
+
+BrowserResult open_in_browser(const std::string& html, const test::TempDir& tmp) {
+  BrowserResult r;
+  const std::string dom = tmp.file("dom.html"), log = tmp.file("chromium.log");
+  const int rc =
+      sh("timeout 120 /usr/bin/chromium --headless --no-sandbox --disable-gpu --no-first-run "
+         "--disable-dev-shm-usage --user-data-dir='" +
+         tmp.file("chromium-profile") +
+         "' --enable-logging=stderr --v=0 --virtual-time-budget=15000 --dump-dom 'file://" + html + "' >'" +
+         dom + "' 2>'" + log + "'");
+  r.log = slurp(log);
+  EXPECT_EQ(rc, 0) << r.log;
+  const std::string d = slurp(dom);
+  std::smatch m;
+  if (std::regex_search(d, m, std::regex("data-images=\"(\\d+)\""))) r.images = std::stoi(m[1]);
+  if (std::regex_search(d, m, std::regex("data-broken-images=\"(\\d+)\""))) r.broken = std::stoi(m[1]);
+  return r;
+}
+
+void check_in_browser(const std::string& html, const test::TempDir& tmp) {
+  if (!have_browser()) GTEST_SKIP() << "chromium not installed (scripts/install-deps.sh installs it)";
+  const BrowserResult r = open_in_browser(html, tmp);
+  ASSERT_GE(r.images, 0) << "the page's self-check did not run:\n" << r.log;
+  EXPECT_GE(r.images, 6) << "pictures in the report";
+  EXPECT_EQ(r.broken, 0) << r.log;
+  // Console messages of the page appear as "CONSOLE(line)" in Chromium's log.
+  EXPECT_EQ(r.log.find("CONSOLE"), std::string::npos) << r.log;
+  EXPECT_EQ(r.log.find("Uncaught"), std::string::npos) << r.log;
+}
+
+// The browser check itself can fail: a page with an undecodable picture is caught.
+TEST(RunCli, BrowserCheckCatchesABrokenPicture) {
+  test::TempDir tmp;
+  if (!have_browser()) GTEST_SKIP() << "chromium not installed";
+  io::HtmlReport page("broken");
+  page.png("not a png at all", "bogus", "bogus picture");
+  page.svg("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"10\" height=\"10\"/>", "ok", "fine picture");
+  page.write(tmp.file("page.html"));
+  const BrowserResult r = open_in_browser(tmp.file("page.html"), tmp);
+  EXPECT_EQ(r.images, 2) << r.log;
+  EXPECT_EQ(r.broken, 1) << r.log;
+  EXPECT_NE(r.log.find("CONSOLE"), std::string::npos) << "console.error of the broken picture: " << r.log;
+}
+
+TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
+  test::TempDir tmp;
+  const std::string cfg = write_small_config(tmp), out = tmp.file("out");
+  ASSERT_EQ(
+      run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "' --quick", tmp.file("log1")), 0)
+      << slurp(tmp.file("log1"));
+  auto f = [&](const std::string& rel) { return (fs::path(out) / rel).string(); };
+
+  // Design: a design file that reads back, its summary, the flat plot.
+  const core::Design d = core::read_design(f("design/design.json"));
+  EXPECT_EQ(d.umbrellas.size(), 4u);
+  EXPECT_EQ(read_json(f("design/summary.json"))["umbrellas"], 4);
+  EXPECT_NE(slurp(f("design/flat.svg")).find("</svg>"), std::string::npos);
+
+  // Deployments: state, report, mesh.
+  for (const std::string dir : {"preview", "validate"}) {
+    const json st = read_json(f(dir + "/deployed.json"));
+    EXPECT_EQ(st["format"], "umbrella-fab/deployed");
+    EXPECT_EQ(st["units"], "mm");
+    const json rep = read_json(f(dir + "/report.json"));
+    EXPECT_TRUE(rep["converged"].get<bool>()) << dir;
+    const core::TriangleMesh mesh = io::read_triangle_mesh(f(dir + "/deployed.ply"));
+    EXPECT_GT(mesh.faces.size(), 100u) << dir;
+  }
+  // Optimisation: a design with the same topology and new heights, and its report.
+  const core::Design opt = core::read_design(f("optimize/design.json"));
+  EXPECT_EQ(opt.umbrellas.size(), d.umbrellas.size());
+  const json orep = read_json(f("optimize/report.json"));
+  EXPECT_GE(orep["iterations"].get<int>(), 1);
+  EXPECT_LE(orep["iterations"].get<int>(), 6);
+  EXPECT_EQ(orep["top_heights_mm"].size(), 4u);
+
+  // The point of the whole run: the optimised design, validated without attraction, fits better.
+  const json run = read_json(f("run.json"));
+  const double before = run["deviation_initial"]["max_rel"], after = run["deviation_optimized"]["max_rel"];
+  EXPECT_GT(before, 0);
+  EXPECT_LT(after, before) << "optimised deviation " << after << " vs initial " << before;
+  EXPECT_LT(read_json(f("validate/report.json"))["deviation"]["mean_rel"].get<double>(),
+            read_json(f("preview/report.json"))["deviation"]["mean_rel"].get<double>());
+
+  // Analysis.
+  const json an = read_json(f("validate/analysis.json"));
+  EXPECT_EQ(an["plates"]["per_plate"].size(), 8u);
+  EXPECT_EQ(an["stiffness"]["eigenvalues"].size(), 4u);
+  EXPECT_GE(an["deployment_path"]["samples"].size(), 5u);
+  EXPECT_NE(slurp(f("validate/path.svg")).find("</svg>"), std::string::npos);
+
+  // Fabrication: STEP in mm with every part, watertight STLs, BOM, export report, layout.
+  const std::string step = slurp(f("fab/umbrella.step"));
+  EXPECT_EQ(step.rfind("ISO-10303-21;", 0), 0u);
+  EXPECT_NE(step.find("END-ISO-10303-21;"), std::string::npos);
+  EXPECT_NE(step.find(".MILLI."), std::string::npos) << "STEP length unit is mm";
+  EXPECT_NE(step.find("U000/plate-top"), std::string::npos);
+  const core::TriangleMesh stl = io::read_triangle_mesh(f("fab/umbrella.stl"));
+  EXPECT_GT(stl.faces.size(), 100u);
+  const core::TriangleMesh spacers = io::read_triangle_mesh(f("fab/spacers.stl"));
+  EXPECT_GT(spacers.faces.size(), 0u);
+  EXPECT_TRUE(watertight(stl)) << "the printed piece must be closed and consistently oriented";
+  EXPECT_TRUE(watertight(spacers));
+  const json ex = read_json(f("fab/export.json"));
+  EXPECT_GT(ex["parts"].get<int>(), 8);
+  const std::string bom = slurp(f("fab/bom.csv"));
+  EXPECT_GE(std::count(bom.begin(), bom.end(), '\n'), ex["parts"].get<long>());
+  EXPECT_EQ(read_json(f("fab/bom.json"))["units"], "mm");
+  EXPECT_EQ(read_json(f("layout/layout.json"))["units"], "mm");
+
+  // Report: self-contained (no network), every section present; no NaN anywhere.
+  const std::string html = slurp(f("report.html"));
+  for (const char* section : {"Summary", "Deviation from the target", "Flattened surface",
+                              "Height optimisation", "Plate forces", "Energy along the deployment path",
+                              "Lowest stiffness modes", "Bill of materials", "Layout", "Settings and run"})
+    EXPECT_NE(html.find(section), std::string::npos) << section;
+  EXPECT_EQ(html.find("src=\"http"), std::string::npos);
+  EXPECT_EQ(html.find("href=\"http"), std::string::npos);
+  EXPECT_TRUE(fs::exists(f("report/deployed-initial.png")));
+  EXPECT_EQ(slurp(f("report/deployed-optimized.png")).substr(1, 3), "PNG");
+  for (const auto& e : fs::recursive_directory_iterator(out))
+    if (e.is_regular_file() && (e.path().extension() == ".json" || e.path().extension() == ".csv"))
+      expect_no_nan_tokens(e.path().string());
+
+  // Browser check of the report.
+  check_in_browser(f("report.html"), tmp);
+
+  // Resume: nothing is redone, no file is touched.
+  const auto t1 = mtimes(out);
+  ASSERT_EQ(
+      run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "' --quick", tmp.file("log2")), 0)
+      << slurp(tmp.file("log2"));
+  for (const auto& [stage, skipped] : skipped_stages(f("run.json")))
+    EXPECT_TRUE(skipped) << stage << " re-ran although nothing changed";
+  auto t2 = mtimes(out);
+  t2.erase("run.json");
+  for (const auto& [file, t] : t2) EXPECT_EQ(t, t1.at(file)) << file;
+
+  // A changed analysis setting redoes the analysis and the report only.
+  std::ofstream(cfg) << R"({"design": {"cells": 2, "anchor": "cell", "clip": "centroid"},
+    "optimize": {"quick_max_iterations": 6},
+    "analysis": {"quick_modes": 5, "quick_path_intervals": 4}})";
+  ASSERT_EQ(
+      run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "' --quick", tmp.file("log3")), 0)
+      << slurp(tmp.file("log3"));
+  const auto s3 = skipped_stages(f("run.json"));
+  for (const auto& [stage, skipped] : s3)
+    EXPECT_EQ(skipped, stage != "analyze" && stage != "report") << stage;
+  EXPECT_EQ(read_json(f("validate/analysis.json"))["stiffness"]["eigenvalues"].size(), 5u);
+}
+
+TEST(RunCli, BadInputExitsWith2AndNamesTheProblem) {
+  test::TempDir tmp;
+  const std::string out = tmp.file("out");
+  EXPECT_EQ(run_cli("run '" + tmp.file("missing.obj") + "' -o '" + out + "'", tmp.file("log")), 2);
+  EXPECT_NE(slurp(tmp.file("log")).find("missing.obj"), std::string::npos);
+
+  const std::string cfg = tmp.file("bad.json");
+  std::ofstream(cfg) << R"({"design": {"cels": 3}})";
+  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
+  EXPECT_NE(slurp(tmp.file("log")).find("design.cels"), std::string::npos) << slurp(tmp.file("log"));
+
+  std::ofstream(cfg, std::ios::trunc) << R"({"deploy": {"subdivisions": "ten"}})";
+  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
+  EXPECT_NE(slurp(tmp.file("log")).find("deploy.subdivisions"), std::string::npos) << slurp(tmp.file("log"));
+
+  std::ofstream(cfg, std::ios::trunc) << R"({"deploy": {"tolerance": -1}})";
+  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
+
+  // A closed surface is refused by the design stage with the design checks' message.
+  const std::string closed = tmp.file("tetra.obj");
+  std::ofstream(closed) << "v 0 0 0\nv 100 0 0\nv 0 100 0\nv 0 0 100\nf 1 3 2\nf 1 2 4\nf 2 3 4\nf 3 1 4\n";
+  EXPECT_EQ(run_cli("run '" + closed + "' -o '" + out + "'", tmp.file("log")), 2);
+  EXPECT_NE(slurp(tmp.file("log")).find("closed"), std::string::npos) << slurp(tmp.file("log"));
+  EXPECT_FALSE(fs::exists(fs::path(out) / "run.json"));
+  EXPECT_FALSE(fs::exists(fs::path(out) / "design" / "design.json"));
+
+  // A batch list with a missing design: the others still run, the exit code reports the failure.
+  const std::string list = tmp.file("designs.txt");
+  std::ofstream(list) << "# one per line\n" << tmp.file("nope.obj") << "\n";
+  EXPECT_EQ(run_cli("run --batch '" + list + "' -o '" + out + "'", tmp.file("log")), 2);
+}
+
+}  // namespace
+}  // namespace umbrella::cli

@@ -1,0 +1,172 @@
+// Report building blocks: the rasteriser draws what is in front, PNG bytes decode back to the
+// same pixels (inflated with zlib, CRCs checked), base64 matches RFC 4648's vectors, the HTML
+// page escapes text and embeds pictures, charts refuse non-finite values.
+#include <gtest/gtest.h>
+#include <zlib.h>
+
+#include <cstdint>
+#include <string>
+
+#include "umbrella/core/error.hpp"
+#include "umbrella/io/html_report.hpp"
+#include "umbrella/io/raster.hpp"
+#include "umbrella_test/temp_dir.hpp"
+
+namespace umbrella::io {
+namespace {
+
+std::uint32_t be32(const std::string& s, std::size_t at) {
+  return (std::uint32_t(std::uint8_t(s[at])) << 24) | (std::uint32_t(std::uint8_t(s[at + 1])) << 16) |
+         (std::uint32_t(std::uint8_t(s[at + 2])) << 8) | std::uint32_t(std::uint8_t(s[at + 3]));
+}
+
+// Minimal PNG reader for what encode_png writes (one IDAT, filter 0): checks every CRC.
+Image decode_png(const std::string& png) {
+  EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
+  std::size_t at = 8;
+  Image img;
+  std::string idat;
+  while (at < png.size()) {
+    const std::uint32_t len = be32(png, at);
+    const std::string type = png.substr(at + 4, 4), data = png.substr(at + 8, len);
+    uLong crc = crc32(0L, Z_NULL, 0);
+    crc = crc32(crc, reinterpret_cast<const Bytef*>(png.data() + at + 4), 4 + len);
+    EXPECT_EQ(static_cast<std::uint32_t>(crc), be32(png, at + 8 + len)) << type;
+    if (type == "IHDR") {
+      img.width = static_cast<int>(be32(data, 0));
+      img.height = static_cast<int>(be32(data, 4));
+      EXPECT_EQ(data[8], 8);
+      EXPECT_EQ(data[9], 2);
+    } else if (type == "IDAT") {
+      idat += data;
+    }
+    at += 12 + len;
+  }
+  std::string raw(static_cast<std::size_t>(img.height) * (1 + 3 * img.width), '\0');
+  uLongf n = raw.size();
+  EXPECT_EQ(uncompress(reinterpret_cast<Bytef*>(raw.data()), &n, reinterpret_cast<const Bytef*>(idat.data()),
+                       idat.size()),
+            Z_OK);
+  img.pixels.resize(static_cast<std::size_t>(img.width) * img.height);
+  for (int y = 0; y < img.height; ++y) {
+    EXPECT_EQ(raw[y * (1 + 3 * img.width)], 0);
+    for (int x = 0; x < img.width; ++x) {
+      const std::size_t k = y * (1 + 3 * img.width) + 1 + 3 * x;
+      img.at(x, y) = {std::uint8_t(raw[k]), std::uint8_t(raw[k + 1]), std::uint8_t(raw[k + 2])};
+    }
+  }
+  return img;
+}
+
+core::TriangleMesh quad(double z, double half) {
+  core::TriangleMesh m;
+  m.vertices = {{-half, -half, z}, {half, -half, z}, {half, half, z}, {-half, half, z}};
+  m.faces = {{0, 1, 2}, {0, 2, 3}};
+  return m;
+}
+
+TEST(Raster, TheNearerSurfaceHidesTheFartherOneAndTheBackgroundStaysWhite) {
+  // A large red square at z = 0 and a small blue one at z = 1 seen from straight above.
+  core::TriangleMesh m = quad(0, 1);
+  const core::TriangleMesh top = quad(1, 0.3);
+  for (const auto& f : top.faces) m.faces.push_back({f[0] + 4, f[1] + 4, f[2] + 4});
+  m.vertices.insert(m.vertices.end(), top.vertices.begin(), top.vertices.end());
+  std::vector<Rgb> c(4, Rgb{255, 0, 0});
+  c.resize(8, Rgb{0, 0, 255});
+  RenderOptions o;
+  o.width_px = o.height_px = 100;
+  o.elevation_deg = 90;
+  const Image img = render_mesh(m, c, o);
+  const Rgb centre = img.at(50, 50), side = img.at(20, 50), corner = img.at(1, 1);
+  EXPECT_GT(centre.b, 150);
+  EXPECT_LT(centre.r, 10);
+  EXPECT_GT(side.r, 150);
+  EXPECT_LT(side.b, 10);
+  EXPECT_EQ(corner.r, 255);  // the margin is background
+  EXPECT_EQ(corner.g, 255);
+  // The same picture from below: now the big square is in front everywhere.
+  o.elevation_deg = -90;
+  const Image below = render_mesh(m, c, o);
+  EXPECT_GT(below.at(50, 50).r, 150);
+  EXPECT_LT(below.at(50, 50).b, 10);
+}
+
+TEST(Raster, PngRoundTripsEveryPixel) {
+  Image img;
+  img.width = 37;
+  img.height = 11;
+  for (int y = 0; y < img.height; ++y)
+    for (int x = 0; x < img.width; ++x)
+      img.pixels.push_back({std::uint8_t(7 * x), std::uint8_t(23 * y), std::uint8_t(x * y)});
+  const Image back = decode_png(encode_png(img));
+  ASSERT_EQ(back.width, img.width);
+  ASSERT_EQ(back.height, img.height);
+  for (std::size_t i = 0; i < img.pixels.size(); ++i) {
+    EXPECT_EQ(back.pixels[i].r, img.pixels[i].r);
+    EXPECT_EQ(back.pixels[i].g, img.pixels[i].g);
+    EXPECT_EQ(back.pixels[i].b, img.pixels[i].b);
+  }
+}
+
+TEST(Raster, BadInputIsRefused) {
+  const core::TriangleMesh m = quad(0, 1);
+  EXPECT_THROW(render_mesh(m, std::vector<Rgb>(3), RenderOptions{}), InvalidInput);
+  EXPECT_THROW(render_mesh(core::TriangleMesh{}, {}, RenderOptions{}), InvalidInput);
+  core::TriangleMesh nan = m;
+  nan.vertices[1].x() = std::nan("");
+  EXPECT_THROW(render_mesh(nan, std::vector<Rgb>(4), RenderOptions{}), InvalidInput);
+  RenderOptions o;
+  o.width_px = 0;
+  EXPECT_THROW(render_mesh(m, std::vector<Rgb>(4), o), InvalidInput);
+  EXPECT_THROW(encode_png(Image{}), InvalidInput);
+}
+
+TEST(Raster, ViridisRunsFromPurpleToYellowAndClamps) {
+  EXPECT_EQ(viridis(0).r, 0x44);
+  EXPECT_EQ(viridis(0).b, 0x54);
+  EXPECT_EQ(viridis(1).r, 0xfd);
+  EXPECT_EQ(viridis(1).g, 0xe7);
+  EXPECT_EQ(viridis(-3).r, viridis(0).r);
+  EXPECT_EQ(viridis(7).g, viridis(1).g);
+  EXPECT_EQ(viridis(std::nan("")).r, viridis(0).r);
+}
+
+TEST(Base64, MatchesTheRfcVectors) {
+  EXPECT_EQ(base64(""), "");
+  EXPECT_EQ(base64("f"), "Zg==");
+  EXPECT_EQ(base64("fo"), "Zm8=");
+  EXPECT_EQ(base64("foo"), "Zm9v");
+  EXPECT_EQ(base64("foob"), "Zm9vYg==");
+  EXPECT_EQ(base64("fooba"), "Zm9vYmE=");
+  EXPECT_EQ(base64("foobar"), "Zm9vYmFy");
+}
+
+TEST(HtmlReport, EscapesTextEmbedsPicturesAndWritesAtomically) {
+  test::TempDir tmp;
+  HtmlReport r("a <b> & \"c\"");
+  r.heading("Deviation & fit");
+  r.paragraph("x < y");
+  r.key_values({{"max", "1.5"}});
+  r.table({"a", "b"}, {{"1", "<2>"}});
+  r.svg(colorbar_svg(0, 10, "mm"), "bar", "colour bar");
+  const std::string h = r.html();
+  EXPECT_NE(h.find("a &lt;b&gt; &amp; &quot;c&quot;"), std::string::npos);
+  EXPECT_NE(h.find("x &lt; y"), std::string::npos);
+  EXPECT_NE(h.find("&lt;2&gt;"), std::string::npos);
+  EXPECT_NE(h.find("src=\"data:image/svg+xml;base64,"), std::string::npos);
+  EXPECT_NE(h.find("href=\"#deviation-fit-0\""), std::string::npos);
+  EXPECT_NE(h.find("data-broken-images"), std::string::npos);
+  r.write(tmp.file("r.html"));
+  EXPECT_EQ(tmp.entries(), std::vector<std::string>{"r.html"});
+  EXPECT_THROW(r.png("", "empty", "empty"), InvalidInput);
+}
+
+TEST(HtmlReport, ChartsRefuseNonFiniteValues) {
+  EXPECT_NO_THROW(bar_chart_svg({1, -2, 3}, "t", "N", 0));
+  EXPECT_NE(bar_chart_svg({1, -2, 3}, "t", "N", 0).find("#d62728"), std::string::npos);  // the negative bar
+  EXPECT_THROW(bar_chart_svg({1, std::nan(""), 3}, "t", "N", 0), InvalidInput);
+  EXPECT_THROW(bar_chart_svg({}, "t", "N", 0), InvalidInput);
+}
+
+}  // namespace
+}  // namespace umbrella::io
