@@ -11,6 +11,7 @@
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/mesh_io.hpp"
 #include "umbrella/io/point_cloud_io.hpp"
+#include "umbrella/simulate/deployed_state.hpp"
 
 namespace umbrella::cli {
 namespace {
@@ -31,6 +32,43 @@ std::vector<double> parse_numbers(const std::string& text, std::size_t count, co
   UMBRELLA_REQUIRE(v.size() == count, option, ": expected ", count, " comma-separated numbers, got ",
                    v.size());
   return v;
+}
+
+// What a scan is measured against: the design's target surface, or the simulated deployed
+// structure (beams and plates of a deployed.json), so that fabrication error (scan vs simulation)
+// can be told apart from simulation error (simulation vs target).
+struct Reference {
+  std::string source, kind;  ///< file; "target" or "deployed"
+  core::TriangleMesh mesh;
+};
+
+Reference reference_from_design_file(const std::string& path) {
+  const nlohmann::json j = io::read_json(path);
+  if (j.is_object() && j.value("format", "") == "umbrella-fab/deployed") {
+    const simulate::DeployedState ds = simulate::deployed_state_from_json(j);
+    simulate::Model m(ds.design, ds.options);
+    m.set_state(ds.state);
+    return {path, "deployed", simulate::deployed_mesh(m)};
+  }
+  core::TriangleMesh t = core::read_design(path).target;
+  UMBRELLA_REQUIRE(!t.empty(), path, ": the design has no target surface");
+  return {path, "target", std::move(t)};
+}
+
+void log_result(const Reference& ref, const fab::ScanValidationReport& r) {
+  const auto& reg = r.registration;
+  spdlog::info(
+      "against the {} ({}): registration ({} scale): scale {:.6g} (free fit {:.6g}, ratio {:.4f}), RMSE "
+      "{:.3f} mm ({:.3f} %), overlap {:.1f} %, {} iterations",
+      ref.kind == "deployed" ? "simulated deployed shape" : "target surface", ref.source, r.scale_source,
+      reg.transform.scale, r.similarity.transform.scale, r.similarity.transform.scale / reg.transform.scale,
+      reg.rmse_mm, 100 * reg.rmse_rel, 100 * reg.overlap, reg.iterations);
+  spdlog::info(
+      "deviation of {} points ({} outliers trimmed): max {:.3f} mm ({:.2f} %), mean {:.3f} mm "
+      "({:.2f} %), RMS {:.3f} mm, p95 {:.3f} mm; coverage {:.1f} % of the reference",
+      r.points_used, r.points_trimmed, r.deviation.max, 100 * r.deviation.max / r.bbox_diagonal,
+      r.deviation.mean, 100 * r.deviation.mean / r.bbox_diagonal, r.deviation.rms, r.deviation.p95,
+      100 * r.coverage);
 }
 
 void register_validate(CLI::App& app, Action& action) {
@@ -55,7 +93,10 @@ void register_validate(CLI::App& app, Action& action) {
       "  umbrella-fab validate scan.ply --design dome.json --known-distance 0.1,0.2,0.3,1.1,0.2,0.3,250\n");
   sub->add_option("scan", o->scan, "scan file (.ply, .obj, .stl)")->required();
   sub->add_option("--target", o->target, "target surface mesh (mm; any format io::read_triangle_mesh reads)");
-  sub->add_option("--design", o->design, "design file (its target surface is used)");
+  sub->add_option(
+      "--design", o->design,
+      "design file (its target surface is used) or a deployed.json from deploy/run (the simulated "
+      "deployed beams and plates are used; with --target as well, both are reported)");
   sub->add_option("--report", o->report,
                   "write the JSON report (units mm; *_rel = fraction of bbox diagonal)");
   sub->add_option("--heatmap", o->heatmap,
@@ -75,13 +116,14 @@ void register_validate(CLI::App& app, Action& action) {
   sub->callback([o, &action] {
     action = [o] {
       UMBRELLA_REQUIRE(!o->target.empty() || !o->design.empty(), "validate: give --target or --design");
-      core::TriangleMesh target;
-      if (!o->target.empty()) {
-        target = io::read_triangle_mesh(o->target);
-        if (!o->design.empty()) spdlog::warn("both --target and --design given: measuring against --target");
-      } else {
-        target = core::read_design(o->design).target;
-        UMBRELLA_REQUIRE(!target.empty(), o->design, ": the design has no target surface");
+      std::vector<Reference> refs;
+      if (!o->target.empty()) refs.push_back({o->target, "target", io::read_triangle_mesh(o->target)});
+      if (!o->design.empty()) {
+        Reference r = reference_from_design_file(o->design);
+        if (refs.empty() || r.kind == "deployed")
+          refs.push_back(std::move(r));
+        else
+          spdlog::warn("both --target and a design's target given: measuring against --target");
       }
       fab::ScanValidationOptions opt;
       opt.trim_fraction = o->trim;
@@ -113,30 +155,27 @@ void register_validate(CLI::App& app, Action& action) {
       opt.validate();
 
       const io::PointCloud scan = io::read_point_cloud(o->scan);
-      spdlog::info("scan {}: {} points; target: {} triangles", o->scan, scan.points.size(),
-                   target.faces.size());
-      const fab::ScanValidationReport r = fab::validate_scan(scan.points, target, opt);
-      const auto& reg = r.registration;
-      spdlog::info(
-          "registration ({} scale): scale {:.6g} (free fit {:.6g}, ratio {:.4f}), RMSE {:.3f} mm "
-          "({:.3f} %), overlap {:.1f} %, {} iterations",
-          r.scale_source, reg.transform.scale, r.similarity.transform.scale,
-          r.similarity.transform.scale / reg.transform.scale, reg.rmse_mm, 100 * reg.rmse_rel,
-          100 * reg.overlap, reg.iterations);
-      spdlog::info(
-          "deviation of {} points ({} outliers trimmed): max {:.3f} mm ({:.2f} %), mean {:.3f} mm "
-          "({:.2f} %), RMS {:.3f} mm, p95 {:.3f} mm; coverage {:.1f} % of the target",
-          r.points_used, r.points_trimmed, r.deviation.max, 100 * r.deviation.max / r.bbox_diagonal,
-          r.deviation.mean, 100 * r.deviation.mean / r.bbox_diagonal, r.deviation.rms, r.deviation.p95,
-          100 * r.coverage);
+      spdlog::info("scan {}: {} points", o->scan, scan.points.size());
+      // The first reference is the primary one (report keys, heatmap, histogram); a second one
+      // (the simulated deployed shape next to --target) is reported under "against_deployed".
+      std::vector<fab::ScanValidationReport> results;
+      for (const auto& ref : refs) {
+        results.push_back(fab::validate_scan(scan.points, ref.mesh, opt));
+        log_result(ref, results.back());
+      }
       if (!o->report.empty()) {
-        nlohmann::json j = fab::to_json(r);
+        nlohmann::json j = fab::to_json(results.front());
         j["scan"] = o->scan;
-        j["target_source"] = o->target.empty() ? o->design : o->target;
+        j["target_source"] = refs.front().source;
+        j["reference_kind"] = refs.front().kind;
+        if (results.size() > 1) {
+          j["against_deployed"] = fab::to_json(results[1]);
+          j["against_deployed"]["source"] = refs[1].source;
+        }
         io::write_json(o->report, j);
       }
-      if (!o->heatmap.empty()) fab::write_heatmap(o->heatmap, r);
-      if (!o->histogram.empty()) fab::write_histogram_svg(o->histogram, r);
+      if (!o->heatmap.empty()) fab::write_heatmap(o->heatmap, results.front());
+      if (!o->histogram.empty()) fab::write_histogram_svg(o->histogram, results.front());
       return static_cast<int>(kOk);
     };
   });
