@@ -1,3 +1,3 @@
 umbrella_add_module(design
   PUBLIC_DEPS umbrella::core umbrella::simulate umbrella::io
-  PRIVATE_DEPS CGAL::CGAL umbrella_deps::cholmod NLopt::nlopt)
+  PRIVATE_DEPS CGAL::CGAL umbrella_deps::cholmod NLopt::nlopt spdlog::spdlog)

@@ -1,7 +1,7 @@
 # fab never runs the solver (architecture.md): it depends on export and core only.
 umbrella_add_module(fab
   PUBLIC_DEPS umbrella::core umbrella::io
-  PRIVATE_DEPS umbrella_deps::clipper umbrella_deps::nest2d CGAL::CGAL
+  PRIVATE_DEPS umbrella_deps::clipper umbrella_deps::nest2d CGAL::CGAL spdlog::spdlog
     TKernel TKMath TKG2d TKG3d TKGeomBase TKGeomAlgo TKBRep TKTopAlgo TKPrim TKBO TKBool TKShHealing
     TKMesh TKFillet TKOffset TKFeat)
 target_include_directories(umbrella_fab SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_DIR})
