@@ -1,7 +1,9 @@
 // umbrella-fab deploy: simulate the deployment of a design (paper §4).
 #include <spdlog/spdlog.h>
 
+#include <cmath>
 #include <sstream>
+#include <vector>
 
 #include "commands.hpp"
 #include "umbrella/core/design_json.hpp"
@@ -9,13 +11,27 @@
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/mesh_io.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
+#include "umbrella/simulate/physical_checks.hpp"
+#include "umbrella/simulate/scene.hpp"
 
 namespace umbrella::cli {
 namespace {
 
+void nulls_for_non_finite(nlohmann::json& j, const std::string& path, std::vector<std::string>& found) {
+  if (j.is_number_float() && !std::isfinite(j.get<double>())) {
+    found.push_back(path);
+    j = nullptr;
+  } else if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it)
+      nulls_for_non_finite(it.value(), path.empty() ? it.key() : path + "." + it.key(), found);
+  } else if (j.is_array()) {
+    for (std::size_t i = 0; i < j.size(); ++i) nulls_for_non_finite(j[i], str_cat(path, "[", i, "]"), found);
+  }
+}
+
 void register_deploy(CLI::App& app, Action& action) {
   struct Opts {
-    std::string input, output, report, mesh, mode = "direct";
+    std::string input, output, report, mesh, scene, mode = "direct";
     int steps = 8, subdivisions = 10, max_iterations = 300;
     double spacing_factor = 0, attraction = 0.1, energy_limit = 2.5, tolerance = 1e-8;
     bool pin = false, no_check = false;
@@ -25,18 +41,25 @@ void register_deploy(CLI::App& app, Action& action) {
   CLI::App* sub = add_command(
       app, "deploy",
       "Simulate the deployment of a design to its target plate separation (discrete elastic rods + hinge "
-      "joints, "
-      "Newton equilibrium). Defaults reproduce the authors' settings (method-notes §2): attraction 0.1 "
-      "during "
-      "deployment, actuator weights 1e-3..1 in 4 rounds, energy-increase limit 2.5, gradient tolerance 1e-8, "
-      "10 edges per segment, then a final check with the attraction switched off.",
+      "joints, Newton equilibrium). Defaults reproduce the authors' settings (method-notes §2): "
+      "attraction 0.1 during deployment, actuator weights 1e-3..1 in 4 rounds, energy-increase limit 2.5, "
+      "gradient tolerance 1e-8, 10 edges per segment, then a final check with the attraction switched "
+      "off. A scene file (--scene, samples/scenes/) says what the deployment models: actuated umbrellas, "
+      "attraction, pins, gravity, barrier, separations, solver settings. Precedence: defaults < scene < "
+      "flags given on the command line.",
       "  umbrella-fab deploy dome.json -o deployed.json --report report.json\n"
-      "  umbrella-fab deploy dome.json -o deployed.json --mode staged --steps 10 --pin\n");
+      "  umbrella-fab deploy dome.json -o deployed.json --mode staged --steps 10 --pin\n"
+      "  umbrella-fab deploy dome.json --scene samples/scenes/dome-partial-actuation.json -o partial.json\n"
+      "  umbrella-fab deploy dome.json --scene samples/scenes/dome-gravity.json --tolerance 1e-6 -o "
+      "g.json\n");
   sub->add_option("design", o->input, "design file")->required();
   sub->add_option("-o,--output", o->output, "deployed state to write (JSON, mm)")->required();
   sub->add_option("--report", o->report, "deployment report (JSON)");
   sub->add_option("--mesh", o->mesh,
                   "deployed beams and plates as a triangle mesh (.ply, .obj, .gltf, .glb; mm)");
+  sub->add_option("--scene", o->scene,
+                  "scene file (JSON, \"format\": \"umbrella-fab/scene\"); the flags below override its "
+                  "settings when given");
   sub->add_option("--mode", o->mode, "direct (one shot, weight continuation) or staged")
       ->check(CLI::IsMember({"direct", "staged"}))
       ->capture_default_str();
@@ -65,21 +88,27 @@ void register_deploy(CLI::App& app, Action& action) {
   sub->add_flag("--pin", o->pin,
                 "pin the central joint during deployment too (the final check always pins it)");
   sub->add_flag("--no-check", o->no_check, "skip the final solve without attraction");
-  sub->callback([o, &action] {
-    action = [o] {
+  sub->callback([o, sub, &action] {
+    action = [o, sub] {
       const core::Design d = core::read_design(o->input);
-      simulate::DeploymentOptions opt;
-      opt.mode = o->mode == "staged" ? simulate::DeploymentMode::Staged : simulate::DeploymentMode::Direct;
-      opt.staged_steps = o->steps;
-      opt.model.edges_per_segment = o->subdivisions;
-      opt.spacing_factor = o->spacing_factor;
-      opt.attraction = o->attraction;
-      opt.pin = o->pin;
-      opt.final_check = !o->no_check;
-      opt.newton.energy_increase_limit = o->energy_limit;
-      opt.newton.gradient_tolerance = o->tolerance;
-      opt.newton.max_iterations = o->max_iterations;
-      if (!o->weights.empty()) {
+      simulate::Scene scene;
+      if (!o->scene.empty()) scene = simulate::read_scene(o->scene);
+      simulate::DeploymentOptions& opt = scene.options;
+      // Only flags the user typed override the scene (CLI11 counts them); untouched flags keep
+      // the scene's value, or the defaults when there is no scene.
+      auto given = [sub](const char* name) { return sub->count(name) > 0; };
+      if (given("--mode"))
+        opt.mode = o->mode == "staged" ? simulate::DeploymentMode::Staged : simulate::DeploymentMode::Direct;
+      if (given("--steps")) opt.staged_steps = o->steps;
+      if (given("--subdivisions")) opt.model.edges_per_segment = o->subdivisions;
+      if (given("--spacing-factor")) opt.spacing_factor = o->spacing_factor;
+      if (given("--attraction")) opt.attraction = o->attraction;
+      if (given("--pin")) opt.pin = true;
+      if (given("--no-check")) opt.final_check = false;
+      if (given("--energy-limit")) opt.newton.energy_increase_limit = o->energy_limit;
+      if (given("--tolerance")) opt.newton.gradient_tolerance = o->tolerance;
+      if (given("--max-iterations")) opt.newton.max_iterations = o->max_iterations;
+      if (given("--weights")) {
         opt.weights.clear();
         std::stringstream ss(o->weights);
         std::string item;
@@ -91,6 +120,8 @@ void register_deploy(CLI::App& app, Action& action) {
           }
         }
       }
+      if (!o->scene.empty())
+        spdlog::info("scene {}{}", o->scene, scene.name.empty() ? "" : " (" + scene.name + ")");
       int last_logged = -1;
       opt.newton.on_iteration = [&last_logged](int it, double U, double g) {
         if (it % 10 == 0 && it != last_logged)
@@ -100,8 +131,35 @@ void register_deploy(CLI::App& app, Action& action) {
       simulate::Model model(d, opt.model);
       spdlog::info("deploying {} ({} umbrellas, {} DoFs)", o->input, d.umbrellas.size(), model.num_dofs());
       const simulate::DeploymentReport rep = simulate::deploy(model, opt);
-      const nlohmann::json rj = simulate::deployment_report_to_json(rep);
-      if (!o->report.empty()) io::write_json(o->report, rj);
+      std::string terms;
+      for (std::size_t i = 0; i < rep.terms.size(); ++i)
+        terms += str_cat(i ? ", " : "", rep.terms[i], " (", rep.term_counts[i], ")");
+      spdlog::info(
+          "modelled: {}; {} DoFs, {} free{}", terms, rep.dofs, rep.free_dofs,
+          rep.pinned_joints.empty() ? "" : str_cat(", ", rep.pinned_joints.size(), " joint(s) pinned"));
+      // Physical checks of the result (rod edges, hinge bounds, plates, finite numbers): a state
+      // that converged but fails one is reported, not hidden.
+      const simulate::PhysicalCheck checks =
+          simulate::check_physical(model, rep, opt.newton.gradient_tolerance);
+      if (rep.converged)
+        for (const auto& f : checks.failures) spdlog::warn("physical check: {}", f);
+      nlohmann::json rj = simulate::deployment_report_to_json(rep);
+      rj["scene"] = simulate::scene_to_json(scene);
+      rj["checks"] = {{"ok", checks.ok},
+                      {"failures", checks.failures},
+                      {"min_edge_ratio", checks.min_edge_ratio},
+                      {"max_edge_ratio", checks.max_edge_ratio},
+                      {"max_hinge_bound_excursion_rad", checks.max_bound_violation},
+                      {"inverted_umbrellas", checks.inverted_umbrellas},
+                      {"min_plate_separation_mm", checks.min_plate_separation_mm}};
+      if (!o->report.empty()) {
+        // A solver that met a NaN says so in "reason"; the numbers it could not compute are
+        // written as null (and listed), never as NaN or Inf.
+        std::vector<std::string> non_finite;
+        nulls_for_non_finite(rj, "", non_finite);
+        if (!non_finite.empty()) rj["non_finite_values"] = non_finite;
+        io::write_json(o->report, rj);
+      }
       if (!rep.converged) {
         spdlog::error(
             "deployment did not converge: {} (|g| = {:.3e} after {} Newton iterations); {} not written",

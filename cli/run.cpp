@@ -30,6 +30,17 @@
 #include "umbrella/simulate/analysis.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
 
+namespace umbrella::cli {
+
+core::Design read_design_or_reference(const std::string& path) {
+  const nlohmann::json j = nlohmann::json::parse(core::read_file_maybe_gzip(path), nullptr, false);
+  if (!j.is_discarded() && j.is_object() && j.value("format", "") == "umbrella-fab/design")
+    return core::read_design(path);
+  return design::import_reference_file(path);  // the authors' format (it says what is missing)
+}
+
+}  // namespace umbrella::cli
+
 namespace umbrella::cli::run {
 namespace fs = std::filesystem;
 using json = nlohmann::json;
@@ -245,13 +256,6 @@ bool is_design_file(const std::string& path) {
   return ends_with(path, ".json") || ends_with(path, ".json.gz");
 }
 
-core::Design load_design_input(const std::string& path) {
-  const json j = json::parse(core::read_file_maybe_gzip(path), nullptr, false);
-  if (!j.is_discarded() && j.is_object() && j.value("format", "") == "umbrella-fab/design")
-    return core::read_design(path);
-  return design::import_reference_file(path);  // the authors' format (it says what is missing)
-}
-
 std::string rel(const std::string& stage_dir, const std::string& file) {
   return stage_dir + "/" + file;
 }
@@ -295,7 +299,7 @@ simulate::Model load_deployed(const std::string& path) {
 void stage_design(const RunPaths& p, const RunOptions& o, const json& c) {
   const std::string name = fs::path(o.input).stem().stem().string();
   if (is_design_file(o.input)) {
-    core::Design d = load_design_input(o.input);
+    core::Design d = read_design_or_reference(o.input);
     core::write_design(d, p.path("design/design.json"));
     io::write_json(p.path("design/summary.json"), {{"units", "mm"},
                                                    {"source", o.input},

@@ -12,6 +12,10 @@ inline bool ends_with(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
+/// A design from a file: our design format (umbrella-fab/design) or one of the authors' designs
+/// (their JSON, optionally gzipped). Throws InvalidInput/IoError naming the file.
+core::Design read_design_or_reference(const std::string& path);
+
 /// The `design --summary` document (units mm): counts, grid, scale factors, flattening quality.
 nlohmann::json design_summary_json(const design::DesignResult& r);
 

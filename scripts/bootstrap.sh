@@ -56,6 +56,8 @@ else
   step "build everything ($jobs jobs)"
   cmake --build "$build" -j "$jobs"
   step "run the whole test suite"
-  ctest --test-dir "$build" --output-on-failure --no-tests=error -j "$jobs"
+  # One OpenMP thread per test process: ctest already runs one test per core, and oversubscribed
+  # OpenMP threads spin (measured: the extremes and scene tests 68 s instead of 4.6 s).
+  OMP_NUM_THREADS=${OMP_NUM_THREADS:-1} ctest --test-dir "$build" --output-on-failure --no-tests=error -j "$jobs"
   step "all tests passed"
 fi

@@ -147,6 +147,9 @@ json deployment_report_to_json(const DeploymentReport& r) {
     total += e;
   }
   energy["total"] = total;
+  json counts = json::object();
+  for (std::size_t i = 0; i < r.terms.size() && i < r.term_counts.size(); ++i)
+    counts[r.terms[i]] = r.term_counts[i];
   json rounds = json::array();
   for (const auto& n : r.rounds)
     rounds.push_back({{"converged", n.converged},
@@ -166,6 +169,8 @@ json deployment_report_to_json(const DeploymentReport& r) {
           {"dofs", r.dofs},
           {"free_dofs", r.free_dofs},
           {"terms", r.terms},
+          {"term_counts", counts},
+          {"pinned_joints", r.pinned_joints},
           {"energy", energy},
           {"gradient_norm", r.gradient_norm},
           {"rounds", rounds},

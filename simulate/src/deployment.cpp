@@ -1,6 +1,7 @@
 #include "umbrella/simulate/deployment.hpp"
 
 #include <spdlog/spdlog.h>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 
@@ -21,6 +22,25 @@ void DeploymentOptions::validate() const {
                    "deployment: attraction weight must be >= 0");
   UMBRELLA_REQUIRE(std::isfinite(symmetry_break_angle) && std::abs(symmetry_break_angle) < 0.1,
                    "deployment: symmetry-break angle must be small");
+  for (const auto& [u, f] : umbrella_spacing_factors)
+    UMBRELLA_REQUIRE(u >= 0 && std::isfinite(f) && f > 0 && f <= 1000, "deployment: bad spacing factor ", f,
+                     " for umbrella ", u);
+  for (std::size_t a = 0; a < actuated.size(); ++a)
+    for (std::size_t b = a + 1; b < actuated.size(); ++b)
+      UMBRELLA_REQUIRE(actuated[a] != actuated[b], "deployment: umbrella ", actuated[a],
+                       " is actuated twice");
+  for (std::size_t a = 0; a < umbrella_spacing_factors.size(); ++a)
+    for (std::size_t b = a + 1; b < umbrella_spacing_factors.size(); ++b)
+      UMBRELLA_REQUIRE(umbrella_spacing_factors[a].first != umbrella_spacing_factors[b].first,
+                       "deployment: umbrella ", umbrella_spacing_factors[a].first,
+                       " has two spacing factors");
+  for (int j : pinned_joints) UMBRELLA_REQUIRE(j >= 0, "deployment: pinned joint ", j, " does not exist");
+  UMBRELLA_REQUIRE(!gravity_density || (std::isfinite(*gravity_density) && *gravity_density >= 0),
+                   "deployment: gravity density must be >= 0 kg/m^3");
+  UMBRELLA_REQUIRE(gravity_direction.allFinite() && gravity_direction.norm() > 0,
+                   "deployment: gravity direction must be a non-zero vector");
+  UMBRELLA_REQUIRE(std::isfinite(gravity_acceleration) && gravity_acceleration > 0,
+                   "deployment: gravity acceleration must be > 0");
 }
 
 Deviation measure_deviation(const Model& m, const TargetSurface& target) {
@@ -70,6 +90,11 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
   DeploymentReport rep;
   const auto& d = model.design();
+  // Without arms the plates are unconnected rigid bodies (e.g. a single umbrella whose boundary
+  // arms were dropped): the actuators could only slide them into each other.
+  UMBRELLA_REQUIRE(d.count(core::SegmentKind::Arm) > 0,
+                   "deployment: the design has no arms, so its plates are not linked and nothing can deploy "
+                   "(a single umbrella needs its boundary arms: design --boundary-arms keep)");
   const double D = model.length_scale();
   const double factor = opt.spacing_factor > 0 ? opt.spacing_factor : d.params.target_spacing_factor;
   const double s_target = factor * d.params.thickness / D;
@@ -85,12 +110,19 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   } else {
     for (int u : opt.actuated) {
       UMBRELLA_REQUIRE(u >= 0 && u < static_cast<int>(d.umbrellas.size()), "actuated umbrella ", u,
-                       " does not exist");
+                       " does not exist (the design has ", d.umbrellas.size(), " umbrellas)");
       act.umbrellas.push_back(u);
     }
   }
   act.weights.assign(act.umbrellas.size(), opt.weights.front());
   act.target_spacing.assign(act.umbrellas.size(), s_target);
+  for (const auto& [u, f] : opt.umbrella_spacing_factors) {
+    const auto it = std::find(act.umbrellas.begin(), act.umbrellas.end(), u);
+    UMBRELLA_REQUIRE(it != act.umbrellas.end(), "spacing factor given for umbrella ", u,
+                     ", which is not actuated");
+    act.target_spacing[it - act.umbrellas.begin()] = f * d.params.thickness / D;
+  }
+  const std::vector<double> s_goal = act.target_spacing;
   std::vector<double> rest_sep;
   for (int u : act.umbrellas)
     rest_sep.push_back((d.umbrellas[u].top_height + d.umbrellas[u].bottom_height) / D);
@@ -108,11 +140,39 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
     attraction = t.get();
     problem.add(std::move(t));
   }
-  if (opt.gravity) problem.add(std::make_unique<GravityTerm>(model));
+  if (opt.gravity) {
+    const double g = 1000 * opt.gravity_acceleration;  // mm/s²
+    if (opt.gravity_density) {
+      // The term takes each segment's mass from its material: a copy of the model whose
+      // materials carry the requested density (and the same rest lengths) supplies it.
+      core::Design dd = d;
+      for (auto& mat : dd.materials) mat.density = *opt.gravity_density;
+      Model masses(dd, model.options());
+      for (std::size_t s = 0; s < d.segments.size(); ++s)
+        masses.set_segment_rest_length(static_cast<int>(s), model.segment_rest_length(static_cast<int>(s)));
+      problem.add(std::make_unique<GravityTerm>(masses, g, opt.gravity_direction));
+    } else {
+      problem.add(std::make_unique<GravityTerm>(model, g, opt.gravity_direction));
+    }
+  }
   problem.fix_rigid_angles();
   const int pinned = central_joint(model);
-  if (opt.pin || opt.attraction == 0) problem.pin_joint(pinned);
-  for (const auto& t : problem.terms()) rep.terms.push_back(t->name());
+  const bool user_pins = !opt.pinned_joints.empty();
+  for (int j : opt.pinned_joints) {
+    UMBRELLA_REQUIRE(j < static_cast<int>(model.joints().size()), "pinned joint ", j, " does not exist (",
+                     model.joints().size(), " joints)");
+    problem.pin_joint(j);
+    rep.pinned_joints.push_back(j);
+  }
+  if (opt.pin || (opt.attraction == 0 && !user_pins)) {
+    problem.pin_joint(pinned);
+    if (std::find(rep.pinned_joints.begin(), rep.pinned_joints.end(), pinned) == rep.pinned_joints.end())
+      rep.pinned_joints.push_back(pinned);
+  }
+  for (const auto& t : problem.terms()) {
+    rep.terms.push_back(t->name());
+    rep.term_counts.push_back(t->count());
+  }
   rep.dofs = model.num_dofs();
   rep.free_dofs = problem.num_free();
 
@@ -138,7 +198,7 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
       const double lam = static_cast<double>(k) / opt.staged_steps;
       if (actuators)
         for (std::size_t i = 0; i < act.umbrellas.size(); ++i)
-          actuators->settings().target_spacing[i] = (1 - lam) * rest_sep[i] + lam * s_target;
+          actuators->settings().target_spacing[i] = (1 - lam) * rest_sep[i] + lam * s_goal[i];
       run("stage");
     }
   }
@@ -147,9 +207,9 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
     // Paper §4: validate without fictitious forces: ε = 0, central joint pinned.
     const double eps = attraction->weight();
     attraction->set_weight(0.0);
-    problem.pin_joint(pinned);
+    if (!user_pins) problem.pin_joint(pinned);
     run("final check (pinned, no attraction)");
-    if (opt.place_on_target) {
+    if (opt.place_on_target && !user_pins) {
       attraction->set_weight(eps);
       const auto [R, t] = attraction->best_rigid_motion(model);
       model.apply_rigid_motion(R, t);

@@ -4,7 +4,9 @@
 // X-joint and each umbrella's plate-centre midpoint) to the target, divided by the target's
 // bounding-box diagonal (fractions: 0.01346 means 1.346 %).
 #include <memory>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "umbrella/simulate/energy.hpp"
@@ -24,6 +26,9 @@ struct DeploymentOptions {
   int staged_steps = 8;
   /// s / t; <= 0 uses the design's target_spacing_factor.
   double spacing_factor = 0;
+  /// Per-umbrella s / t overriding spacing_factor for the listed (actuated) umbrellas:
+  /// (umbrella index, factor > 0). Each umbrella at most once.
+  std::vector<std::pair<int, double>> umbrella_spacing_factors;
   /// ε during deployment and its jp share on the correspondences (authors: 0.1, 0.99999).
   double attraction = 0.1;
   double attraction_rest_share = 0.99999;
@@ -33,10 +38,18 @@ struct DeploymentOptions {
   /// which leaves Newton crawling along the nearly free rigid modes).
   bool final_check = true;
   bool place_on_target = true;
-  bool pin = false;     ///< pin the central joint during deployment as well
+  bool pin = false;  ///< pin the central joint during deployment as well
+  /// Joints pinned (q and ω fixed) during deployment and the final check. When non-empty they
+  /// hold the structure in place: the final check pins no central joint and the result is not
+  /// moved onto the target (that would move the pins).
+  std::vector<int> pinned_joints;
   bool barrier = true;  ///< angle-bound barrier (only hinges whose bounds can activate)
   bool gravity = false;
-  double symmetry_break_angle = 1e-3;  ///< α on every hinge before deploying (method-notes §2.3)
+  /// Density of every material for the gravity term, kg/m³ (unset: each material's own).
+  std::optional<double> gravity_density;
+  Vec3 gravity_direction = -Vec3::UnitZ();  ///< any non-zero vector (normalised)
+  double gravity_acceleration = 9.81;       ///< m/s²
+  double symmetry_break_angle = 1e-3;       ///< α on every hinge before deploying (method-notes §2.3)
   /// Umbrellas driven by actuators (empty = all; partial actuation, paper §6.3).
   std::vector<int> actuated;
   ModelOptions model;
@@ -54,7 +67,9 @@ struct DeploymentReport {
   bool converged = false;
   std::string reason;
   std::vector<NewtonReport> rounds;  ///< one per weight (direct) or stage (staged), then the check
-  std::vector<std::string> terms;    ///< enabled energy terms (with element counts)
+  std::vector<std::string> terms;    ///< enabled energy terms
+  std::vector<int> term_counts;      ///< elements of each entry of `terms` (rods, actuators, ...)
+  std::vector<int> pinned_joints;    ///< joints pinned during deployment
   std::vector<std::pair<std::string, double>> energies;  ///< per term at the final state
   int dofs = 0, free_dofs = 0;
   int newton_iterations = 0;
