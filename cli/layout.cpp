@@ -1,9 +1,11 @@
-// umbrella-fab layout: nest the flat parts of a design onto CNC stock sheets (issue #7).
+// umbrella-fab layout: nest the flat parts of a design onto CNC stock sheets, or arrange copies of
+// the one-piece print in an SLS build volume (issue #7).
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
+#include "umbrella/fab/bed_layout.hpp"
 #include "umbrella/fab/layout.hpp"
 #include "umbrella/fab/parts.hpp"
 #include "umbrella/fab/process_profile.hpp"
@@ -13,42 +15,93 @@ namespace umbrella::cli {
 namespace {
 void register_layout(CLI::App& app, Action& action) {
   struct Opts {
-    std::string design, process = "cnc-pp-pmma", sheet = "1000x600", rotations = "0,90,180,270", output;
-    double margin = -1, spacing = -1, accuracy = 0.3;
+    std::string design, process = "cnc-pp-pmma", sheet = "1000x600", bed, rotations = "0,90,180,270", output;
+    double margin = -1, spacing = -1, gap = -1, accuracy = 0.3;
     unsigned seed = 0;
+    int copies = 1;
+    bool keep_orientation = false, no_spacers = false;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
       app, "layout",
-      "Nest every flat part (arm pairs, plates; tool-compensated outlines) onto CNC stock sheets with "
-      "libnest2d, one set of sheets per material and thickness, and re-check the result (no overlap, "
-      "spacing, "
-      "margin, each part once). Writes <material>-T<t>-sheetNN.dxf and .svg per sheet and layout.json (mm).",
+      "CNC profiles: nest every flat part (arm pairs, plates; tool-compensated outlines) onto stock sheets "
+      "with libnest2d, one set of sheets per material and thickness; writes <material>-T<t>-sheetNN.dxf and "
+      ".svg per sheet and layout.json. SLS profiles: arrange --copies copies of the one-piece print and its "
+      "spacers in the build volume (footprints nested per height band, bands stacked with the gap, more beds "
+      "when needed); writes bedNN.stl, bedNN.svg and bed.json. Every result is re-checked independently (no "
+      "overlap, spacing or gap, inside the sheet or bed, each part once). All lengths mm.",
       "  umbrella-fab layout dome.json --process cnc-pp-pmma --sheet 1000x600 -o layout/\n"
-      "  umbrella-fab layout dome.json --sheet 600x400 --margin 8 --spacing 4 --rotations free -o layout/\n");
+      "  umbrella-fab layout dome.json --sheet 600x400 --margin 8 --spacing 4 --rotations free -o layout/\n"
+      "  umbrella-fab layout dome.json --process sls-pa12 --bed 340x340x600 --copies 4 --gap 3 -o bed/\n");
   sub->add_option("design", o->design, "design file (.json or .json.gz)")->required();
-  sub->add_option("--process", o->process, "process profile: cnc-pp-pmma or FILE.json (a cnc profile)")
+  sub->add_option("--process", o->process, "process profile: cnc-pp-pmma, sls-pa12 or FILE.json")
       ->capture_default_str();
-  sub->add_option("--sheet", o->sheet, "stock sheet size WxH, mm")->capture_default_str();
-  sub->add_option("--margin", o->margin,
-                  "gap between toolpath outlines and the sheet edge, mm (default: tool diameter + profile "
-                  "part_spacing_mm)");
-  sub->add_option("--spacing", o->spacing,
-                  "gap between toolpath outlines of neighbouring parts, mm (default: tool diameter + profile "
-                  "part_spacing_mm)");
+  CLI::Option* sheet =
+      sub->add_option("--sheet", o->sheet, "CNC: stock sheet size WxH, mm")->capture_default_str();
+  CLI::Option* bed =
+      sub->add_option("--bed", o->bed, "SLS: build volume WxDxH, mm (default: the profile's bed)");
+  sub->add_option(
+      "--margin", o->margin,
+      "CNC: gap between toolpath outlines and the sheet edge, mm (default: tool diameter + profile "
+      "part_spacing_mm); SLS: distance of every body to the bed walls, floor and top (default 0)");
+  CLI::Option* spacing = sub->add_option(
+      "--spacing", o->spacing,
+      "CNC: gap between toolpath outlines of neighbouring parts, mm (default: tool diameter + profile "
+      "part_spacing_mm)");
+  CLI::Option* gap = sub->add_option(
+      "--gap", o->gap, "SLS: smallest distance between printed bodies, mm (default: profile bed_gap_mm)");
+  CLI::Option* copies =
+      sub->add_option("--copies", o->copies, "SLS: copies of the design to print")->capture_default_str();
+  CLI::Option* keep =
+      sub->add_flag("--keep-orientation", o->keep_orientation,
+                    "SLS: print loose parts as built (default: on their largest face when lower)");
+  CLI::Option* nosp = sub->add_flag("--no-spacers", o->no_spacers, "SLS: leave the spacers out");
   sub->add_option("--rotations", o->rotations,
-                  "allowed rotations in degrees, comma-separated, or 'free' (15° steps)")
+                  "allowed rotations about the vertical in degrees, comma-separated, or 'free' (15° steps)")
       ->capture_default_str();
-  sub->add_option("--seed", o->seed, "0: parts in area order; otherwise ties are shuffled by this seed")
-      ->capture_default_str();
+  CLI::Option* seed = sub->add_option("--seed", o->seed,
+                                      "CNC: 0: parts in area order; otherwise ties are shuffled by this seed")
+                          ->capture_default_str();
   sub->add_option("--accuracy", o->accuracy, "libnest2d search quality in (0, 1] (slower when higher)")
       ->capture_default_str();
   sub->add_option("-o,--output", o->output, "output folder")->required();
-  sub->callback([o, &action] {
-    action = [o] {
+  sub->callback([o, &action, sheet, bed, spacing, gap, copies, keep, nosp, seed] {
+    action = [o, sheet, bed, spacing, gap, copies, keep, nosp, seed] {
       const fab::ProcessProfile prof = fab::load_profile(o->process);
-      UMBRELLA_REQUIRE(prof.process == fab::Process::Cnc, "--process: ", prof.name,
-                       " is not a cnc profile (SLS build-volume layouts are not implemented yet)");
+      const bool sls = prof.process == fab::Process::Sls;
+      // Options of the other process are refused rather than silently ignored.
+      for (CLI::Option* opt : sls ? std::vector<CLI::Option*>{sheet, spacing, seed}
+                                  : std::vector<CLI::Option*>{bed, gap, copies, keep, nosp})
+        UMBRELLA_REQUIRE(opt->count() == 0, opt->get_name(), ": only for ", sls ? "cnc" : "sls",
+                         " profiles (--process ", prof.name, " is ", fab::to_string(prof.process), ")");
+      const core::Design d = core::read_design(o->design);
+      if (sls) {
+        fab::BedOptions opt;
+        if (!o->bed.empty()) {
+          const auto whd = fab::parse_dimensions(o->bed, 3, "--bed");
+          opt.width_mm = whd[0];
+          opt.depth_mm = whd[1];
+          opt.height_mm = whd[2];
+        }
+        opt.gap_mm = o->gap;
+        opt.margin_mm = o->margin == -1 ? 0.0 : o->margin;  // -1: not given (the CNC default marker)
+        opt.copies = o->copies;
+        opt.rotations_deg = fab::parse_rotations(o->rotations);
+        opt.lay_flat = !o->keep_orientation;
+        opt.spacers = !o->no_spacers;
+        opt.accuracy = o->accuracy;
+        opt.validate();
+        const fab::PartSet parts = fab::build_parts(d, prof);
+        fab::BedLayout bl = fab::arrange_sls_bed(parts, prof, opt);
+        fab::write_bed_layout(parts, prof, bl, o->output);
+        for (std::size_t b = 0; b < bl.beds.size(); ++b)
+          spdlog::info(
+              "bed {}: {} bands, used height {:.1f} mm, density {:.1f} % of the used volume, {:.1f} % "
+              "of the bed -> {}",
+              b + 1, bl.beds[b].bands.size(), bl.beds[b].used_height_mm, 100 * bl.beds[b].density_used,
+              100 * bl.beds[b].density_full, bl.beds[b].stl);
+        return static_cast<int>(kOk);
+      }
       fab::LayoutOptions opt;
       const auto wh = fab::parse_dimensions(o->sheet, 2, "--sheet");
       opt.sheet_width_mm = wh[0];
@@ -59,7 +112,6 @@ void register_layout(CLI::App& app, Action& action) {
       opt.seed = o->seed;
       opt.accuracy = o->accuracy;
       opt.validate();
-      const core::Design d = core::read_design(o->design);
       const fab::PartSet parts = fab::build_parts(d, prof);
       fab::LayoutReport rep = fab::nest_cnc_sheets(parts, prof, opt);
       fab::write_layout(parts, prof, rep, o->output);

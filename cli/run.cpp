@@ -20,6 +20,7 @@
 #include "umbrella/design/from_target.hpp"
 #include "umbrella/design/optimization.hpp"
 #include "umbrella/design/reference_import.hpp"
+#include "umbrella/fab/bed_layout.hpp"
 #include "umbrella/fab/exporter.hpp"
 #include "umbrella/fab/layout.hpp"
 #include "umbrella/fab/parts.hpp"
@@ -73,7 +74,12 @@ nlohmann::json default_config() {
         {"fit_weight", 1e6},
         {"energy_weight", 1.0}}},
       {"analysis", {{"modes", 10}, {"path_intervals", 16}, {"quick_modes", 6}, {"quick_path_intervals", 8}}},
-      {"fabrication", {{"process", "sls-pa12"}, {"sheet", "1000x600"}, {"rotations", "0,90,180,270"}}}};
+      {"fabrication",
+       {{"process", "sls-pa12"},
+        {"sheet", "1000x600"},
+        {"rotations", "0,90,180,270"},
+        {"bed", ""},
+        {"copies", 1}}}};
 }
 
 nlohmann::json merge_config(const json& base, const json& user, const std::string& where) {
@@ -473,16 +479,29 @@ void stage_layout(const RunPaths& p, const fab::ProcessProfile& prof, const json
     fab::write_layout(parts, prof, rep, p.path("layout"));
     bar.finish(str_cat(rep.sheets.size(), " sheet(s), utilisation ", 100 * rep.utilisation, " %"));
   } else {
-    // SLS build-volume packing is not implemented yet (issue 7): say so in the layout folder.
-    io::write_json(
-        p.path("layout/layout.json"),
-        {{"format", "umbrella-fab/layout"},
-         {"version", 1},
-         {"units", "mm"},
-         {"process", prof.name},
-         {"implemented", false},
-         {"note", "SLS build-volume packing is not implemented yet; the one-piece STL is fab/umbrella.stl"}});
+    // SLS: copies of the one-piece print and its spacers packed in height bands of the build
+    // volume (fab/bed_layout.hpp), re-checked by its validator.
+    fab::BedOptions opt;
+    const std::string bed = fc["bed"];
+    if (!bed.empty()) {
+      const auto whd = fab::parse_dimensions(bed, 3, "fabrication.bed");
+      opt.width_mm = whd[0];
+      opt.depth_mm = whd[1];
+      opt.height_mm = whd[2];
+    }
+    opt.copies = fc["copies"].get<int>();
+    UMBRELLA_REQUIRE(opt.copies >= 1 && opt.copies <= 1000, "fabrication.copies must be in 1..1000");
+    opt.validate();
+    Progress bar("layout");
+    bar.update(0.05, str_cat("packing ", opt.copies, " cop", opt.copies == 1 ? "y" : "ies"));
+    fab::BedLayout L = fab::arrange_sls_bed(parts, prof, opt);
+    fab::write_bed_layout(parts, prof, L, p.path("layout"));
+    bar.finish(str_cat(L.beds.size(), " bed(s), density ", 100 * L.density_used, " % of the used volume"));
   }
+}
+
+std::string layout_output(const fab::ProcessProfile& prof) {
+  return prof.process == fab::Process::Cnc ? "layout/layout.json" : "layout/bed.json";
 }
 
 json deviation_figures(const std::string& report_json) {
@@ -554,7 +573,7 @@ int run_pipeline(const RunOptions& o) {
                     stage_export(p, prof);
                   }}));
   records.push_back(
-      runner.run({"layout", {optimized}, {"layout/layout.json"}, {{"fabrication", c["fabrication"]}}, [&] {
+      runner.run({"layout", {optimized}, {layout_output(prof)}, {{"fabrication", c["fabrication"]}}, [&] {
                     stage_layout(p, prof, c);
                   }}));
 

@@ -287,11 +287,22 @@ void write_report(const RunPaths& p, const json& run) {
 
   html.heading("Layout");
   {
-    const json layout = io::read_json(p.path("layout/layout.json"));
-    if (layout.contains("note"))
-      html.note(layout["note"].get<std::string>(), !layout.value("implemented", true));
-    if (layout.contains("utilisation"))
-      html.paragraph("Overall sheet utilisation " + pct(layout["utilisation"].get<double>()) + " %.");
+    if (fs::exists(p.path("layout/layout.json"))) {
+      const json layout = io::read_json(p.path("layout/layout.json"));
+      html.paragraph(
+          "CNC stock sheets (libnest2d on convex footprints, re-checked by an independent validator): " +
+          std::to_string(layout["sheets"].size()) + " sheet(s), overall utilisation " +
+          pct(layout.value("utilisation", 0.0)) + " %.");
+    }
+    if (fs::exists(p.path("layout/bed.json"))) {
+      const json bed = io::read_json(p.path("layout/bed.json"));
+      const int copies = bed.value("copies", 1);
+      html.paragraph("SLS build volume: " + std::to_string(copies) + (copies == 1 ? " copy" : " copies") +
+                     " of the one-piece print and its spacers in " + std::to_string(bed["beds"].size()) +
+                     " bed(s); packing density " + pct(bed.value("density_used", 0.0)) +
+                     " % of the used volume, " + pct(bed.value("density_full", 0.0)) +
+                     " % of the full bed (layout/bed*.stl is ready to print).");
+    }
     std::vector<io::HtmlReport::Picture> pics;
     std::vector<fs::path> svgs;
     for (const auto& e : fs::directory_iterator(p.path("layout")))

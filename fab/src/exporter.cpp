@@ -14,7 +14,8 @@ namespace {
 double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
-// Meshes one part and refuses a mesh that is not closed and consistently oriented.
+}  // namespace
+
 core::TriangleMesh checked_mesh(const io::Solid& s, const Part& p, const io::MeshOptions& mo) {
   core::TriangleMesh m = io::triangulate(s, mo, p.name);
   const io::MeshCheck c = io::check_mesh(m);
@@ -23,7 +24,6 @@ core::TriangleMesh checked_mesh(const io::Solid& s, const Part& p, const io::Mes
                       " misoriented edges, volume ", c.volume_mm3, " mm3)");
   return m;
 }
-}  // namespace
 
 void ExportOptions::validate() const {
   UMBRELLA_REQUIRE(!step_path.empty() || !stl_path.empty() || !spacers_stl_path.empty() || !dxf_dir.empty() ||

@@ -4,7 +4,6 @@
 #include "umbrella/fab/toolpaths.hpp"
 
 #include <spdlog/spdlog.h>
-#include <libnest2d/libnest2d.hpp>
 
 #include <algorithm>
 #include <chrono>
@@ -13,6 +12,7 @@
 #include <random>
 #include <sstream>
 
+#include "layout_common.hpp"
 #include "polygon_ops.hpp"
 #include "umbrella/core/error.hpp"
 
@@ -20,10 +20,15 @@ namespace umbrella::fab {
 
 using core::Vec2;
 
+using layout_detail::fmt_num;
+using layout_detail::inflated_hull;
+using layout_detail::kNm;
+using layout_detail::kPi;
+using layout_detail::to_item;
+using layout_detail::xml_escape;
+
 namespace {
-constexpr double kNm = 1e6;      // libnest2d/Clipper units per mm
 constexpr double kTolMm = 1e-3;  // validator tolerance: 1 µm
-constexpr double kPi = 3.14159265358979323846;
 
 bool is_flat(const Part& p) {
   return p.kind != PartKind::Spacer;
@@ -60,81 +65,12 @@ io::Polygon2 local_footprint(const Part& p, double tool_radius) {
   return grown.front().outer;
 }
 
-double cross(const Vec2& o, const Vec2& a, const Vec2& b) {
-  return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
-}
-// Andrew's monotone chain; counter-clockwise, no repeated point.
-io::Polygon2 convex_hull(std::vector<Vec2> pts) {
-  std::sort(pts.begin(), pts.end(),
-            [](const Vec2& a, const Vec2& b) { return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y()); });
-  std::vector<Vec2> h(2 * pts.size());
-  std::size_t k = 0;
-  for (std::size_t i = 0; i < pts.size(); ++i) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
-    h[k++] = pts[i];
-  }
-  for (std::size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {
-    while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
-    h[k++] = pts[i];
-  }
-  h.resize(k > 0 ? k - 1 : 0);
-  return io::Polygon2{h};
-}
-
-// libnest2d wants clockwise, explicitly closed contours (its Clipper backend convention).
-libnest2d::Item to_item(const io::Polygon2& ccw) {
-  ClipperLib::Path path;
-  for (auto it = ccw.points.rbegin(); it != ccw.points.rend(); ++it)
-    path.emplace_back(static_cast<ClipperLib::cInt>(std::llround(it->x() * kNm)),
-                      static_cast<ClipperLib::cInt>(std::llround(it->y() * kNm)));
-  path.push_back(path.front());
-  return libnest2d::Item(path);
-}
-
-// Convex polygon containing hull(outline) ⊕ disk(radius): every vertex contributes the vertices of
-// a circumscribed 16-gon (radius / cos(π/16)), so the result over-covers the round offset by at most
-// 2 % of the radius. Few vertices keep libnest2d's no-fit polygons cheap (a Clipper round offset
-// at µm tolerance has hundreds per corner).
-io::Polygon2 inflated_hull(const io::Polygon2& outline, double radius) {
-  constexpr int kDirs = 16;
-  const double R = radius / std::cos(kPi / kDirs);
-  std::vector<Vec2> pts;
-  const io::Polygon2 h = convex_hull(outline.points);
-  for (const auto& q : h.points)
-    for (int k = 0; k < kDirs; ++k) {
-      const double a = 2 * kPi * k / kDirs;
-      pts.push_back(q + R * Vec2(std::cos(a), std::sin(a)));
-    }
-  return convex_hull(pts);
-}
-
 struct Group {
   std::string material;
   double thickness = 0;
   std::vector<const Part*> parts;
 };
 
-std::string fmt_num(double v, int digits) {
-  char b[64];
-  std::snprintf(b, sizeof b, "%.*f", digits, v);
-  return b;
-}
-std::string xml_escape(const std::string& s) {
-  std::string o;
-  for (char c : s) {
-    if (c == '&')
-      o += "&amp;";
-    else if (c == '<')
-      o += "&lt;";
-    else if (c == '>')
-      o += "&gt;";
-    else if (c == '"')
-      o += "&quot;";
-    else
-      o += c;
-  }
-  return o;
-}
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
@@ -231,7 +167,7 @@ void nest_group(const Group& g, const LayoutOptions& opt, LayoutReport& rep) {
   for (int i : order) parts.push_back(g.parts[i]);
   for (const Part* p : parts) {
     const io::Polygon2 outline = apply(p->outline.outer, mirrored_for_milling(*p), 0, Vec2::Zero());
-    const io::Polygon2 hull = inflated_hull(outline, rep.tool_radius_mm + half);
+    const io::Polygon2 hull = inflated_hull(outline.points, rep.tool_radius_mm + half);
     const std::vector<io::Region2> grown{io::Region2{hull, {}}};
     // Fit check before nesting, so the error names the part (libnest2d silently drops it).
     bool fits = false;
@@ -258,6 +194,7 @@ void nest_group(const Group& g, const LayoutOptions& opt, LayoutReport& rep) {
   const auto lo = static_cast<ClipperLib::cInt>(std::llround(inset * kNm));
   const libnest2d::Box bin({lo, lo}, {static_cast<ClipperLib::cInt>(std::llround((inset + bw) * kNm)),
                                       static_cast<ClipperLib::cInt>(std::llround((inset + bh) * kNm))});
+  layout_detail::use_compact_objective(cfg, bin);
   const std::size_t nbins = libnest2d::nest(items, bin, 0, cfg);
   const int first_sheet = static_cast<int>(rep.sheets.size());
   for (std::size_t b = 0; b < nbins; ++b) {

@@ -142,6 +142,10 @@ ProcessProfile profile_from_json(const json& j, const std::string& source) {
   f.number("sheet_width_mm", p.sheet_width_mm);
   f.number("sheet_height_mm", p.sheet_height_mm);
   f.number("part_spacing_mm", p.part_spacing_mm);
+  f.number("bed_width_mm", p.bed_width_mm);
+  f.number("bed_depth_mm", p.bed_depth_mm);
+  f.number("bed_height_mm", p.bed_height_mm);
+  f.number("bed_gap_mm", p.bed_gap_mm);
   f.boolean("dogbones", p.dogbones);
   if (const json* m = f.object("materials")) {
     Fields fm(*m, source + ": materials.");
@@ -212,6 +216,11 @@ void ProcessProfile::validate() const {
   require_positive(*this, "sheet_height_mm", sheet_height_mm);
   UMBRELLA_REQUIRE(std::isfinite(part_spacing_mm) && part_spacing_mm >= 0, field(*this, "part_spacing_mm"),
                    ": must be >= 0 (got ", part_spacing_mm, ")");
+  require_positive(*this, "bed_width_mm", bed_width_mm);
+  require_positive(*this, "bed_depth_mm", bed_depth_mm);
+  require_positive(*this, "bed_height_mm", bed_height_mm);
+  UMBRELLA_REQUIRE(std::isfinite(bed_gap_mm) && bed_gap_mm >= 0, field(*this, "bed_gap_mm"),
+                   ": must be >= 0 (got ", bed_gap_mm, ")");
   require_positive(*this, "materials.arm.density_kg_m3", arm_material.density_kg_m3);
   require_positive(*this, "materials.plate.density_kg_m3", plate_material.density_kg_m3);
   require_positive(*this, "materials.spacer.density_kg_m3", spacer_material.density_kg_m3);
@@ -317,6 +326,10 @@ json profile_to_json(const ProcessProfile& p) {
       {"sheet_width_mm", p.sheet_width_mm},
       {"sheet_height_mm", p.sheet_height_mm},
       {"part_spacing_mm", p.part_spacing_mm},
+      {"bed_width_mm", p.bed_width_mm},
+      {"bed_depth_mm", p.bed_depth_mm},
+      {"bed_height_mm", p.bed_height_mm},
+      {"bed_gap_mm", p.bed_gap_mm},
       {"dogbones", p.dogbones},
       {"materials",
        {{"arm", mat(p.arm_material)}, {"plate", mat(p.plate_material)}, {"spacer", mat(p.spacer_material)}}},

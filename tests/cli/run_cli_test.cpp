@@ -209,7 +209,9 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   const std::string bom = slurp(f("fab/bom.csv"));
   EXPECT_GE(std::count(bom.begin(), bom.end(), '\n'), ex["parts"].get<long>());
   EXPECT_EQ(read_json(f("fab/bom.json"))["units"], "mm");
-  EXPECT_EQ(read_json(f("layout/layout.json"))["units"], "mm");
+  EXPECT_EQ(read_json(f("layout/bed.json"))["units"], "mm");
+  EXPECT_TRUE(fs::exists(f("layout/bed01.stl")));
+  EXPECT_GT(io::read_triangle_mesh(f("layout/bed01.stl")).faces.size(), stl.faces.size() / 2);
 
   // Report: self-contained (no network), every section present; no NaN anywhere.
   const std::string html = slurp(f("report.html"));

@@ -39,6 +39,10 @@ struct ExportReport {
 ExportReport export_design(const core::Design& d, const ProcessProfile& profile,
                            const ExportOptions& options);
 
+/// Meshes one part's solid; throws GeometryError naming the part when the mesh is not closed and
+/// consistently oriented (used by every STL writer: export and the SLS bed layout).
+core::TriangleMesh checked_mesh(const io::Solid& solid, const Part& part, const io::MeshOptions& options);
+
 /// The STL file name of one part for --split: "<stem>-U012_plate-top.stl".
 std::string split_stl_path(const std::string& stl_path, const std::string& part);
 

@@ -9,7 +9,9 @@
 //   * every flat part is placed exactly once; parts are grouped by material and thickness
 //     (PP arms, PMMA plates) and each group gets its own sheets.
 // libnest2d's Clipper backend only places convex shapes reliably, so it is fed the convex hull of
-// each footprint (integer nanometres); the validator then checks the real footprints.
+// each footprint (integer nanometres); the validator then checks the real footprints. The
+// placement objective keeps each sheet's pile a compact rectangle in one corner (libnest2d's
+// default spreads it around the sheet centre); see use_compact_objective in layout_common.hpp.
 // Placement of a part: sheet = R(rotation) · M · local + offset, where M negates local x when
 // the part is mirrored (pocket milled from the other face put on top, as in toolpaths.cpp).
 #include <string>

@@ -71,7 +71,10 @@ struct ProcessProfile {
   double spacer_width_mm = 8.0;     ///< across-flats of the hexagonal spacer
   double sheet_width_mm = 600, sheet_height_mm = 400;  ///< CNC stock sheet
   double part_spacing_mm = 3.0;  ///< gap between toolpaths of neighbouring parts on a sheet
-  bool dogbones = true;          ///< dogbones in inside corners of slots (CNC)
+  /// SLS build volume (x, y, z) for `layout`, and the smallest gap between printed bodies in it.
+  double bed_width_mm = 340, bed_depth_mm = 340, bed_height_mm = 600;
+  double bed_gap_mm = 3.0;
+  bool dogbones = true;  ///< dogbones in inside corners of slots (CNC)
 
   MaterialSpec arm_material, plate_material, spacer_material;
   ToolSpec tool;
