@@ -264,6 +264,13 @@ void register_bench_accuracy(CLI::App& bench, Action& action) {
             r.iterations, r.joint_error_rel, r.deviation_error_rel);
         rows.push_back(std::move(r));
       }
+      // The first run of a process pays for warming caches and the allocator: the default is run
+      // again at the end and its faster time is the baseline of every ratio.
+      {
+        const Outcome again = deploy_config(d, configs.front());
+        spdlog::info("default again: {:.2f} s (first run {:.2f} s)", again.seconds, rows.front().seconds);
+        rows.front().seconds = std::min(rows.front().seconds, again.seconds);
+      }
       mark_pareto_front(rows);
       const double t_default = rows.front().seconds;
 

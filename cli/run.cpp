@@ -65,7 +65,9 @@ nlohmann::json default_config() {
         {"width_mm", 5.0},
         {"spacing_factor", 5.0},
         {"min_height_mm", 32.0}}},
-      {"deploy", {{"subdivisions", 10}, {"tolerance", 1e-8}, {"max_iterations", 300}}},
+      // Tolerance 1e-5: on the measured front (docs/study): the same joints as 1e-8 to 1e-6 of the
+      // diagonal at 0.79-0.91x the time; the discretisation (subdivisions) is the accuracy knob.
+      {"deploy", {{"subdivisions", 10}, {"tolerance", 1e-5}, {"max_iterations", 300}}},
       {"optimize",
        {{"max_iterations", 100},
         {"quick_max_iterations", 8},
