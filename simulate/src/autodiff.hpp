@@ -13,12 +13,15 @@ template <int N>
 struct D2 {
   using Vec = Eigen::Matrix<double, N, 1>;
   using Mat = Eigen::Matrix<double, N, N>;
+  struct NoInit {};
   double v = 0;
-  Vec g = Vec::Zero();
-  Mat h = Mat::Zero();
+  Vec g;
+  Mat h;
 
-  D2() = default;
-  D2(double x) : v(x) {}  // NOLINT: constants convert implicitly
+  D2() : g(Vec::Zero()), h(Mat::Zero()) {}
+  D2(double x) : v(x), g(Vec::Zero()), h(Mat::Zero()) {}  // NOLINT: constants convert implicitly
+  /// Uninitialised derivatives, for results that overwrite every entry.
+  explicit D2(NoInit) {}
   static D2 variable(double x, int i) {
     D2 r(x);
     r.g[i] = 1.0;
@@ -26,19 +29,26 @@ struct D2 {
   }
 };
 
+// The operations below write every entry of the result once, in plain loops over the
+// (column-major) Hessian that the compiler vectorises; no temporaries for outer products. This is
+// the inner loop of every Hessian assembly (issue 3 "speed").
+
 // Chain rule for a scalar function f with f', f'' at a.v.
 template <int N>
 inline D2<N> apply(const D2<N>& a, double f, double df, double ddf) {
-  D2<N> r;
+  D2<N> r{typename D2<N>::NoInit{}};
   r.v = f;
   r.g = df * a.g;
-  r.h = df * a.h + ddf * (a.g * a.g.transpose());
+  for (int j = 0; j < N; ++j) {
+    const double gj = ddf * a.g[j];
+    for (int i = 0; i < N; ++i) r.h(i, j) = df * a.h(i, j) + gj * a.g[i];
+  }
   return r;
 }
 
 template <int N>
 inline D2<N> operator+(const D2<N>& a, const D2<N>& b) {
-  D2<N> r;
+  D2<N> r{typename D2<N>::NoInit{}};
   r.v = a.v + b.v;
   r.g = a.g + b.g;
   r.h = a.h + b.h;
@@ -46,7 +56,7 @@ inline D2<N> operator+(const D2<N>& a, const D2<N>& b) {
 }
 template <int N>
 inline D2<N> operator-(const D2<N>& a, const D2<N>& b) {
-  D2<N> r;
+  D2<N> r{typename D2<N>::NoInit{}};
   r.v = a.v - b.v;
   r.g = a.g - b.g;
   r.h = a.h - b.h;
@@ -54,7 +64,7 @@ inline D2<N> operator-(const D2<N>& a, const D2<N>& b) {
 }
 template <int N>
 inline D2<N> operator-(const D2<N>& a) {
-  D2<N> r;
+  D2<N> r{typename D2<N>::NoInit{}};
   r.v = -a.v;
   r.g = -a.g;
   r.h = -a.h;
@@ -62,16 +72,18 @@ inline D2<N> operator-(const D2<N>& a) {
 }
 template <int N>
 inline D2<N> operator*(const D2<N>& a, const D2<N>& b) {
-  D2<N> r;
+  D2<N> r{typename D2<N>::NoInit{}};
   r.v = a.v * b.v;
   r.g = a.v * b.g + b.v * a.g;
-  const typename D2<N>::Mat outer = a.g * b.g.transpose();
-  r.h = a.v * b.h + b.v * a.h + outer + outer.transpose();
+  for (int j = 0; j < N; ++j) {
+    const double agj = a.g[j], bgj = b.g[j];
+    for (int i = 0; i < N; ++i) r.h(i, j) = a.v * b.h(i, j) + b.v * a.h(i, j) + a.g[i] * bgj + b.g[i] * agj;
+  }
   return r;
 }
 template <int N>
 inline D2<N> operator*(double s, const D2<N>& a) {
-  D2<N> r;
+  D2<N> r{typename D2<N>::NoInit{}};
   r.v = s * a.v;
   r.g = s * a.g;
   r.h = s * a.h;
@@ -99,7 +111,11 @@ inline D2<N> operator-(const D2<N>& a, double s) {
 }
 template <int N>
 inline D2<N> operator-(double s, const D2<N>& a) {
-  return (-a) + s;
+  D2<N> r{typename D2<N>::NoInit{}};
+  r.v = s - a.v;
+  r.g = -a.g;
+  r.h = -a.h;
+  return r;
 }
 template <int N>
 inline D2<N> inv(const D2<N>& a) {
@@ -116,7 +132,8 @@ inline D2<N> operator/(const D2<N>& a, double s) {
 }
 template <int N>
 inline D2<N> operator/(double s, const D2<N>& a) {
-  return s * inv(a);
+  const double i = 1.0 / a.v;
+  return apply(a, s * i, -s * i * i, 2 * s * i * i * i);
 }
 template <int N>
 inline D2<N>& operator+=(D2<N>& a, const D2<N>& b) {
@@ -148,7 +165,7 @@ inline D2<N> log(const D2<N>& a) {
 template <int N>
 inline D2<N> atan2(const D2<N>& y, const D2<N>& x) {
   const double r2 = x.v * x.v + y.v * y.v;
-  D2<N> r;
+  D2<N> r{typename D2<N>::NoInit{}};
   r.v = std::atan2(y.v, x.v);
   // dθ = (x dy − y dx) / r²
   const double ax = -y.v / r2, ay = x.v / r2;
@@ -156,9 +173,11 @@ inline D2<N> atan2(const D2<N>& y, const D2<N>& x) {
   // Second derivatives of atan2 w.r.t. (x, y).
   const double r4 = r2 * r2;
   const double hxx = 2 * x.v * y.v / r4, hyy = -2 * x.v * y.v / r4, hxy = (y.v * y.v - x.v * x.v) / r4;
-  const typename D2<N>::Mat gx = x.g * x.g.transpose(), gy = y.g * y.g.transpose();
-  const typename D2<N>::Mat gxy = x.g * y.g.transpose();
-  r.h = ax * x.h + ay * y.h + hxx * gx + hyy * gy + hxy * (gxy + gxy.transpose());
+  for (int j = 0; j < N; ++j) {
+    const double xj = x.g[j], yj = y.g[j];
+    const double cx = hxx * xj + hxy * yj, cy = hxy * xj + hyy * yj;
+    for (int i = 0; i < N; ++i) r.h(i, j) = ax * x.h(i, j) + ay * y.h(i, j) + x.g[i] * cx + y.g[i] * cy;
+  }
   return r;
 }
 
@@ -215,6 +234,25 @@ template <typename S>
 inline S norm(const V3<S>& a) {
   using std::sqrt;
   return sqrt(dot(a, a));
+}
+
+// Mixed constant/variable products: a constant vector costs a scale per component instead of
+// the full product rule (the reference frames of the rods are constants of every stencil).
+template <typename S>
+inline S dot(const Eigen::Vector3d& a, const V3<S>& b) {
+  return a.x() * b.x + a.y() * b.y + a.z() * b.z;
+}
+template <typename S>
+inline V3<S> cross(const Eigen::Vector3d& a, const V3<S>& b) {
+  return {a.y() * b.z - a.z() * b.y, a.z() * b.x - a.x() * b.z, a.x() * b.y - a.y() * b.x};
+}
+template <typename S>
+inline V3<S> cross(const V3<S>& a, const Eigen::Vector3d& b) {
+  return {b.z() * a.y - b.y() * a.z, b.x() * a.z - b.z() * a.x, b.y() * a.x - b.x() * a.y};
+}
+template <typename S>
+inline V3<S> scale(const S& s, const Eigen::Vector3d& a) {
+  return {a.x() * s, a.y() * s, a.z() * s};
 }
 
 }  // namespace umbrella::simulate::ad

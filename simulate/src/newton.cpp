@@ -37,15 +37,42 @@ void apply_fixed(SpMat& H, const std::vector<bool>& fixed) {
 
 // Assembles triplets into a fixed sparsity pattern without sorting: the slot of every triplet is
 // found once (binary search in its column) and reused while the triplet sequence keeps its
-// structure, which it does because every term emits a structurally fixed list.
+// structure, which it does because every term emits a structurally fixed list. Only the lower
+// triangle is stored (all CHOLMOD reads of a symmetric matrix; it halves the scatter and CHOLMOD's
+// permuted transpose). The matrix is kept between iterations, so an assembly is one pass of
+// zeroing and one of scattering.
 class PatternAssembler {
  public:
-  void assemble(const Triplets& t, const SpMat& extra_pattern, SpMat& H) {
-    if (!matches(t)) rebuild(t, extra_pattern);
-    H = pattern_;
-    double* v = H.valuePtr();
-    std::fill(v, v + H.nonZeros(), 0.0);
-    for (std::size_t k = 0; k < t.size(); ++k) v[slot_[k]] += t[k].value();
+  SpMat& assemble(const Triplets& t, const SpMat& extra_pattern) {
+    if (!matches(t)) {
+      rebuild(t, extra_pattern);
+      ++version_;
+    }
+    double* v = H_.valuePtr();
+    std::fill(v, v + H_.nonZeros(), 0.0);
+    const std::size_t n = lower_.size();
+    const int* slot = slot_.data();
+    const int* src = lower_.data();
+    for (std::size_t k = 0; k < n; ++k) v[slot[k]] += t[src[k]].value();
+    return H_;
+  }
+  /// Incremented whenever the pattern is rebuilt.
+  int version() const { return version_; }
+  /// A matrix with the assembled pattern holding the lower triangle of A (A's pattern must be
+  /// contained in it).
+  SpMat in_pattern(const SpMat& A) const {
+    SpMat R = H_;
+    std::fill(R.valuePtr(), R.valuePtr() + R.nonZeros(), 0.0);
+    const int* outer = R.outerIndexPtr();
+    const int* inner = R.innerIndexPtr();
+    for (int k = 0; k < A.outerSize(); ++k)
+      for (SpMat::InnerIterator it(A, k); it; ++it) {
+        if (it.row() < it.col()) continue;
+        const int* b = inner + outer[it.col()];
+        const int* e = inner + outer[it.col() + 1];
+        R.valuePtr()[std::lower_bound(b, e, static_cast<int>(it.row())) - inner] += it.value();
+      }
+    return R;
   }
 
  private:
@@ -58,35 +85,45 @@ class PatternAssembler {
   void rebuild(const Triplets& t, const SpMat& extra) {
     const int n = static_cast<int>(extra.rows());
     Triplets ones;
-    ones.reserve(t.size() + extra.nonZeros());
-    for (const auto& x : t) ones.emplace_back(x.row(), x.col(), 1.0);
+    ones.reserve(t.size() / 2 + extra.nonZeros());
+    for (const auto& x : t)
+      if (x.row() >= x.col()) ones.emplace_back(x.row(), x.col(), 1.0);
     for (int k = 0; k < extra.outerSize(); ++k)
-      for (SpMat::InnerIterator it(extra, k); it; ++it) ones.emplace_back(it.row(), it.col(), 1.0);
-    pattern_.resize(n, n);
-    pattern_.setFromTriplets(ones.begin(), ones.end());
-    pattern_.makeCompressed();
+      for (SpMat::InnerIterator it(extra, k); it; ++it)
+        if (it.row() >= it.col()) ones.emplace_back(it.row(), it.col(), 1.0);
+    H_.resize(n, n);
+    H_.setFromTriplets(ones.begin(), ones.end());
+    H_.makeCompressed();
     rows_.resize(t.size());
     cols_.resize(t.size());
-    slot_.resize(t.size());
-    const int* outer = pattern_.outerIndexPtr();
-    const int* inner = pattern_.innerIndexPtr();
+    lower_.clear();
+    slot_.clear();
+    const int* outer = H_.outerIndexPtr();
+    const int* inner = H_.innerIndexPtr();
     for (std::size_t k = 0; k < t.size(); ++k) {
       rows_[k] = t[k].row();
       cols_[k] = t[k].col();
+      if (rows_[k] < cols_[k]) continue;
       const int* b = inner + outer[cols_[k]];
       const int* e = inner + outer[cols_[k] + 1];
-      slot_[k] = static_cast<int>(std::lower_bound(b, e, rows_[k]) - inner);
+      lower_.push_back(static_cast<int>(k));
+      slot_.push_back(static_cast<int>(std::lower_bound(b, e, rows_[k]) - inner));
     }
   }
-  SpMat pattern_;
-  std::vector<int> rows_, cols_, slot_;
+  SpMat H_;
+  std::vector<int> rows_, cols_, lower_, slot_;
+  int version_ = 0;
 };
 
-double max_abs_diag_norm(const SpMat& A) {
-  // A cheap stand-in for ‖A‖₂ used only to scale the metric shift: the largest row sum.
+// A cheap stand-in for ‖A‖₂ used only to scale the metric shift: the largest row sum of |A|, for
+// a symmetric A stored whole or (lower_only) as its lower triangle.
+double max_abs_row_sum(const SpMat& A, bool lower_only) {
   Eigen::VectorXd rs = Eigen::VectorXd::Zero(A.rows());
   for (int k = 0; k < A.outerSize(); ++k)
-    for (SpMat::InnerIterator it(A, k); it; ++it) rs[it.row()] += std::abs(it.value());
+    for (SpMat::InnerIterator it(A, k); it; ++it) {
+      rs[it.row()] += std::abs(it.value());
+      if (lower_only && it.row() != it.col()) rs[it.col()] += std::abs(it.value());
+    }
   return rs.maxCoeff();
 }
 }  // namespace
@@ -101,8 +138,16 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
   std::vector<int> length_dofs;
   for (const auto& te : m.terminals()) length_dofs.push_back(te.length_dof);
 
-  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> chol;
-  chol.cholmod().print = 0;  // CHOLMOD would print "not positive definite" for every modified try
+  // LLᵀ factorisation (it fails exactly when the matrix is not positive definite, which drives
+  // the Hessian modification). CHOLMOD chooses simplicial or supernodal by its own flop/nonzero
+  // rule: the rod Hessians are so sparse (flops/nnz(L) ≈ 20, below CHOLMOD's switch at 40) that a
+  // forced supernodal factorisation is 5-8× slower than the simplicial one on this machine
+  // (bench_cost_growth).
+  Eigen::CholmodDecomposition<SpMat, Eigen::Lower> chol;
+  chol.setMode(Eigen::CholmodAuto);
+  chol.cholmod().final_asis = 0;  // return LLᵀ, so that an indefinite matrix fails ...
+  chol.cholmod().final_ll = 1;    // ... instead of yielding an LDLᵀ with negative pivots
+  chol.cholmod().print = 0;       // CHOLMOD would print "not positive definite" for every modified try
   bool analyzed = false;
   double tau_floor = opt.beta;
   SpMat M;
@@ -112,16 +157,30 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
     M.resize(n, n);
     M.setFromTriplets(mt.begin(), mt.end());
   }
-  const double normM = max_abs_diag_norm(M);
+  const double normM = max_abs_row_sum(M, false);
   PatternAssembler assembler;
+  SpMat M_in_pattern;  // M with the Hessian's pattern (built with the pattern)
+  SpMat K;             // H + τ M, same pattern
+  int pattern_version = -1;
+  Triplets trip;  // kept between iterations: its capacity is reused
 
   Eigen::VectorXd g(n);
   for (int it = 0;; ++it) {
     m.reset_parametrization();
     auto ta = Clock::now();
-    Triplets trip;
-    const double U = problem.evaluate(&g, &trip);
+    trip.clear();
+    // problem.evaluate(&g, &trip), keeping the rods' elastic energy for the line search's limit.
+    g.setZero(n);
+    double U = 0, E_el0 = -1;
+    for (const auto& term : problem.terms()) {
+      const double e = term->evaluate(m, &g, &trip);
+      if (dynamic_cast<const RodElasticTerm*>(term.get())) E_el0 = e;
+      U += e;
+    }
+    if (E_el0 < 0) E_el0 = problem.elastic_energy();  // limited even when the rods are not a term
     std::vector<bool> fixed = problem.fixed();
+    for (int i = 0; i < n; ++i)
+      if (fixed[i]) g[i] = 0;
     // Active bounds: at the bound with the gradient pushing further down.
     for (int d : length_dofs)
       if (m.x()[d] <= lower * (1 + 1e-12) && g[d] > 0) {
@@ -137,8 +196,13 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
       rep.reason = "energy or gradient is not finite at the current iterate";
       break;
     }
-    SpMat H;
-    assembler.assemble(trip, M, H);  // H's pattern includes the metric's: H + τM shares it
+    // H: lower triangle; its pattern includes the metric's, so H + τM shares it.
+    SpMat& H = assembler.assemble(trip, M);
+    if (pattern_version != assembler.version()) {
+      pattern_version = assembler.version();
+      M_in_pattern = assembler.in_pattern(M);
+      K = H;
+    }
     apply_fixed(H, fixed);
     rep.time_assembly_s += seconds(ta);
     rep.iterations = it;
@@ -150,15 +214,30 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
       chol.analyzePattern(H);
       analyzed = true;
     }
-    const double normH = max_abs_diag_norm(H);
+    const double normH = max_abs_row_sum(H, true);
     const double scale = normM > 0 ? normH / normM : 1.0;
     double tau = 0;
     bool indefinite = false;
-    SpMat Mfixed = M;
-    apply_fixed(Mfixed, fixed);
+    SpMat Mfixed;  // the metric with the fixed rows, when needed
+    auto metric = [&]() -> const SpMat& {
+      if (Mfixed.nonZeros() == 0) {
+        Mfixed = M_in_pattern;
+        apply_fixed(Mfixed, fixed);
+      }
+      return Mfixed;
+    };
     for (int tries = 0; tries < 80; ++tries) {
-      SpMat K = tau > 0 ? SpMat(H + (tau * scale) * Mfixed) : H;
-      chol.factorize(K);
+      if (tau > 0) {
+        // K = H + τ·scale·M entry by entry (same pattern).
+        const double c = tau * scale;
+        const double* h = H.valuePtr();
+        const double* mv = metric().valuePtr();
+        double* kv = K.valuePtr();
+        for (Eigen::Index i = 0; i < H.nonZeros(); ++i) kv[i] = h[i] + c * mv[i];
+        chol.factorize(K);
+      } else {
+        chol.factorize(H);
+      }
       ++rep.factorizations;
       if (chol.info() == Eigen::Success) break;
       indefinite = true;
@@ -190,16 +269,17 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
       // Near a saddle: push along a negative-curvature direction. Inverse iteration on the
       // shifted (positive definite) matrix converges to the eigenvector of the most negative
       // eigenvalue of H relative to M.
+      const SpMat& Mf = metric();
       Eigen::VectorXd v = Eigen::VectorXd::Random(n);
       for (int i = 0; i < n; ++i)
         if (fixed[i]) v[i] = 0;
       for (int k = 0; k < 20; ++k) {
-        v = chol.solve(Eigen::VectorXd(Mfixed * v));
+        v = chol.solve(Eigen::VectorXd(Mf.selfadjointView<Eigen::Lower>() * v));
         for (int i = 0; i < n; ++i)
           if (fixed[i]) v[i] = 0;
-        v /= std::sqrt(std::max(v.dot(Mfixed * v), 1e-300));
+        v /= std::sqrt(std::max(v.dot(Mf.selfadjointView<Eigen::Lower>() * v), 1e-300));
       }
-      const double curvature = v.dot(H * v);
+      const double curvature = v.dot(H.selfadjointView<Eigen::Lower>() * v);
       if (curvature < 0) {
         if (v.dot(g) > 0) v = -v;
         dir += 1e-2 * m.min_rest_edge_length() / std::max(v.lpNorm<Eigen::Infinity>(), 1e-300) * v;
@@ -209,14 +289,19 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
 
     // Energy-limited backtracking line search (Armijo).
     const Eigen::VectorXd x0 = m.x();
-    const double E_el0 = problem.elastic_energy();
     const double limit = opt.energy_increase_limit * std::max(E_el0, 1e-300);
+    Eigen::VectorXd xt(n);
     auto trial_energy = [&](double step) {
-      Eigen::VectorXd xt = x0 + step * dir;
+      xt = x0 + step * dir;
       for (int d : length_dofs) xt[d] = std::max(xt[d], lower);
       m.set_x(xt);
-      if (problem.elastic_energy() > limit && E_el0 > 0) return std::numeric_limits<double>::infinity();
-      return problem.energy();
+      // The rods' energy is evaluated once and serves both the limit and the total.
+      const double E_el = problem.elastic_energy();
+      if (E_el > limit && E_el0 > 0) return std::numeric_limits<double>::infinity();
+      double Ut = 0;
+      for (const auto& term : problem.terms())
+        Ut += dynamic_cast<const RodElasticTerm*>(term.get()) ? E_el : term->evaluate(m, nullptr, nullptr);
+      return Ut;
     };
     const double slope = g.dot(dir);
     double step = 1.0;

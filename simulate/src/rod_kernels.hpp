@@ -16,6 +16,16 @@ using ad::V3;
 ///   E_t = β τ² / L,  τ = signed angle from P_{t0→t1}(d1_0) to d1_1 about t1 (= θ1 − θ0 + m_ref)
 /// with L = ℓ̄0 + ℓ̄1 (per-corner "Bergou 2008" variant; rest curvature and twist are zero
 /// because the rods are straight in the fabrication state).
+///
+/// Evaluation (issue 3 "speed"). Per edge: the orthonormal reference frame (t, u, v = t × u),
+/// u = P_{t_ref→t} u_ref. Material frame d1 = cos θ u + sin θ v, d2 = cos θ v − sin θ u. Writing
+/// D_ab = a0·b1 for a, b ∈ {t, u, v} and σ = 1/(1 + D_tt), the whole stencil is a function of seven
+/// such dot products and θ0, θ1 (the edge lengths cancel: κb is scale free):
+///   κb·u0 = −2σ D_vt,  κb·v0 = 2σ D_ut,  κb·u1 = 2σ D_tv,  κb·v1 = −2σ D_tu;
+///   P_{t0→t1} u0 = D_tt u0 − D_ut t0 − σ D_vt (t0 × t1)  (P is the rotation about t0 × t1), so
+///   cos m_ref = D_tt D_uu − D_ut D_tu − σ D_vt D_tv,  sin m_ref = D_ut D_tv − D_tt D_uv − σ D_vt D_tu;
+///   τ = θ1 − θ0 + m_ref since P commutes with rotations about the tangent (Bergou et al. 2008).
+/// Derivatives are then taken per edge in its 3 variables and per stencil in at most 7.
 template <typename S>
 struct BendTwist {
   S bend, twist;
@@ -29,25 +39,81 @@ inline V3<S> material_d1(const V3<S>& t, const S& theta, const Vec3& t_ref, cons
   return cos(theta) * u + sin(theta) * ad::cross(t, u);
 }
 
+/// ad::transport(a, b, v) for constant unit a and constant v.
 template <typename S>
-inline BendTwist<S> bend_twist(const V3<S>& e0, const V3<S>& e1, const S& th0, const S& th1,
-                               const Vec3& t_ref0, const Vec3& u_ref0, const Vec3& t_ref1, const Vec3& u_ref1,
-                               double rest0, double rest1, const RodStiffness& k) {
-  const S l0 = ad::norm(e0), l1 = ad::norm(e1);
-  const V3<S> t0 = (1.0 / l0) * e0, t1 = (1.0 / l1) * e1;
-  const V3<S> d1_0 = material_d1(t0, th0, t_ref0, u_ref0);
-  const V3<S> d1_1 = material_d1(t1, th1, t_ref1, u_ref1);
-  const V3<S> d2_0 = ad::cross(t0, d1_0), d2_1 = ad::cross(t1, d1_1);
-  const V3<S> kb = (2.0 / (l0 * l1 + ad::dot(e0, e1))) * ad::cross(e0, e1);
+inline V3<S> transport_from(const Vec3& a, const V3<S>& b, const Vec3& v) {
+  const V3<S> k = ad::cross(a, b);
+  const S c = ad::dot(a, b);
+  return ad::scale(c, v) + ad::cross(k, v) + (ad::dot(v, k) / (1.0 + c)) * k;
+}
+
+/// Reference frame of an edge e: tangent t, director u = P_{t_ref→t} u_ref and v = t × u.
+template <typename S>
+struct EdgeFrame {
+  V3<S> t, u, v;
+};
+
+template <typename S>
+inline EdgeFrame<S> edge_frame(const V3<S>& e, const Vec3& t_ref, const Vec3& u_ref) {
+  EdgeFrame<S> f;
+  f.t = (1.0 / ad::norm(e)) * e;
+  f.u = transport_from(t_ref, f.t, u_ref);
+  f.v = ad::cross(f.t, f.u);
+  return f;
+}
+
+/// The seven frame dot products D_ab = a0·b1 a stencil depends on.
+enum StencilDot { kTT, kUT, kVT, kTU, kTV, kUU, kUV, kNumDots };
+/// Which frame vectors (0 = t, 1 = u, 2 = v) of edge 0 and edge 1 each dot product pairs.
+constexpr int kDotA[kNumDots] = {0, 1, 2, 0, 0, 1, 1};
+constexpr int kDotB[kNumDots] = {0, 0, 0, 1, 2, 1, 2};
+
+/// Bending energy of edge k's half of the stencil from D_tt and the two dot products that give
+/// κb·u_k = 2σ P, κb·v_k = 2σ Q (edge 0: P = −D_vt, Q = D_ut; edge 1: P = D_tv, Q = −D_tu).
+template <typename S>
+inline S bend_half(const S& dtt, const S& P, const S& Q, const S& theta, double weight,
+                   const RodStiffness& k) {
+  using std::cos;
+  using std::sin;
+  const S two_sigma = 2.0 / (1.0 + dtt);
+  const S p = two_sigma * P, q = two_sigma * Q;
+  const S c = cos(theta), s = sin(theta);
+  const S a = c * q - s * p;  // κb·d2
+  const S b = c * p + s * q;  // κb·d1
+  return weight * (k.bend_stiff * (a * a) + k.bend_soft * (b * b));
+}
+
+/// Reference twist m_ref from the dot products (D_tt, D_ut, D_vt, D_tu, D_tv, D_uu, D_uv).
+template <typename S>
+inline S reference_twist(const S& tt, const S& ut, const S& vt, const S& tu, const S& tv, const S& uu,
+                         const S& uv) {
+  using std::atan2;
+  const S svt = vt / (1.0 + tt);
+  const S c = tt * uu - ut * tu - svt * tv;
+  const S s = ut * tv - tt * uv - svt * tu;
+  return atan2(s, c);
+}
+
+/// The whole stencil with plain doubles (energy values; Model::elastic_energy takes the
+/// derivatives of the same functions).
+inline BendTwist<double> bend_twist(const EdgeFrame<double>& f0, const EdgeFrame<double>& f1, double th0,
+                                    double th1, double rest0, double rest1, const RodStiffness& k) {
+  const V3<double>* a[3] = {&f0.t, &f0.u, &f0.v};
+  const V3<double>* b[3] = {&f1.t, &f1.u, &f1.v};
+  double d[kNumDots];
+  for (int z = 0; z < kNumDots; ++z) d[z] = ad::dot(*a[kDotA[z]], *b[kDotB[z]]);
   const double L = rest0 + rest1;
-  const S a0 = ad::dot(kb, d2_0), b0 = ad::dot(kb, d1_0);
-  const S a1 = ad::dot(kb, d2_1), b1 = ad::dot(kb, d1_1);
-  const S bend = (rest0 / (L * L)) * (k.bend_stiff * (a0 * a0) + k.bend_soft * (b0 * b0)) +
-                 (rest1 / (L * L)) * (k.bend_stiff * (a1 * a1) + k.bend_soft * (b1 * b1));
-  const V3<S> transported = ad::transport(t0, t1, d1_0);
-  const S tau = ad::signed_angle(transported, d1_1, t1);
-  const S twist = (k.twist / L) * (tau * tau);
-  return {bend, twist};
+  const double bend = bend_half(d[kTT], -d[kVT], d[kUT], th0, rest0 / (L * L), k) +
+                      bend_half(d[kTT], d[kTV], -d[kTU], th1, rest1 / (L * L), k);
+  const double tau = (th1 - th0) + reference_twist(d[kTT], d[kUT], d[kVT], d[kTU], d[kTV], d[kUU], d[kUV]);
+  return {bend, (k.twist / L) * (tau * tau)};
+}
+
+inline BendTwist<double> bend_twist(const V3<double>& e0, const V3<double>& e1, double th0, double th1,
+                                    const Vec3& t_ref0, const Vec3& u_ref0, const Vec3& t_ref1,
+                                    const Vec3& u_ref1, double rest0, double rest1, const RodStiffness& k) {
+  return bend_twist(edge_frame(e0, t_ref0, u_ref0), edge_frame(e1, t_ref1, u_ref1), th0, th1, rest0, rest1,
+                    k);
 }
 
 /// The terminal-edge map Φ of a joint (method-notes §2.3): joint variables (q, ω, α, l) ->
@@ -84,7 +150,7 @@ inline TerminalOut<S> terminal_map(const Eigen::Matrix3d& F, const TerminalEdge&
   out.xa = q + p - half_e;
   out.xb = q + p + half_e;
   out.d1 = ad::cross(d2, out.t);
-  const V3<S> u = ad::transport(V3<S>::constant(t_ref), out.t, V3<S>::constant(u_ref));
+  const V3<S> u = transport_from(t_ref, out.t, u_ref);
   out.theta = ad::signed_angle(u, out.d1, out.t);
   return out;
 }

@@ -1,7 +1,8 @@
 #pragma once
 // Equilibrium solver (paper §4 "Equilibrium solver"; method-notes §2.8): Newton's method on the
 // total potential energy with
-//  * sparse Cholesky (CHOLMOD supernodal), symbolic analysis reused across iterations;
+//  * sparse Cholesky LLᵀ (CHOLMOD, simplicial or supernodal by its own rule), symbolic analysis
+//    reused across iterations;
 //  * Hessian modification H + τ (‖H‖/‖M‖) M with the mass metric M, τ grown ×4 until the
 //    factorisation succeeds;
 //  * escape from saddle points along the most negative curvature direction;
