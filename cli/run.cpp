@@ -70,7 +70,7 @@ nlohmann::json default_config() {
       {"deploy", {{"subdivisions", 10}, {"tolerance", 1e-5}, {"max_iterations", 300}}},
       {"optimize",
        {{"max_iterations", 100},
-        {"quick_max_iterations", 8},
+        {"quick_max_iterations", 15},
         {"algorithm", "lbfgs"},
         {"single_height", false},
         {"fit_weight", 1e6},

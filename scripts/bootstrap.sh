@@ -24,8 +24,14 @@ root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
 cd "$root"
 build=${BUILD_DIR:-build}
 jobs=${JOBS:-$(nproc)}
-werror=OFF
-if [ "${CI:-}" = "true" ]; then werror=ON; fi
+# Warnings are errors in CI. Elsewhere a new build folder starts with them off and an existing one
+# keeps its setting, so `test` then `sample` (or the reverse) never rebuilds everything.
+werror_flag=()
+if [ "${CI:-}" = "true" ]; then
+  werror_flag=(-DUMBRELLA_WERROR=ON)
+elif [ ! -f "$build/CMakeCache.txt" ]; then
+  werror_flag=(-DUMBRELLA_WERROR=OFF)
+fi
 
 step() { printf '\n==> [%4ds] %s\n' "$SECONDS" "$*"; }
 SECONDS=0
@@ -34,8 +40,8 @@ step "Debian packages (scripts/install-deps.sh)"
 ./scripts/install-deps.sh
 
 # Ninja and Release always; the top-level CMakeLists.txt uses ccache by itself when it is installed.
-step "configure: $build/ (Ninja, Release, warnings as errors: $werror, ccache: $(command -v ccache || echo none))"
-cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release -DUMBRELLA_WERROR="$werror"
+step "configure: $build/ (Ninja, Release, ${werror_flag[*]:-warnings-as-errors setting kept}, ccache: $(command -v ccache || echo none))"
+cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${werror_flag[@]}"
 
 if [ "$mode" = sample ]; then
   step "build umbrella-fab ($jobs jobs)"
@@ -50,7 +56,7 @@ if [ "$mode" = sample ]; then
   echo "  optimize/   design.json with optimised heights, report.json (history)"
   echo "  validate/   deployment of the optimised design (pinned, no attraction), analysis.json, path.svg"
   echo "  fab/        umbrella.step, umbrella.stl (one-piece print), spacers.stl, bom.csv/json, export.json"
-  echo "  layout/     layout.json (and sheets for CNC profiles)"
+  echo "  layout/     bed01.stl/.svg + bed.json (SLS build volume) or sheets + layout.json (CNC)"
   echo "  run.json    stages, times, deviations and the settings used"
 else
   step "build everything ($jobs jobs)"

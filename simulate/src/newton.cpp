@@ -329,6 +329,20 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
     }
     if (!accepted) {
       m.set_x(x0);
+      // Near the tolerance the energy decrease the Newton step predicts (−g·d) can fall below the
+      // precision of the energy itself: no trial can then show a decrease, though the state is as
+      // stationary as double precision allows. Call that converged (and say so) when the gradient
+      // is within a small factor of the tolerance; otherwise it is a genuine failure.
+      const double predicted = -slope;
+      const double energy_precision =
+          64 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(U));
+      if (!indefinite && predicted >= 0 && predicted < energy_precision &&
+          gnorm < 100 * opt.gradient_tolerance) {
+        rep.converged = true;
+        rep.reason = str_cat("stationary to round-off (|g| = ", gnorm, ", predicted decrease ", predicted,
+                             " below the energy's precision ", energy_precision, ")");
+        break;
+      }
       rep.reason = "line search failed to decrease the energy";
       break;
     }
