@@ -46,20 +46,9 @@ void register_analyze(CLI::App& app, Action& action) {
       nlohmann::json rep{
           {"units", "mm"}, {"force_units", "N"}, {"torque_units", "N*mm"}, {"input", o->input}};
       const auto forces = simulate::plate_forces(model);
-      nlohmann::json plates = nlohmann::json::array();
-      int tensile = 0;
-      double min_comp = 1e300;
-      for (const auto& f : forces) {
-        plates.push_back({{"umbrella", f.umbrella},
-                          {"plate", f.top ? "top" : "bottom"},
-                          {"compressive_force", f.compressive_n},
-                          {"tangential_force", f.tangential_n},
-                          {"torque", f.torque_nmm}});
-        if (f.separation_n > 0) ++tensile;
-        min_comp = std::min(min_comp, f.compressive_n);
-      }
-      rep["plates"] = {
-          {"tensile_count", tensile}, {"min_compressive_force", min_comp}, {"per_plate", plates}};
+      rep["plates"] = simulate::plate_forces_to_json(forces);
+      const int tensile = rep["plates"]["tensile_count"];
+      const double min_comp = rep["plates"]["min_compressive_force"];
       spdlog::info("plates: {} of {} in tension (spacer would not hold); min compressive force {:.4g} N",
                    tensile, forces.size(), min_comp);
       if (o->modes > 0) {

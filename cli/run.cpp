@@ -397,17 +397,8 @@ void stage_analyze(const RunPaths& p, const RunOptions& o, const json& c) {
   Progress bar("analyze");
   json rep{{"units", "mm"}, {"force_units", "N"}, {"torque_units", "N*mm"}};
   const auto forces = simulate::plate_forces(model);
-  json plates = json::array();
-  int tensile = 0;
-  for (const auto& f : forces) {
-    plates.push_back({{"umbrella", f.umbrella},
-                      {"plate", f.top ? "top" : "bottom"},
-                      {"compressive_force", f.compressive_n},
-                      {"tangential_force", f.tangential_n},
-                      {"torque", f.torque_nmm}});
-    if (f.separation_n > 0) ++tensile;
-  }
-  rep["plates"] = {{"tensile_count", tensile}, {"per_plate", plates}};
+  rep["plates"] = simulate::plate_forces_to_json(forces);
+  const int tensile = rep["plates"]["tensile_count"];
   bar.update(0.1, "stiffness modes");
   const auto sm = simulate::stiffness_modes(model, scene, modes);
   rep["stiffness"] = {{"eigenvalues", sm.eigenvalues},

@@ -1,5 +1,7 @@
 #include "umbrella/simulate/deployed_state.hpp"
 
+#include <algorithm>
+
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 
@@ -176,6 +178,22 @@ json deployment_report_to_json(const DeploymentReport& r) {
           {"rounds", rounds},
           {"deviation", deviation_json(r.deviation)},
           {"deviation_with_attraction", deviation_json(r.deviation_before_check)}};
+}
+
+json plate_forces_to_json(const std::vector<PlateForce>& forces) {
+  json plates = json::array();
+  int tensile = 0;
+  double min_comp = forces.empty() ? 0.0 : 1e300;
+  for (const auto& f : forces) {
+    plates.push_back({{"umbrella", f.umbrella},
+                      {"plate", f.top ? "top" : "bottom"},
+                      {"compressive_force", f.compressive_n},
+                      {"tangential_force", f.tangential_n},
+                      {"torque", f.torque_nmm}});
+    if (f.separation_n > 0) ++tensile;
+    min_comp = std::min(min_comp, f.compressive_n);
+  }
+  return {{"tensile_count", tensile}, {"min_compressive_force", min_comp}, {"per_plate", plates}};
 }
 
 }  // namespace umbrella::simulate
