@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <sstream>
 
 #include "commands.hpp"
@@ -21,9 +22,9 @@ nlohmann::json plates_json(const design::PlateSummary& p, std::size_t count) {
           {"force_units", "N"}};
 }
 
-// "fit,energy" -> which terms are on; "force" is not implemented yet and says so.
-void parse_objective(const std::string& s, bool& fit, bool& energy) {
-  fit = energy = false;
+// "fit,energy,force" -> which terms are on.
+void parse_objective(const std::string& s, bool& fit, bool& energy, bool& force) {
+  fit = energy = force = false;
   std::stringstream ss(s);
   std::string item;
   while (std::getline(ss, item, ',')) {
@@ -32,15 +33,15 @@ void parse_objective(const std::string& s, bool& fit, bool& energy) {
     else if (item == "energy")
       energy = true;
     else if (item == "force")
-      throw InvalidInput("--objective: the force term D̂ is not implemented yet");
+      force = true;
     else
-      throw InvalidInput(str_cat("--objective: \"", item, "\" is not one of fit, energy"));
+      throw InvalidInput(str_cat("--objective: \"", item, "\" is not one of fit, energy, force"));
   }
-  UMBRELLA_REQUIRE(fit || energy, "--objective: no term selected");
+  UMBRELLA_REQUIRE(fit || energy || force, "--objective: no term selected");
 }
 
-// "fit=1e6,energy=1"
-void parse_weights(const std::string& s, double& fit, double& energy) {
+// "fit=1e6,energy=1,force=1e8"
+void parse_weights(const std::string& s, double& fit, double& energy, double& force) {
   std::stringstream ss(s);
   std::string item;
   while (std::getline(ss, item, ',')) {
@@ -58,8 +59,10 @@ void parse_weights(const std::string& s, double& fit, double& energy) {
       fit = v;
     else if (name == "energy")
       energy = v;
+    else if (name == "force")
+      force = v;
     else
-      throw InvalidInput(str_cat("--weights: \"", name, "\" is not one of fit, energy"));
+      throw InvalidInput(str_cat("--weights: \"", name, "\" is not one of fit, energy, force"));
   }
 }
 
@@ -69,6 +72,7 @@ void register_optimize(CLI::App& app, Action& action) {
     bool single_height = false;
     int max_iterations = 100, subdivisions = 10;
     double ftol = 1e-7, xtol = 1e-7;
+    std::string force_threshold = "auto";
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
@@ -84,9 +88,17 @@ void register_optimize(CLI::App& app, Action& action) {
   sub->add_option("design", o->input, "design file")->required();
   sub->add_option("-o,--output", o->output, "optimised design file to write")->required();
   sub->add_option("--report", o->report, "report (JSON)");
-  sub->add_option("--objective", o->objective, "comma-separated terms: fit, energy")->capture_default_str();
+  sub->add_option("--objective", o->objective,
+                  "comma-separated terms: fit (T), energy (E), force (D̂: plates whose arms pull the spacer "
+                  "apart, paper §5.2.3)")
+      ->capture_default_str();
   sub->add_option("--weights", o->weights,
-                  "term weights as name=value, e.g. fit=1e6,energy=1 (defaults: authors')");
+                  "term weights as name=value, e.g. fit=1e6,energy=1,force=1e8 (defaults: the authors' β = "
+                  "1e6, γ = 1, ι = 1e10)");
+  sub->add_option("--force-threshold", o->force_threshold,
+                  "D̂ penalises a plate once its separation force exceeds this many N; \"auto\" = the "
+                  "authors' min(30th percentile at the start, 0)")
+      ->capture_default_str();
   sub->add_flag("--single-height", o->single_height, "one height per umbrella (H_t = H_b)");
   sub->add_option("--algorithm", o->algorithm, "lbfgs, mma, slsqp or tnewton")
       ->check(CLI::IsMember({"lbfgs", "mma", "slsqp", "tnewton"}))
@@ -108,11 +120,24 @@ void register_optimize(CLI::App& app, Action& action) {
       const auto t0 = std::chrono::steady_clock::now();
       const core::Design d = core::read_design(o->input);
       design::OptimizationOptions opt;
-      bool fit = true, energy = true;
-      parse_objective(o->objective, fit, energy);
-      if (!o->weights.empty()) parse_weights(o->weights, opt.fit_weight, opt.energy_weight);
+      bool fit = true, energy = true, force = false;
+      parse_objective(o->objective, fit, energy, force);
+      opt.force_weight = 1e10;  // the authors' ι of ablation.py (1e8 leaves 30 dome plates in tension)
+      if (!o->weights.empty()) parse_weights(o->weights, opt.fit_weight, opt.energy_weight, opt.force_weight);
       if (!fit) opt.fit_weight = 0;
       if (!energy) opt.energy_weight = 0;
+      if (!force) opt.force_weight = 0;
+      if (o->force_threshold != "auto") {
+        try {
+          std::size_t used = 0;
+          opt.force_threshold_n = std::stod(o->force_threshold, &used);
+          if (used != o->force_threshold.size()) throw std::invalid_argument("trailing characters");
+        } catch (const std::exception&) {
+          throw InvalidInput(
+              str_cat("--force-threshold: \"", o->force_threshold, "\" is not a number or auto"));
+        }
+        UMBRELLA_REQUIRE(std::isfinite(opt.force_threshold_n), "--force-threshold must be finite");
+      }
       opt.single_height = o->single_height;
       opt.algorithm = design::optimization_algorithm_from_string(o->algorithm);
       opt.max_iterations = o->max_iterations;
@@ -120,10 +145,10 @@ void register_optimize(CLI::App& app, Action& action) {
       opt.relative_parameter_tolerance = o->xtol;
       opt.on_iteration = [](const design::IterationRecord& r) {
         spdlog::info(
-            "  iter {:3d} (eval {:3d}): J {:.6e} = energy {:.6e} + fit {:.6e}, |dJ/dp| {:.3e}, deviation max "
-            "{:.4f} %",
-            r.iteration, r.evaluations, r.terms.total, r.terms.energy, r.terms.fit, r.gradient_norm,
-            100 * r.deviation_max_rel);
+            "  iter {:3d} (eval {:3d}): J {:.6e} = energy {:.6e} + fit {:.6e} + force {:.6e} ({} plates in "
+            "tension), |dJ/dp| {:.3e}, deviation max {:.4f} %",
+            r.iteration, r.evaluations, r.terms.total, r.terms.energy, r.terms.fit, r.terms.force,
+            r.terms.tensile_plates, r.gradient_norm, 100 * r.deviation_max_rel);
       };
       opt.validate();
 
@@ -141,12 +166,21 @@ void register_optimize(CLI::App& app, Action& action) {
                    before.newton_iterations);
 
       design::HeightOptimizer hopt(model, opt);
-      spdlog::info("optimising {} heights ({}, objective {}, β = {:g}, γ = {:g})", hopt.num_variables(),
-                   o->algorithm, o->objective, opt.fit_weight, opt.energy_weight);
+      spdlog::info(
+          "optimising {} heights ({}, objective {}, β = {:g}, γ = {:g}, ι = {:g}, force threshold {:.3g} N)",
+          hopt.num_variables(), o->algorithm, o->objective, opt.fit_weight, opt.energy_weight,
+          opt.force_weight, hopt.force_threshold() * std::pow(model.length_scale(), 2));
       const design::OptimizationReport rep = design::run_height_optimization(hopt, opt);
       spdlog::info("NLopt status {} after {} iterations / {} evaluations ({} rejected), {:.1f} s", rep.status,
                    rep.iterations, rep.evaluations, rep.rejected_evaluations, rep.wall_time_s);
 
+      // Two validations: the authors' (release the attraction from the optimised equilibrium,
+      // pinned: method-notes §3.6) and a deployment of the optimised design from rest, which a
+      // fabricated model goes through and which may settle in another equilibrium (soft saddles).
+      spdlog::info("validating: releasing the attraction from the optimised equilibrium (pinned)");
+      simulate::Model released = hopt.model();
+      const simulate::DeploymentReport rel = design::release_validation(hopt, dep, &released);
+      const auto plates_released = simulate::plate_forces(released);
       const core::Design out = design::design_with_heights(d, rep.top_mm, rep.bottom_mm);
       simulate::Model check(out, dep.model);
       spdlog::info("validating: deploying the optimised design with the defaults");
@@ -164,10 +198,19 @@ void register_optimize(CLI::App& app, Action& action) {
             {"output", o->output},
             {"algorithm", o->algorithm},
             {"objective", o->objective},
-            {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}}},
+            {"weights",
+             {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}, {"force", opt.force_weight}}},
+            {"force_threshold_n", hopt.force_threshold() * std::pow(model.length_scale(), 2)},
             {"single_height", opt.single_height},
             {"wall_time_s", wall},
             {"deviation_before", design::deviation_to_json(before.deviation)},
+            {"validation_release",
+             {{"converged", rel.converged},
+              {"reason", rel.reason},
+              {"newton_iterations", rel.newton_iterations},
+              {"deviation", design::deviation_to_json(rel.deviation)},
+              {"plates",
+               plates_json(design::summarize_plate_forces(plates_released), plates_released.size())}}},
             {"validation",
              {{"converged", val.converged},
               {"reason", val.reason},
@@ -179,9 +222,16 @@ void register_optimize(CLI::App& app, Action& action) {
         j.update(design::optimization_report_to_json(rep));
         io::write_json(o->report, j);
       }
-      spdlog::info("deviation max: input {:.4f} %, optimised equilibrium {:.4f} %, validation {:.4f} % -> {}",
-                   100 * before.deviation.max_rel, 100 * rep.deviation_after.max_rel,
-                   100 * val.deviation.max_rel, o->output);
+      spdlog::info(
+          "deviation max: input {:.4f} %, optimised equilibrium {:.4f} %, released {:.4f} %, deployed from "
+          "rest "
+          "{:.4f} % -> {}",
+          100 * before.deviation.max_rel, 100 * rep.deviation_after.max_rel, 100 * rel.deviation.max_rel,
+          100 * val.deviation.max_rel, o->output);
+      spdlog::info("plates in tension: input {}, released {}, deployed from rest {}",
+                   design::summarize_plate_forces(plates_before).tensile_count,
+                   design::summarize_plate_forces(plates_released).tensile_count,
+                   design::summarize_plate_forces(plates_after).tensile_count);
       if (!val.converged) {
         spdlog::error("validation deployment did not converge: {}", val.reason);
         return static_cast<int>(kNotConverged);

@@ -50,13 +50,23 @@ void OptimizationOptions::validate() const {
                    "optimize: energy weight must be >= 0, got ", energy_weight);
   UMBRELLA_REQUIRE(std::isfinite(fit_weight) && fit_weight >= 0, "optimize: fit weight must be >= 0, got ",
                    fit_weight);
-  UMBRELLA_REQUIRE(energy_weight > 0 || fit_weight > 0, "optimize: every objective term is switched off");
+  UMBRELLA_REQUIRE(std::isfinite(force_weight) && force_weight >= 0,
+                   "optimize: force weight must be >= 0, got ", force_weight);
+  UMBRELLA_REQUIRE(std::isfinite(force_normal_weight) && force_normal_weight >= 0 &&
+                       std::isfinite(force_tangential_weight) && force_tangential_weight >= 0 &&
+                       std::isfinite(force_torque_weight) && force_torque_weight >= 0,
+                   "optimize: the force term's normal, tangential and torque weights must be >= 0");
+  UMBRELLA_REQUIRE(std::isnan(force_threshold_n) || std::isfinite(force_threshold_n),
+                   "optimize: the force threshold must be finite (or NaN for automatic)");
+  UMBRELLA_REQUIRE(energy_weight > 0 || fit_weight > 0 || force_weight > 0,
+                   "optimize: every objective term is switched off");
   UMBRELLA_REQUIRE(fit_rest_share >= 0 && fit_rest_share <= 1, "optimize: fit jp must lie in [0, 1]");
   UMBRELLA_REQUIRE(simulation_rest_share >= 0 && simulation_rest_share <= 1,
                    "optimize: simulation jp must lie in [0, 1]");
   UMBRELLA_REQUIRE(std::isfinite(simulation_attraction) && simulation_attraction > 0,
                    "optimize: simulation attraction must be > 0 (it fixes the rigid motion), got ",
                    simulation_attraction);
+  UMBRELLA_REQUIRE(std::isfinite(max_height_step), "optimize: max_height_step must be finite");
   UMBRELLA_REQUIRE(max_iterations >= 1 && max_iterations <= 100000,
                    "optimize: --max-iters must lie in [1, 100000], got ", max_iterations);
   UMBRELLA_REQUIRE(relative_objective_tolerance >= 0 && relative_parameter_tolerance >= 0,
@@ -94,13 +104,25 @@ struct HeightOptimizer::Impl {
   std::unique_ptr<simulate::Problem> problem;
   std::shared_ptr<const simulate::TargetSurface> target_model, target_mm;
   std::unique_ptr<simulate::AttractionTerm> fit;  // the objective's own fitter (re-projects every call)
+  std::unique_ptr<PlateForceObjective> force;     // D̂; evaluated always (tension count), weighted by ι
   double U0 = 1;
+  double force_scale = 0;  // ι/l0²
   int nu = 0, nvars = 0;
   std::vector<int> var_of_segment;  // −1: plate segment (rest length not a design variable)
   std::vector<double> arm_offset;   // c_s = H_s − L_s (model units)
   VectorXd p0, lower;
   simulate::ModelState accepted;
   VectorXd accepted_rest;  // rest lengths of the accepted state
+  VectorXd accepted_p;     // heights of the accepted state (empty before the first evaluate)
+  VectorXd best_p;
+  simulate::ModelState best;
+  VectorXd best_rest;
+  // Factorisation of the equilibrium Hessian at the accepted state (adjoint solves and the
+  // first-order prediction of the next equilibrium share it); valid while factor_version matches.
+  int accepted_version = 0, factor_version = -1;
+  std::unique_ptr<Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower>> factor;
+  std::vector<bool> factor_fixed;
+  int predictions_used = 0, predictions_tried = 0;
   int solves = 0, newton_iterations = 0;
 
   explicit Impl(const simulate::Model& m) : model(m) {}
@@ -118,7 +140,10 @@ struct HeightOptimizer::Impl {
     t.elastic_energy = model.elastic_energy();
     t.energy = opt.energy_weight / U0 * t.elastic_energy;
     t.fit = fit->evaluate(model, nullptr, nullptr);
-    t.total = t.energy + t.fit;
+    const PlateForceValue f = force->evaluate(model);
+    t.force = force_scale * f.value;
+    t.tensile_plates = f.tensile_plates;
+    t.total = t.energy + t.fit + t.force;
     return t;
   }
   // Fixed variables of the adjoint system: the problem's, plus terminal lengths at their bound
@@ -129,6 +154,92 @@ struct HeightOptimizer::Impl {
     for (const auto& te : model.terminals())
       if (model.x()[te.length_dof] <= lo * (1 + 1e-12) && g[te.length_dof] > 0) fixed[te.length_dof] = true;
     return fixed;
+  }
+
+  // H = ∂²U/∂x² of the simulation scene at the accepted x* (paper §5.2.4), fixed and active-bound
+  // variables removed, factorised once per accepted state.
+  void factorize_at_accepted() {
+    if (factor && factor_version == accepted_version) return;
+    model.set_state(accepted);
+    apply_rest_lengths(accepted_rest);
+    model.reset_parametrization();
+    const int n = model.num_dofs();
+    VectorXd gU = VectorXd::Zero(n);
+    simulate::Triplets trip;
+    problem->evaluate(&gU, &trip);
+    factor_fixed = fixed_variables(gU);
+    SpMat H(n, n);
+    H.setFromTriplets(trip.begin(), trip.end());
+    SpMat M(n, n);
+    {
+      simulate::Triplets mt;
+      model.mass_metric(mt);
+      M.setFromTriplets(mt.begin(), mt.end());
+    }
+    H += 0.0 * M;  // share the metric's pattern so a shifted matrix has the same structure
+    apply_fixed(H, factor_fixed);
+    apply_fixed(M, factor_fixed);
+    factor = std::make_unique<Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower>>();
+    factor->cholmod().print = 0;
+    factor->analyzePattern(H);
+    factor->factorize(H);
+    double tau = 0;
+    const double scale = max_row_sum(H) / std::max(max_row_sum(M), 1e-300);
+    for (int tries = 0; factor->info() != Eigen::Success && tries < 60; ++tries) {
+      // Indefinite at x*: shift by the metric (the adjoint is then only approximate; logged).
+      tau = tau == 0 ? 1e-10 : 4 * tau;
+      factor->factorize(SpMat(H + (tau * scale) * M));
+    }
+    if (factor->info() != Eigen::Success) {
+      factor.reset();
+      throw SolverError("optimize: the equilibrium Hessian could not be factorised");
+    }
+    if (tau > 0)
+      spdlog::warn("optimize: equilibrium Hessian indefinite, adjoint solved with metric shift {:.2e}", tau);
+    factor_version = accepted_version;
+  }
+
+  // First-order prediction of the equilibrium for new rest lengths L (method-notes §3.5): from
+  // g(x*, L_acc) = 0, δx = −H⁻¹ (∂²E/∂x∂L) δL. The mixed product is a central difference of ∇E
+  // over L along δL (exact to O(h²)). Kept only when it lowers the energy, as the authors do;
+  // the model is at the accepted state with rest lengths L on entry and on a rejected prediction.
+  void predict_equilibrium(const VectorXd& L) {
+    const VectorXd dL = L - accepted_rest;
+    const double dLmax = dL.lpNorm<Eigen::Infinity>();
+    if (dLmax == 0) return;
+    try {
+      factorize_at_accepted();
+    } catch (const SolverError&) {
+      return;  // no prediction; the Newton solve starts from the accepted state
+    }
+    model.set_state(accepted);
+    ++predictions_tried;
+    const int n = model.num_dofs();
+    const double h = std::min(1.0, 1e-6 / dLmax);
+    auto gradient_at = [&](double t) {
+      apply_rest_lengths(accepted_rest + t * dL);
+      VectorXd g = VectorXd::Zero(n);
+      model.elastic_energy(&g, nullptr);
+      return g;
+    };
+    VectorXd rhs = (gradient_at(h) - gradient_at(-h)) / (2 * h);
+    apply_rest_lengths(L);
+    for (int i = 0; i < n; ++i)
+      if (factor_fixed[i]) rhs[i] = 0;
+    const VectorXd dx = -factor->solve(rhs);
+    if (!dx.allFinite()) return;
+    const double U_start = problem->energy();
+    VectorXd x = model.x() + dx;
+    const double lo = model.terminal_length_lower_bound();
+    for (const auto& te : model.terminals()) x[te.length_dof] = std::max(x[te.length_dof], lo);
+    model.set_x(x);
+    const double U_pred = problem->energy();
+    if (std::isfinite(U_pred) && U_pred < U_start) {
+      model.reset_parametrization();
+      ++predictions_used;
+    } else {
+      model.set_state(accepted);
+    }
   }
 };
 
@@ -211,6 +322,16 @@ HeightOptimizer::HeightOptimizer(const simulate::Model& deployed, const Optimiza
   // The objective's fitter: l0 = the deployed rod bounding box (method-notes §3.2).
   I.fit = std::make_unique<simulate::AttractionTerm>(
       m, I.target_model, simulate::AttractionSettings{options.fit_weight, options.fit_rest_share, 1.0});
+  // D̂ (paper §5.2.3): forces are N / D² in model units; l0 as for the fit (method-notes §3.2).
+  PlateForceWeights fw;
+  fw.normal = options.force_normal_weight;
+  fw.tangential = options.force_tangential_weight;
+  fw.torque = options.force_torque_weight;
+  fw.threshold = std::isnan(options.force_threshold_n) ? PlateForceObjective::automatic_threshold(m)
+                                                       : options.force_threshold_n / (D * D);
+  I.force = std::make_unique<PlateForceObjective>(m, fw);
+  const double l0 = m.rod_bbox_diagonal();
+  I.force_scale = options.force_weight / (l0 * l0);
 }
 
 HeightOptimizer::~HeightOptimizer() = default;
@@ -227,11 +348,17 @@ VectorXd HeightOptimizer::lower_bounds() const {
 const simulate::Model& HeightOptimizer::model() const {
   return impl_->model;
 }
+const OptimizationOptions& HeightOptimizer::options() const {
+  return impl_->opt;
+}
 double HeightOptimizer::initial_elastic_energy() const {
   return impl_->U0;
 }
 double HeightOptimizer::fit_l0() const {
   return impl_->model.rod_bbox_diagonal();
+}
+double HeightOptimizer::force_threshold() const {
+  return impl_->force->weights().threshold;
 }
 int HeightOptimizer::equilibrium_solves() const {
   return impl_->solves;
@@ -290,9 +417,18 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
   if (!p.allFinite()) return reject("non-finite heights");
   const VectorXd L = segment_rest_lengths(p);
   if (L.minCoeff() <= 0) return reject("an arm rest length would be <= 0");
-  // Warm start from the last accepted equilibrium (method-notes §3.5).
+  if (I.opt.max_height_step > 0 && I.accepted_p.size() == p.size()) {
+    const double step = (p - I.accepted_p).lpNorm<Eigen::Infinity>();
+    const double limit = I.opt.max_height_step * I.model.design().params.min_height / I.model.length_scale();
+    if (step > limit)
+      return reject(str_cat("trial step of ", step * I.model.length_scale(), " mm exceeds the limit of ",
+                            limit * I.model.length_scale(), " mm (max_height_step)"));
+  }
+  // Warm start from the last accepted equilibrium, moved by the first-order prediction of the
+  // equilibrium change (method-notes §3.5) when that lowers the energy.
   I.model.set_state(I.accepted);
   I.apply_rest_lengths(L);
+  I.predict_equilibrium(L);
   const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, I.opt.equilibrium);
   ++I.solves;
   I.newton_iterations += r.iterations;
@@ -302,8 +438,27 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
   if (!std::isfinite(t.total)) return reject("objective is not finite at the equilibrium");
   I.accepted = I.model.state();
   I.accepted_rest = L;
+  I.accepted_p = p;
+  ++I.accepted_version;
   if (reason) reason->clear();
   return t;
+}
+
+void HeightOptimizer::remember_best() {
+  impl_->best = impl_->accepted;
+  impl_->best_rest = impl_->accepted_rest;
+  impl_->best_p = impl_->accepted_p;
+}
+
+void HeightOptimizer::restore_best() {
+  Impl& I = *impl_;
+  if (I.best_rest.size() == 0) return;
+  I.accepted = I.best;
+  I.accepted_rest = I.best_rest;
+  I.accepted_p = I.best_p;
+  ++I.accepted_version;
+  I.model.set_state(I.accepted);
+  I.apply_rest_lengths(I.accepted_rest);
 }
 
 VectorXd HeightOptimizer::elastic_parameter_gradient() const {
@@ -316,63 +471,44 @@ VectorXd HeightOptimizer::gradient() {
   m.set_state(I.accepted);
   m.reset_parametrization();
   const int n = m.num_dofs();
-  // H = ∂²U/∂x² of the simulation scene at x* (paper §5.2.4).
-  VectorXd gU = VectorXd::Zero(n);
-  simulate::Triplets trip;
-  I.problem->evaluate(&gU, &trip);
-  const std::vector<bool> fixed = I.fixed_variables(gU);
-  SpMat H(n, n);
-  H.setFromTriplets(trip.begin(), trip.end());
-  SpMat M(n, n);
-  {
-    simulate::Triplets mt;
-    m.mass_metric(mt);
-    M.setFromTriplets(mt.begin(), mt.end());
-  }
-  H += 0.0 * M;  // share the metric's pattern so a shifted matrix has the same structure
-  apply_fixed(H, fixed);
-  apply_fixed(M, fixed);
+  I.factorize_at_accepted();
+  const std::vector<bool>& fixed = I.factor_fixed;
   // ∂J/∂x = (γ/U0) ∂E/∂x + ∂T/∂x (closest points re-projected: envelope theorem, §2.6).
   VectorXd gE = VectorXd::Zero(n), gT = VectorXd::Zero(n);
   m.elastic_energy(&gE, nullptr);
   I.fit->evaluate(m, &gT, nullptr);
   VectorXd dJdx = (I.opt.energy_weight / I.U0) * gE + gT;
+  // D̂ depends on x through ∇E_el and the plate normals, and on L through ∇E_el: seed s.
+  VectorXd force_seed = VectorXd::Zero(n);
+  if (I.force_scale > 0) {
+    VectorXd dD;
+    I.force->evaluate(m, &dD, &force_seed);
+    dJdx += I.force_scale * dD;
+    force_seed *= I.force_scale;
+  }
   for (int i = 0; i < n; ++i)
     if (fixed[i]) dJdx[i] = 0;
+  const VectorXd w = I.factor->solve(dJdx);
 
-  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> chol;
-  chol.cholmod().print = 0;
-  chol.analyzePattern(H);
-  chol.factorize(H);
-  double tau = 0;
-  const double scale = max_row_sum(H) / std::max(max_row_sum(M), 1e-300);
-  for (int tries = 0; chol.info() != Eigen::Success && tries < 60; ++tries) {
-    // Indefinite at x*: shift by the metric (the adjoint is then only approximate; logged).
-    tau = tau == 0 ? 1e-10 : 4 * tau;
-    chol.factorize(SpMat(H + (tau * scale) * M));
-  }
-  if (chol.info() != Eigen::Success)
-    throw SolverError("optimize: the equilibrium Hessian could not be factorised");
-  if (tau > 0)
-    spdlog::warn("optimize: equilibrium Hessian indefinite, adjoint solved with metric shift {:.2e}", tau);
-  const VectorXd w = chol.solve(dJdx);
-
-  // ∂J/∂L explicit part: (γ/U0) ∂E/∂L at fixed x (the fit term does not depend on p).
+  // ∂J/∂L explicit part: (γ/U0) ∂E/∂L at fixed x (the fit term does not depend on p), plus
+  // D̂'s (∂²E/∂L∂x)·s; the adjoint part is −(∂²U/∂L∂x)·w. U depends on p only through E_el, so
+  // both are one mixed product (∂²E/∂L∂x)·v with v = ι/l0²·s − w.
   VectorXd dJdL = (I.opt.energy_weight / I.U0) * m.elastic_energy_rest_length_gradient();
-  // Mixed term (∂²U/∂L∂x)·w = d/dh [∂E/∂L(x + h w)] at h = 0, by a central difference along w.
-  // U depends on p only through E_el. The central difference is exact up to O(h²) (its
-  // truncation error is h²/6 times the third directional derivative); h is chosen so that the
-  // largest variable moves by 1e-6 model units, far above round-off of ∂E/∂L.
-  const double wmax = w.lpNorm<Eigen::Infinity>();
-  if (wmax > 0) {
-    const double h = 1e-6 / wmax;
+  // (∂²E/∂L∂x)·v = d/dh [∂E/∂L(x + h v)] at h = 0, by a central difference along v. The central
+  // difference is exact up to O(h²) (its truncation error is h²/6 times the third directional
+  // derivative); h is chosen so that the largest variable moves by 1e-6 model units, far above
+  // round-off of ∂E/∂L.
+  const VectorXd v = force_seed - w;
+  const double vmax = v.lpNorm<Eigen::Infinity>();
+  if (vmax > 0) {
+    const double h = 1e-6 / vmax;
     const VectorXd x = m.x();
-    m.set_x(x + h * w);
+    m.set_x(x + h * v);
     const VectorXd plus = m.elastic_energy_rest_length_gradient();
-    m.set_x(x - h * w);
+    m.set_x(x - h * v);
     const VectorXd minus = m.elastic_energy_rest_length_gradient();
     m.set_x(x);
-    dJdL -= (plus - minus) / (2 * h);
+    dJdL += (plus - minus) / (2 * h);
   }
   return to_parameter_gradient(dJdL);
 }
@@ -436,6 +572,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   std::string why;
   rep.before = hopt.evaluate(p, &why);
   if (!std::isfinite(rep.before.total)) throw SolverError("optimize: the initial equilibrium failed: " + why);
+  hopt.remember_best();
   VectorXd g = hopt.gradient();
   rep.gradient_norm_before = g.norm();
   VectorXd best_p = p;
@@ -487,6 +624,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     if (t.total < *c.best_J) {
       *c.best_J = t.total;
       *c.best_p = x;
+      c.h->remember_best();
       ++c.rep->iterations;
       IterationRecord rec{c.rep->iterations, c.evaluations, t, gnorm, c.h->deviation().max_rel};
       c.rep->history.push_back(rec);
@@ -521,7 +659,8 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   }
   rep.evaluations = ctx.evaluations;
 
-  // Leave the optimizer at the best equilibrium (warm start: usually zero or one Newton step).
+  // Leave the optimizer at the best equilibrium (warm start from it: zero or one Newton step).
+  hopt.restore_best();
   rep.after = hopt.evaluate(best_p, &why);
   if (!std::isfinite(rep.after.total))
     throw SolverError("optimize: re-solving the best heights failed: " + why);
@@ -532,6 +671,22 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   (void)solves0;
   rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
+}
+
+simulate::DeploymentReport release_validation(const HeightOptimizer& opt,
+                                              const simulate::DeploymentOptions& deployment,
+                                              simulate::Model* released) {
+  simulate::Model m = opt.model();  // optimised rest lengths, at the optimised equilibrium
+  simulate::DeploymentOptions o = deployment;
+  o.mode = simulate::DeploymentMode::Direct;
+  o.weights = {1.0};
+  o.attraction = opt.options().simulation_attraction;
+  o.attraction_rest_share = opt.options().simulation_rest_share;
+  o.from_current_state = true;
+  o.final_check = true;
+  const simulate::DeploymentReport r = simulate::deploy(m, o);
+  if (released) *released = std::move(m);
+  return r;
 }
 
 core::Design design_with_heights(const core::Design& d, const std::vector<double>& top_mm,
@@ -562,6 +717,8 @@ nlohmann::json terms_to_json(const ObjectiveTerms& t) {
   return {{"total", t.total},
           {"energy", t.energy},
           {"fit", t.fit},
+          {"force", t.force},
+          {"tensile_plates", t.tensile_plates},
           {"elastic_energy_model_units", t.elastic_energy}};
 }
 }  // namespace

@@ -101,7 +101,7 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   auto target_mm = std::make_shared<TargetSurface>(d.target);
   auto target_model = std::make_shared<TargetSurface>(scaled(d.target, 1.0 / D));
 
-  model.set_hinge_angles(opt.symmetry_break_angle);
+  if (!opt.from_current_state) model.set_hinge_angles(opt.symmetry_break_angle);
   Problem problem(model);
   problem.add(std::make_unique<RodElasticTerm>(model));
   ActuatorSettings act;

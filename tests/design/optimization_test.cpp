@@ -9,6 +9,7 @@
 #include <filesystem>
 #include <random>
 
+#include "finite_difference.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
@@ -152,6 +153,117 @@ TEST(HeightOptimizer, AdjointGradientMatchesFiniteDifferencesOfJ) {
   }
 }
 
+// D̂ (paper §5.2.3) at the deployed dome: its x-gradient (through the elastic Hessian and the
+// plate normals' rotation) against central differences of D̂ with a step sweep, for each of the
+// normal, tangential and torque parts, with a threshold that leaves ~70 % of the plates active.
+TEST(PlateForceObjective, GradientInXMatchesFiniteDifferences) {
+  simulate::Model m = deployed_dome();
+  m.reset_parametrization();
+  const double eps = PlateForceObjective::automatic_threshold(m);
+  EXPECT_LE(eps, 0.0);
+  const Eigen::VectorXd x0 = m.x();
+  struct Case {
+    const char* name;
+    PlateForceWeights w;
+  };
+  for (const Case& c : {Case{"normal", {1, 0, 0, eps}}, Case{"tangential", {0, 1, 0, eps}},
+                        Case{"torque", {0, 0, 1, eps}}, Case{"all", {1, 0.5, 2, eps}}}) {
+    const PlateForceObjective D(m, c.w);
+    const int n = m.num_dofs();
+    auto f = [&](const Eigen::VectorXd& x, Eigen::VectorXd* g, Eigen::SparseMatrix<double>* H) {
+      m.set_x(x);
+      const double v = D.evaluate(m, g).value;
+      if (H) *H = Eigen::SparseMatrix<double>(n, n);  // D̂'s Hessian is not needed (L-BFGS)
+      return v;
+    };
+    Eigen::VectorXd g0;
+    m.set_x(x0);
+    const PlateForceValue v0 = D.evaluate(m, &g0);
+    ASSERT_GT(v0.value, 0) << c.name;
+    ASSERT_GT(g0.norm(), 0) << c.name;
+    for (unsigned seed : {1u, 2u}) {
+      // Model units: the dome's bounding box is 1, rods move ~1e-3 in a deployment.
+      const auto r = test::check_derivatives(f, x0, test::random_direction(n, seed),
+                                             {1e-5, 3e-6, 1e-6, 3e-7, 1e-7, 3e-8, 1e-8, 3e-9});
+      EXPECT_LT(r.gradient_error, 1e-6)
+          << c.name << " seed " << seed << " best step " << r.best_gradient_step;
+    }
+    m.set_x(x0);
+  }
+}
+
+// ∂D̂/∂L at fixed x equals the mixed product (∂²E/∂L∂x)·s with the seed s = ∂D̂/∂(∇E).
+TEST(PlateForceObjective, RestLengthDerivativeIsTheMixedProductWithTheSeed) {
+  simulate::Model m = deployed_dome();
+  m.reset_parametrization();
+  const PlateForceObjective D(m, {1, 0.5, 2, PlateForceObjective::automatic_threshold(m)});
+  Eigen::VectorXd dx, s;
+  D.evaluate(m, &dx, &s);
+  const Eigen::VectorXd x0 = m.x();
+  const double h = 1e-6 / s.lpNorm<Eigen::Infinity>();
+  m.set_x(x0 + h * s);
+  const Eigen::VectorXd plus = m.elastic_energy_rest_length_gradient();
+  m.set_x(x0 - h * s);
+  const Eigen::VectorXd minus = m.elastic_energy_rest_length_gradient();
+  m.set_x(x0);
+  const Eigen::VectorXd mixed = (plus - minus) / (2 * h);
+  int checked = 0;
+  for (int seg : {0, 3, 40, 111, 222, 300, 400}) {
+    const double L = m.segment_rest_length(seg);
+    double best = 1e300;
+    for (double rel : {1e-4, 1e-5, 1e-6, 1e-7}) {
+      m.set_segment_rest_length(seg, L * (1 + rel));
+      const double Dp = D.evaluate(m).value;
+      m.set_segment_rest_length(seg, L * (1 - rel));
+      const double Dm = D.evaluate(m).value;
+      m.set_segment_rest_length(seg, L);
+      const double fd = (Dp - Dm) / (2 * rel * L);
+      best =
+          std::min(best, std::abs(fd - mixed[seg]) / std::max({std::abs(fd), std::abs(mixed[seg]), 1e-300}));
+    }
+    EXPECT_LT(best, 1e-5) << "segment " << seg;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 7);
+}
+
+// dJ/dp with all three terms (fit + energy + force, the authors' ι = 1e8) against central
+// differences of J, each J a re-solved equilibrium.
+TEST(HeightOptimizer, AdjointGradientWithTheForceTermMatchesFiniteDifferences) {
+  OptimizationOptions o;
+  o.force_weight = 1e8;
+  o.equilibrium.gradient_tolerance = 1e-11;
+  o.equilibrium.max_iterations = 100;
+  HeightOptimizer opt(deployed_dome(), o);
+  EXPECT_LT(opt.force_threshold(), 0.0);
+  const Eigen::VectorXd p0 = opt.initial_parameters();
+  std::string why;
+  const ObjectiveTerms t0 = opt.evaluate(p0, &why);
+  ASSERT_TRUE(std::isfinite(t0.total)) << why;
+  ASSERT_GT(t0.force, 0);
+  EXPECT_GT(t0.tensile_plates, 0);
+  std::printf("dome, fit+energy+force: fit %.4g energy %.4g force %.4g, %d tensile plates, eps %.3g\n",
+              t0.fit, t0.energy, t0.force, t0.tensile_plates, opt.force_threshold());
+  const Eigen::VectorXd g = opt.gradient();
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(-1, 1);
+  for (int k = 0; k < 2; ++k) {
+    Eigen::VectorXd d(p0.size());
+    for (int i = 0; i < d.size(); ++i) d[i] = u(rng);
+    d.normalize();
+    double best = 1e300;
+    for (double h : {4e-6, 2e-6, 1e-6}) {
+      const double Jp = opt.evaluate(p0 + h * d, &why).total;
+      ASSERT_TRUE(std::isfinite(Jp)) << why;
+      const double Jm = opt.evaluate(p0 - h * d, &why).total;
+      ASSERT_TRUE(std::isfinite(Jm)) << why;
+      const double fd = (Jp - Jm) / (2 * h), adj = g.dot(d);
+      best = std::min(best, std::abs(adj - fd) / std::max(std::abs(fd), 1e-3 * g.norm()));
+    }
+    EXPECT_LT(best, 2e-3) << "direction " << k;
+  }
+}
+
 TEST(HeightOptimizer, ShortRunDecreasesJAndRespectsBounds) {
   OptimizationOptions o;
   o.max_iterations = 3;
@@ -178,6 +290,14 @@ TEST(HeightOptimizer, ShortRunDecreasesJAndRespectsBounds) {
   ASSERT_EQ(r.history.size(), 4u);
   for (std::size_t i = 1; i < r.history.size(); ++i)
     EXPECT_LT(r.history[i].terms.total, r.history[i - 1].terms.total);
+  // The authors' validation: releasing the small attraction (1e-3) of the optimisation scene,
+  // pinned, moves the dome only slightly (it is stiff); the optimiser itself is left untouched.
+  simulate::Model released = opt.model();
+  const simulate::DeploymentReport rel = release_validation(opt, simulate::DeploymentOptions{}, &released);
+  ASSERT_TRUE(rel.converged) << rel.reason;
+  EXPECT_NEAR(rel.deviation.max_rel, r.deviation_after.max_rel, 0.003);
+  EXPECT_LT(rel.deviation.max_rel, 0.02);
+  EXPECT_EQ((released.x() - opt.model().x()).lpNorm<Eigen::Infinity>() > 0, true);
 }
 
 TEST(HeightOptimizer, SingleHeightKeepsTopEqualToBottom) {
@@ -234,16 +354,17 @@ TEST(OptimizeCli, BadObjectiveAndWeightsAreBadInput) {
   std::filesystem::create_directories(dir);
   const std::string in = (dir / "dome.json").string(), out = (dir / "out.json").string();
   core::write_design(dome(), in);
-  auto r = run_cli("optimize " + in + " -o " + out + " --objective force");
+  auto r = run_cli("optimize " + in + " -o " + out + " --objective fit,stress");
   EXPECT_EQ(r.first, 2) << r.second;
-  EXPECT_NE(r.second.find("--objective: the force term D̂ is not implemented yet"), std::string::npos)
+  EXPECT_NE(r.second.find("--objective: \"stress\" is not one of fit, energy, force"), std::string::npos)
       << r.second;
   r = run_cli("optimize " + in + " -o " + out + " --weights fit=abc");
   EXPECT_EQ(r.first, 2) << r.second;
   EXPECT_NE(r.second.find("--weights: \"abc\" is not a number"), std::string::npos) << r.second;
   r = run_cli("optimize " + in + " -o " + out + " --weights stress=1");
   EXPECT_EQ(r.first, 2) << r.second;
-  EXPECT_NE(r.second.find("--weights: \"stress\" is not one of fit, energy"), std::string::npos) << r.second;
+  EXPECT_NE(r.second.find("--weights: \"stress\" is not one of fit, energy, force"), std::string::npos)
+      << r.second;
   EXPECT_FALSE(std::filesystem::exists(out));
   std::filesystem::remove_all(dir);
 }

@@ -1,9 +1,10 @@
 #pragma once
 // Design optimisation of the per-umbrella top and bottom heights (paper §5.2; method-notes §3):
-//   minimise J(p) = (γ/U0)·E_el(x*(p)) + (β/l0²)·T_obj(x*(p))   subject to  p ≥ H_min,
+//   minimise J(p) = (γ/U0)·E_el(x*(p)) + (β/l0²)·T_obj(x*(p)) + (ι/l0²)·D̂(x*(p))   s.t.  p ≥ H_min,
 // where x*(p) is the equilibrium of the optimisation scene (actuators w = 1, attraction 1e-3 with
 // jp = 0.1, angle barrier; method-notes §2.6 "optimization") for the arm rest lengths that the
-// heights p define, U0 the elastic energy at the start and l0 the deployed rod bounding box.
+// heights p define, U0 the elastic energy at the start, l0 the deployed rod bounding box and D̂
+// the plate-force term (plate_force_objective.hpp, paper §5.2.3).
 // Gradients by the adjoint method (paper §5.2.4, method-notes §3.5); NLopt does the descent.
 //
 // Variables are heights H in model units (mm / Model::length_scale()): [top_0..top_{nu−1},
@@ -21,6 +22,7 @@
 #include <vector>
 
 #include "umbrella/core/design.hpp"
+#include "umbrella/design/plate_force_objective.hpp"
 #include "umbrella/simulate/analysis.hpp"
 #include "umbrella/simulate/deployment.hpp"
 
@@ -36,7 +38,9 @@ struct ObjectiveTerms {
   double total = std::numeric_limits<double>::infinity();
   double energy = 0;          ///< (γ/U0)·E_el
   double fit = 0;             ///< (β/l0²)·T_obj
+  double force = 0;           ///< (ι/l0²)·D̂ (0 when the term is off)
   double elastic_energy = 0;  ///< raw E_el, model units
+  int tensile_plates = -1;    ///< plates whose arms pull the spacer apart (−1: not evaluated)
 };
 
 struct IterationRecord {
@@ -52,6 +56,12 @@ struct OptimizationOptions {
   double energy_weight = 1.0;
   /// β: weight of the fitting term, normalised by l0² (authors: 1e6; 0 = "energy only").
   double fit_weight = 1e6;
+  /// ι: weight of the plate-force term D̂, normalised by l0² (authors: 1e8 or 1e10; 0 = off).
+  double force_weight = 0;
+  /// w_n, w_t, w_τ of D̂ (authors: 1, 0, 0) and its threshold ε in N; NaN: the authors' automatic
+  /// ε = min(30th percentile of the plate separations at the start, 0).
+  double force_normal_weight = 1, force_tangential_weight = 0, force_torque_weight = 0;
+  double force_threshold_n = std::numeric_limits<double>::quiet_NaN();
   /// jp of the fitting term (share of the weight on the correspondences m̄; authors: 0.1).
   double fit_rest_share = 0.1;
   /// Attraction weight and jp of the simulation scene during optimisation (authors: 1e-3, 0.1).
@@ -67,6 +77,13 @@ struct OptimizationOptions {
   /// NLopt stopping rules, set explicitly (loose defaults end L-BFGS/SLSQP "roundoff-limited").
   double relative_objective_tolerance = 1e-7;
   double relative_parameter_tolerance = 1e-7;
+  /// Trial heights farther than this from the last accepted ones (max over the variables, as a
+  /// fraction of min_height) are rejected without a solve: a line search's first trial along a
+  /// large gradient (the saddle: |dJ/dp| ~ 1e4) lands where the warm-started equilibrium cannot
+  /// converge in the iteration budget, and each such failure costs the whole budget. The
+  /// rejection makes the line search back off at no cost (a trust region on the equilibrium's
+  /// warm start). <= 0: no limit.
+  double max_height_step = 0.25;
   /// Newton settings of every equilibrium re-solve (authors: 50 iterations, limit 2.5, 1e-8).
   simulate::NewtonOptions equilibrium = default_equilibrium();
   /// Called once per accepted iteration with a progress record.
@@ -99,6 +116,12 @@ class HeightOptimizer {
   /// J at the equilibrium for heights p, solved from the last accepted equilibrium. On a failed
   /// solve, returns total = +∞ with `reason` set and restores the last accepted state.
   ObjectiveTerms evaluate(const Eigen::VectorXd& p, std::string* reason = nullptr);
+  /// Remembers the equilibrium of the last successful evaluate() as the best so far, and makes it
+  /// the warm start of the next evaluate(): re-solving the best heights after NLopt has wandered
+  /// off (a line search's trial points) then takes zero or one Newton step instead of a long solve
+  /// from a distant state that may hit the iteration limit.
+  void remember_best();
+  void restore_best();
   /// dJ/dp by the adjoint method at the equilibrium of the last successful evaluate().
   Eigen::VectorXd gradient();
   /// J's explicit and total derivative pieces at the current state (exposed for tests):
@@ -106,8 +129,11 @@ class HeightOptimizer {
   Eigen::VectorXd elastic_parameter_gradient() const;
 
   const simulate::Model& model() const;
+  const OptimizationOptions& options() const;
   double initial_elastic_energy() const;
   double fit_l0() const;
+  /// ε of D̂ in model force units (0 when the term is off).
+  double force_threshold() const;
   /// Deviation of the current equilibrium from the target (mm-based, paper Fig. 10).
   simulate::Deviation deviation() const;
   /// Top and bottom heights in mm for heights p (single-height: the same vector twice).
@@ -140,6 +166,14 @@ struct OptimizationReport {
 /// Runs NLopt on an optimizer from p0 (defaults to initial_parameters()). The optimizer is left
 /// at the best equilibrium found.
 OptimizationReport run_height_optimization(HeightOptimizer& opt, const OptimizationOptions& options);
+
+/// The authors' validation of an optimised design (method-notes §3.6): from the optimiser's
+/// current (final) equilibrium, actuators at w = 1, the attraction released with the central
+/// joint pinned, then the shape placed on the target. `deployment` supplies the model and Newton
+/// settings. The released model is returned in `released` when given.
+simulate::DeploymentReport release_validation(const HeightOptimizer& opt,
+                                              const simulate::DeploymentOptions& deployment,
+                                              simulate::Model* released = nullptr);
 
 /// The report as JSON (units mm; objective terms already weighted; history per accepted
 /// iteration), the part that `optimize --report` and `run` share.

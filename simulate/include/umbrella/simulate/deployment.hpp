@@ -50,6 +50,12 @@ struct DeploymentOptions {
   Vec3 gravity_direction = -Vec3::UnitZ();  ///< any non-zero vector (normalised)
   double gravity_acceleration = 9.81;       ///< m/s²
   double symmetry_break_angle = 1e-3;       ///< α on every hinge before deploying (method-notes §2.3)
+  /// Start from the model's current configuration (e.g. an optimised equilibrium) instead of
+  /// the rest state: no symmetry-break angles are set. With weights {1} and a small attraction
+  /// this is the authors' validation of an optimised design (method-notes §3.6: release the
+  /// attraction from the optimised equilibrium, pinned), which stays in the optimised
+  /// equilibrium's basin where a deployment from rest may settle in another one.
+  bool from_current_state = false;
   /// Umbrellas driven by actuators (empty = all; partial actuation, paper §6.3).
   std::vector<int> actuated;
   ModelOptions model;
