@@ -70,7 +70,8 @@ void register_optimize(CLI::App& app, Action& action) {
   struct Opts {
     std::string input, output, report, objective = "fit,energy", weights, algorithm = "lbfgs";
     bool single_height = false;
-    int max_iterations = 100, subdivisions = 10;
+    int max_iterations = 100, subdivisions = 10, equilibrium_iterations = 50;
+    double max_height_step = 0.25;
     double ftol = 1e-7, xtol = 1e-7;
     std::string force_threshold = "auto";
   };
@@ -112,6 +113,16 @@ void register_optimize(CLI::App& app, Action& action) {
   sub->add_option("--xtol", o->xtol, "NLopt relative parameter tolerance")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
+  sub->add_option("--equilibrium-iterations", o->equilibrium_iterations,
+                  "Newton iterations allowed per equilibrium re-solve (authors: 50); a solve that needs more "
+                  "rejects the trial heights")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  sub->add_option("--max-height-step", o->max_height_step,
+                  "trial heights farther than this × min_height from the last accepted ones are rejected "
+                  "without a solve (0: no limit)")
+      ->check(CLI::Range(0.0, 100.0))
+      ->capture_default_str();
   sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")
       ->check(CLI::Range(5, 200))
       ->capture_default_str();
@@ -143,6 +154,8 @@ void register_optimize(CLI::App& app, Action& action) {
       opt.max_iterations = o->max_iterations;
       opt.relative_objective_tolerance = o->ftol;
       opt.relative_parameter_tolerance = o->xtol;
+      opt.equilibrium.max_iterations = o->equilibrium_iterations;
+      opt.max_height_step = o->max_height_step;
       opt.on_iteration = [](const design::IterationRecord& r) {
         spdlog::info(
             "  iter {:3d} (eval {:3d}): J {:.6e} = energy {:.6e} + fit {:.6e} + force {:.6e} ({} plates in "

@@ -74,7 +74,8 @@ nlohmann::json default_config() {
         {"algorithm", "lbfgs"},
         {"single_height", false},
         {"fit_weight", 1e6},
-        {"energy_weight", 1.0}}},
+        {"energy_weight", 1.0},
+        {"force_weight", 0.0}}},
       {"analysis", {{"modes", 10}, {"path_intervals", 16}, {"quick_modes", 6}, {"quick_path_intervals", 8}}},
       {"fabrication",
        {{"process", "sls-pa12"},
@@ -351,6 +352,7 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   design::OptimizationOptions opt;
   opt.fit_weight = oc["fit_weight"].get<double>();
   opt.energy_weight = oc["energy_weight"].get<double>();
+  opt.force_weight = oc["force_weight"].get<double>();  // ι of D̂ (1e10: no plate in tension, §5.2.3)
   opt.single_height = oc["single_height"].get<bool>();
   opt.algorithm = design::optimization_algorithm_from_string(oc["algorithm"]);
   opt.max_iterations = oc[o.quick ? "quick_max_iterations" : "max_iterations"].get<int>();
@@ -358,8 +360,9 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   opt.on_iteration = [&bar, &opt](const design::IterationRecord& r) {
     char detail[160];
     std::snprintf(detail, sizeof detail,
-                  "iteration %d/%d, J %.4e (energy %.3e + fit %.3e), deviation max %.3f %%", r.iteration,
-                  opt.max_iterations, r.terms.total, r.terms.energy, r.terms.fit, 100 * r.deviation_max_rel);
+                  "iteration %d/%d, J %.4e (energy %.3e + fit %.3e + force %.3e), deviation max %.3f %%",
+                  r.iteration, opt.max_iterations, r.terms.total, r.terms.energy, r.terms.fit, r.terms.force,
+                  100 * r.deviation_max_rel);
     bar.update(static_cast<double>(r.iteration) / opt.max_iterations, detail);
   };
   opt.validate();
@@ -372,14 +375,15 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
                  rep.rejected_evaluations,
                  rep.rejection_reasons.empty() ? "?" : rep.rejection_reasons.front());
   const core::Design out = design::design_with_heights(d, rep.top_mm, rep.bottom_mm);
-  json j = {{"format", "umbrella-fab/optimize-report"},
-            {"version", 1},
-            {"units", "mm"},
-            {"algorithm", oc["algorithm"]},
-            {"objective", "fit,energy"},
-            {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}}},
-            {"single_height", opt.single_height},
-            {"max_iterations", opt.max_iterations}};
+  json j = {
+      {"format", "umbrella-fab/optimize-report"},
+      {"version", 1},
+      {"units", "mm"},
+      {"algorithm", oc["algorithm"]},
+      {"objective", opt.force_weight > 0 ? "fit,energy,force" : "fit,energy"},
+      {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}, {"force", opt.force_weight}}},
+      {"single_height", opt.single_height},
+      {"max_iterations", opt.max_iterations}};
   j.update(design::optimization_report_to_json(rep));
   core::write_design(out, p.path("optimize/design.json"));
   io::write_json(p.path("optimize/report.json"), j);

@@ -120,7 +120,7 @@ struct HeightOptimizer::Impl {
   // Factorisation of the equilibrium Hessian at the accepted state (adjoint solves and the
   // first-order prediction of the next equilibrium share it); valid while factor_version matches.
   int accepted_version = 0, factor_version = -1;
-  std::unique_ptr<Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower>> factor;
+  std::unique_ptr<Eigen::CholmodDecomposition<SpMat, Eigen::Lower>> factor;
   std::vector<bool> factor_fixed;
   int predictions_used = 0, predictions_tried = 0;
   int solves = 0, newton_iterations = 0;
@@ -179,7 +179,12 @@ struct HeightOptimizer::Impl {
     H += 0.0 * M;  // share the metric's pattern so a shifted matrix has the same structure
     apply_fixed(H, factor_fixed);
     apply_fixed(M, factor_fixed);
-    factor = std::make_unique<Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower>>();
+    // CHOLMOD picks simplicial or supernodal itself (as in the Newton solver: the rod Hessians are
+    // too sparse for a supernodal factorisation to pay); LLᵀ, so an indefinite H fails.
+    factor = std::make_unique<Eigen::CholmodDecomposition<SpMat, Eigen::Lower>>();
+    factor->setMode(Eigen::CholmodAuto);
+    factor->cholmod().final_asis = 0;
+    factor->cholmod().final_ll = 1;
     factor->cholmod().print = 0;
     factor->analyzePattern(H);
     factor->factorize(H);

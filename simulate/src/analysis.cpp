@@ -51,6 +51,11 @@ class CholmodShiftInvert {
   Eigen::Index cols() const { return H_.cols(); }
   void set_shift(double sigma) {
     const SpMat K = H_ - sigma * M_;
+    // CHOLMOD picks simplicial or supernodal (as in the Newton solver); LLᵀ so that a shift that
+    // leaves K indefinite fails instead of returning negative pivots.
+    chol_.setMode(Eigen::CholmodAuto);
+    chol_.cholmod().final_asis = 0;
+    chol_.cholmod().final_ll = 1;
     chol_.cholmod().print = 0;
     chol_.compute(K);
     if (chol_.info() != Eigen::Success)
@@ -66,7 +71,7 @@ class CholmodShiftInvert {
  private:
   const SpMat& H_;
   const SpMat& M_;
-  Eigen::CholmodSupernodalLLT<SpMat, Eigen::Lower> chol_;
+  Eigen::CholmodDecomposition<SpMat, Eigen::Lower> chol_;
 };
 
 // Problem of the scene without attraction (stiffness is a property of the physical structure).
