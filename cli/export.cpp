@@ -1,10 +1,12 @@
-// umbrella-fab export: a design -> fabrication files (STEP, STL, DXF toolpaths, BOM).
+// umbrella-fab export: a design -> fabrication files (STEP, STL, 3MF, DXF toolpaths, G-code, BOM).
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/fab/exporter.hpp"
+#include "umbrella/fab/gcode.hpp"
 #include "umbrella/fab/process_profile.hpp"
+#include "umbrella/io/dxf.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/step_solid.hpp"
 
@@ -13,7 +15,7 @@ namespace umbrella::cli {
 namespace {
 void register_export(CLI::App& app, Action& action) {
   struct Opts {
-    std::string design, process = "sls-pa12", report;
+    std::string design, process = "sls-pa12", report, dxf_version = "r12", gcode_dialect = "grbl";
     fab::ExportOptions ex;
     double linear_deflection = -1, angular_deflection = -1;
   };
@@ -28,21 +30,38 @@ void register_export(CLI::App& app, Action& action) {
       "milled "
       "X flexure, 6 mm PMMA plates, DXF toolpaths), or any profile FILE.json. DXF layers: CUT_OUTSIDE_T<t>, "
       "CUT_INSIDE_T<t>, POCKET_D<d>, ENGRAVE_LABEL, TOOLPATH_OUTSIDE_T<t>, TOOLPATH_INSIDE_T<t>, "
-      "TOOLPATH_POCKET_D<d>, TABS_H<h>, SHEET.",
+      "TOOLPATH_POCKET_D<d>, TABS_H<h>, SHEET (R12 ASCII, or R2000 with --dxf-version r2000). --gcode writes "
+      "one program per sheet from the same tool-centre paths.",
       "  umbrella-fab export dome.json --process sls-pa12 --step dome.step --stl dome.stl --spacers "
       "spacers.stl\n"
       "  umbrella-fab export dome.json --process cnc-pp-pmma --dxf-dir sheets --bom bom.csv --step "
       "dome.step\n"
-      "  umbrella-fab export saddle.json --process my-profile.json --stl parts.stl --split\n");
+      "  umbrella-fab export saddle.json --process my-profile.json --stl parts.stl --split\n"
+      "  umbrella-fab export dome.json --process cnc-pp-pmma --dxf-dir sheets --dxf-version r2000 --gcode nc "
+      "--gcode-dialect linuxcnc\n"
+      "  umbrella-fab export dome.json --process sls-pa12 --3mf dome.3mf\n");
   sub->add_option("design", o->design, "design file (.json or .json.gz)")->required();
   sub->add_option("--process", o->process, "process profile: sls-pa12, cnc-pp-pmma or FILE.json")
       ->capture_default_str();
   sub->add_option("--step", o->ex.step_path,
                   "STEP assembly (AP214, mm) of every part, one named product each");
   sub->add_option("--stl", o->ex.stl_path, "binary STL of plates and arm pairs (the printed piece)");
-  sub->add_flag("--split", o->ex.split_stl, "one STL per part: <stem>-<part>.stl");
+  sub->add_flag("--split", o->ex.split_stl,
+                "one STL per part: <stem>-<part>.stl (and one 3MF object per part)");
+  sub->add_option(
+      "--3mf", o->ex.threemf_path,
+      "3MF of the printed piece (unit mm; one object, or one named object per part with --split)");
   sub->add_option("--spacers", o->ex.spacers_stl_path, "binary STL of the spacers");
-  sub->add_option("--dxf-dir", o->ex.dxf_dir, "folder for CNC sheets (DXF R12, one per sheet; cnc profiles)");
+  sub->add_option("--dxf-dir", o->ex.dxf_dir, "folder for CNC sheets (DXF, one per sheet; cnc profiles)");
+  sub->add_option("--dxf-version", o->dxf_version,
+                  "DXF version: r12 (ASCII AC1009) or r2000 (AC1015, LWPOLYLINE)")
+      ->check(CLI::IsMember({"r12", "r2000"}, CLI::ignore_case))
+      ->capture_default_str();
+  sub->add_option("--gcode", o->ex.gcode_dir,
+                  "folder for G-code, one <sheet>.nc per CNC sheet (tool-centre paths, step-downs, tabs)");
+  sub->add_option("--gcode-dialect", o->gcode_dialect, "G-code dialect: grbl or linuxcnc")
+      ->check(CLI::IsMember({"grbl", "linuxcnc"}, CLI::ignore_case))
+      ->capture_default_str();
   sub->add_option("--bom", o->ex.bom_csv_path,
                   "bill of materials CSV (+ <stem>-assembly.csv and <stem>.json)");
   sub->add_option("--report", o->report, "JSON report: files, design-rule checks, timings");
@@ -58,6 +77,8 @@ void register_export(CLI::App& app, Action& action) {
       if (o->linear_deflection >= 0) prof.mesh.linear_deflection_mm = o->linear_deflection;
       if (o->angular_deflection >= 0) prof.mesh.angular_deflection_rad = o->angular_deflection;
       prof.validate();
+      o->ex.dxf_version = io::parse_dxf_version(o->dxf_version);
+      o->ex.gcode_dialect = fab::parse_gcode_dialect(o->gcode_dialect);
       const fab::ExportReport rep = fab::export_design(d, prof, o->ex);
       for (const auto& f : rep.files) spdlog::info("wrote {}", f);
       if (!rep.rules.checks.empty()) {
@@ -70,6 +91,11 @@ void register_export(CLI::App& app, Action& action) {
         }
         spdlog::info("design rules ({}): {} checks, {} failed", prof.name, rep.rules.checks.size(), bad);
       }
+      if (rep.toolpaths.gcode_skipped_back_pockets > 0)
+        spdlog::warn(
+            "G-code: {} pocket rings on the far face of parts need a second setup and are not in the "
+            "programs",
+            rep.toolpaths.gcode_skipped_back_pockets);
       spdlog::info(
           "export {} with {}: {} parts for {} umbrellas; solids {:.2f} s, STEP {:.2f} s, STL {:.2f} s, "
           "DXF {:.2f} s",

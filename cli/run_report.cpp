@@ -185,7 +185,8 @@ void write_report(const RunPaths& p, const json& run) {
         "), one umbrella per grid triangle; the colour is each cell's conformal scale factor σ, from "
         "which its initial height follows (eq. 1). σ from " +
         num(design_summary["scale_factor"].value("min", 0.0)) + " to " +
-        num(design_summary["scale_factor"].value("max", 0.0)) + ".");
+        num(design_summary["scale_factor"].value("max", 0.0)) + " (max/min ratio " +
+        num(design_summary["scale_factor"].value("ratio", 0.0)) + ").");
     html.svg(read_text(p.path("design/flat.svg")), "flattened surface",
              "Flattened target, grid overlay and scale factors");
   }

@@ -7,7 +7,7 @@ PACKAGES=(
   libeigen3-dev libsuitesparse-dev libspectra-dev
   libcgal-dev libgmp-dev libmpfr-dev libboost-dev
   libocct-data-exchange-dev libocct-modeling-algorithms-dev libocct-foundation-dev
-  libassimp-dev libnlopt-cxx-dev libnest2d-dev libpolyclipping-dev libdxflib-dev
+  libassimp-dev libnlopt-cxx-dev libnest2d-dev libpolyclipping-dev libdxflib-dev lib3mf-dev
   libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev zlib1g-dev
   chromium fonts-dejavu-core
 )

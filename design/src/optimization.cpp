@@ -67,6 +67,7 @@ void OptimizationOptions::validate() const {
                    "optimize: simulation attraction must be > 0 (it fixes the rigid motion), got ",
                    simulation_attraction);
   UMBRELLA_REQUIRE(std::isfinite(max_height_step), "optimize: max_height_step must be finite");
+  UMBRELLA_REQUIRE(max_restarts >= 0 && max_restarts <= 1000, "optimize: max_restarts must lie in [0, 1000]");
   UMBRELLA_REQUIRE(max_iterations >= 1 && max_iterations <= 100000,
                    "optimize: --max-iters must lie in [1, 100000], got ", max_iterations);
   UMBRELLA_REQUIRE(relative_objective_tolerance >= 0 && relative_parameter_tolerance >= 0,
@@ -588,13 +589,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     if (options.on_iteration) options.on_iteration(rec);
   }
 
-  nlopt::opt o(nlopt_algorithm(options.algorithm), static_cast<unsigned>(nv));
-  o.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + nv));
-  // No upper bound in the authors' problem; MMA/SLSQP need a finite box, so 10× the largest start.
-  o.set_upper_bounds(std::vector<double>(nv, 10 * p.maxCoeff()));
-  o.set_ftol_rel(options.relative_objective_tolerance);
-  o.set_xtol_rel(options.relative_parameter_tolerance);
-  o.set_maxeval(options.max_evaluations > 0 ? options.max_evaluations : 5 * options.max_iterations);
+  const int max_evaluations =
+      options.max_evaluations > 0 ? options.max_evaluations : 5 * options.max_iterations;
+  const double upper = 10 * p.maxCoeff();
   bool hit_max_iterations = false;
   struct Ctx {
     HeightOptimizer* h;
@@ -605,7 +602,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     double* best_J;
     bool* hit_max;
     int evaluations = 1;
-  } ctx{&hopt, &o, &options, &rep, &best_p, &best_J, &hit_max_iterations};
+  } ctx{&hopt, nullptr, &options, &rep, &best_p, &best_J, &hit_max_iterations};
   auto objective = [](const std::vector<double>& xv, std::vector<double>& grad, void* data) -> double {
     auto& c = *static_cast<Ctx*>(data);
     const VectorXd x = Eigen::Map<const VectorXd>(xv.data(), static_cast<int>(xv.size()));
@@ -641,26 +638,49 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     }
     return t.total;
   };
-  o.set_min_objective(objective, &ctx);
-
-  std::vector<double> xv(p.data(), p.data() + nv);
-  double fmin = 0;
-  try {
-    const nlopt::result r = o.optimize(xv, fmin);
-    rep.status = nlopt_status(r);
-    rep.success = r > 0;
-  } catch (const nlopt::forced_stop&) {
-    rep.status = hit_max_iterations ? "MAX_ITERATIONS" : "FORCED_STOP";
-    rep.success = hit_max_iterations;  // our own stopping rule on accepted iterations
-  } catch (const nlopt::roundoff_limited&) {
-    rep.status = "ROUNDOFF_LIMITED";  // a failure code of NLopt, reported as such
-    rep.success = false;
-  } catch (const std::invalid_argument& e) {
-    rep.status = std::string("INVALID_ARGS: ") + e.what();
-  } catch (const std::bad_alloc&) {
-    rep.status = "OUT_OF_MEMORY";
-  } catch (const std::runtime_error& e) {
-    rep.status = std::string("FAILURE: ") + e.what();
+  // NLopt's L-BFGS ends with FAILURE when a line search cannot decrease J (a gradient that is
+  // off where the equilibrium is soft, as on saddles). After progress, restart it from the best
+  // point with a fresh memory, at most max_restarts times, within the same budgets.
+  for (int run = 0;; ++run) {
+    const int iterations_before = rep.iterations;
+    const double best_before = best_J;
+    nlopt::opt o(nlopt_algorithm(options.algorithm), static_cast<unsigned>(nv));
+    o.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + nv));
+    // No upper bound in the authors' problem; MMA/SLSQP need a finite box, so 10× the largest start.
+    o.set_upper_bounds(std::vector<double>(nv, upper));
+    o.set_ftol_rel(options.relative_objective_tolerance);
+    o.set_xtol_rel(options.relative_parameter_tolerance);
+    o.set_maxeval(std::max(1, max_evaluations - ctx.evaluations));
+    ctx.o = &o;
+    o.set_min_objective(objective, &ctx);
+    hopt.restore_best();
+    std::vector<double> xv(best_p.data(), best_p.data() + nv);
+    double fmin = 0;
+    try {
+      const nlopt::result r = o.optimize(xv, fmin);
+      rep.status = nlopt_status(r);
+      rep.success = r > 0;
+    } catch (const nlopt::forced_stop&) {
+      rep.status = hit_max_iterations ? "MAX_ITERATIONS" : "FORCED_STOP";
+      rep.success = hit_max_iterations;  // our own stopping rule on accepted iterations
+    } catch (const nlopt::roundoff_limited&) {
+      rep.status = "ROUNDOFF_LIMITED";  // a failure code of NLopt, reported as such
+      rep.success = false;
+    } catch (const std::invalid_argument& e) {
+      rep.status = std::string("INVALID_ARGS: ") + e.what();
+    } catch (const std::bad_alloc&) {
+      rep.status = "OUT_OF_MEMORY";
+    } catch (const std::runtime_error& e) {
+      rep.status = std::string("FAILURE: ") + e.what();
+    }
+    const bool line_search_failure = rep.status == "ROUNDOFF_LIMITED" || rep.status.rfind("FAILURE", 0) == 0;
+    const bool progressed = rep.iterations > iterations_before && best_J < best_before;
+    if (!line_search_failure || !progressed || run >= options.max_restarts ||
+        ctx.evaluations >= max_evaluations)
+      break;
+    ++rep.restarts;
+    spdlog::info("optimize: NLopt stopped with {} after {} iterations; restart {} from the best point",
+                 rep.status, rep.iterations, rep.restarts);
   }
   rep.evaluations = ctx.evaluations;
 
@@ -741,6 +761,7 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
           {"iterations", r.iterations},
           {"evaluations", r.evaluations},
           {"rejected_evaluations", r.rejected_evaluations},
+          {"restarts", r.restarts},
           {"rejection_reasons", r.rejection_reasons},
           {"newton_iterations", r.newton_iterations},
           {"optimization_time_s", r.wall_time_s},

@@ -1,4 +1,5 @@
-// Reader for the DXF subset our writer produces (used by tests and by `export --check`).
+// Reader for the DXF subset our writer produces in R12 and R2000 (used by tests and by
+// `export --check`).
 #include <fstream>
 #include <string>
 #include <utility>
@@ -63,6 +64,11 @@ DxfDocument read_dxf(const std::string& path) {
   auto at_entity_start = [&](std::size_t k) { return k >= gs.size() || gs[k].code == 0; };
   while (i < gs.size()) {
     const Group& g = gs[i];
+    if (g.code == 9 && g.value == "$ACADVER" && i + 1 < gs.size()) {
+      doc.acadver = gs[i + 1].value;
+      i += 2;
+      continue;
+    }
     if (g.code == 9 && g.value == "$INSUNITS" && i + 1 < gs.size()) {
       doc.insunits = std::stoi(gs[i + 1].value);
       i += 2;
@@ -94,6 +100,29 @@ DxfDocument read_dxf(const std::string& path) {
       }
       UMBRELLA_REQUIRE(i < gs.size() && gs[i].value == "SEQEND", "DXF ", path, ": POLYLINE on layer ",
                        p.layer, " without SEQEND");
+      doc.polylines.push_back(std::move(p));
+      continue;
+    }
+    if (g.code == 0 && g.value == "LWPOLYLINE") {
+      // R2000: vertex count (90), flags (70, bit 1 = closed), elevation (38), then 10/20 pairs.
+      DxfPolyline p;
+      p.closed = false;
+      long count = -1;
+      for (++i; !at_entity_start(i); ++i) {
+        const Group& e = gs[i];
+        if (e.code == 8) p.layer = e.value;
+        if (e.code == 38) p.z = to_real(e, path);
+        if (e.code == 70) p.closed = (std::stoi(e.value) & 1) != 0;
+        if (e.code == 90) count = std::stol(e.value);
+        if (e.code == 10) p.points.emplace_back(to_real(e, path), 0.0);
+        if (e.code == 20) {
+          UMBRELLA_REQUIRE(!p.points.empty(), "DXF ", path, ": LWPOLYLINE on layer ", p.layer,
+                           ": y (20) before x (10)");
+          p.points.back().y() = to_real(e, path);
+        }
+      }
+      UMBRELLA_REQUIRE(count == static_cast<long>(p.points.size()), "DXF ", path, ": LWPOLYLINE on layer ",
+                       p.layer, " declares ", count, " vertices (group 90) but has ", p.points.size());
       doc.polylines.push_back(std::move(p));
       continue;
     }

@@ -286,12 +286,10 @@ struct Arranger {
 };
 }  // namespace
 
-BedLayout arrange_sls_bed(const PartSet& set, const ProcessProfile& prof, const BedOptions& opt) {
-  UMBRELLA_REQUIRE(prof.process == Process::Sls, "--process: build-volume layouts need an sls profile (",
-                   prof.name, " is a ", to_string(prof.process), " profile)");
-  opt.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  BedLayout L;
+namespace {
+// The bed size, gap, margin and copies resolved against the profile, and the bodies: the one-piece
+// print (every non-spacer part, as `export --stl` writes it) and the spacers as loose parts.
+void init_bed_layout(const PartSet& set, const ProcessProfile& prof, const BedOptions& opt, BedLayout& L) {
   L.design = set.design_name;
   L.profile = prof.name;
   L.width_mm = opt.width_mm > 0 ? opt.width_mm : prof.bed_width_mm;
@@ -303,9 +301,6 @@ BedLayout arrange_sls_bed(const PartSet& set, const ProcessProfile& prof, const 
   UMBRELLA_REQUIRE(2 * L.margin_mm < std::min({L.width_mm, L.depth_mm, L.height_mm}),
                    "--margin: ", L.margin_mm, " mm leaves no room in a ", L.width_mm, " x ", L.depth_mm,
                    " x ", L.height_mm, " mm bed");
-
-  // Bodies: the one-piece print (every non-spacer part, as `export --stl` writes it) and the
-  // spacers as loose parts.
   BedBody piece;
   piece.name = "piece";
   std::vector<BedBody> loose;
@@ -325,6 +320,40 @@ BedLayout arrange_sls_bed(const PartSet& set, const ProcessProfile& prof, const 
   if (has_piece) L.bodies.push_back(piece);
   for (auto& b : loose) L.bodies.push_back(std::move(b));
   UMBRELLA_REQUIRE(!L.bodies.empty(), "layout: the design has no parts to print");
+}
+
+// Used height, parts volume and packing densities per bed and overall, from the placements'
+// bounds (shared by the arrangement and the baseline).
+void bed_statistics(BedLayout& L) {
+  L.parts_volume_mm3 = 0;
+  for (auto& bed : L.beds) bed.used_height_mm = bed.parts_volume_mm3 = 0;
+  for (const auto& pp : L.placed) {
+    BedInfo& bed = L.beds[pp.bed];
+    bed.used_height_mm = std::max(bed.used_height_mm, pp.hi.z());
+    bed.parts_volume_mm3 += L.bodies[pp.body].volume_mm3;
+  }
+  const double floor_area = L.width_mm * L.depth_mm;
+  double used = 0;
+  for (auto& bed : L.beds) {
+    bed.density_used = bed.parts_volume_mm3 / (floor_area * bed.used_height_mm);
+    bed.density_full = bed.parts_volume_mm3 / (floor_area * L.height_mm);
+    used += floor_area * bed.used_height_mm;
+    L.parts_volume_mm3 += bed.parts_volume_mm3;
+  }
+  L.density_used = L.parts_volume_mm3 / used;
+  L.density_full = L.parts_volume_mm3 / (floor_area * L.height_mm * static_cast<double>(L.beds.size()));
+}
+
+}  // namespace
+
+BedLayout arrange_sls_bed(const PartSet& set, const ProcessProfile& prof, const BedOptions& opt) {
+  UMBRELLA_REQUIRE(prof.process == Process::Sls, "--process: build-volume layouts need an sls profile (",
+                   prof.name, " is a ", to_string(prof.process), " profile)");
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  BedLayout L;
+  init_bed_layout(set, prof, opt, L);
+  const bool has_piece = L.bodies.front().name == "piece";
 
   Arranger A(opt, L);
   std::vector<std::vector<Vec3>> corners;
@@ -479,20 +508,8 @@ BedLayout arrange_sls_bed(const PartSet& set, const ProcessProfile& prof, const 
     const Extent e = extent_of(corners[pp.body], pp.matrix);
     pp.lo = e.lo + pp.translation;
     pp.hi = e.hi + pp.translation;
-    BedInfo& bed = L.beds[pp.bed];
-    bed.used_height_mm = std::max(bed.used_height_mm, pp.hi.z());
-    bed.parts_volume_mm3 += L.bodies[pp.body].volume_mm3;
   }
-  const double floor_area = L.width_mm * L.depth_mm;
-  double used = 0;
-  for (auto& bed : L.beds) {
-    bed.density_used = bed.parts_volume_mm3 / (floor_area * bed.used_height_mm);
-    bed.density_full = bed.parts_volume_mm3 / (floor_area * L.height_mm);
-    used += floor_area * bed.used_height_mm;
-    L.parts_volume_mm3 += bed.parts_volume_mm3;
-  }
-  L.density_used = L.parts_volume_mm3 / used;
-  L.density_full = L.parts_volume_mm3 / (floor_area * L.height_mm * static_cast<double>(L.beds.size()));
+  bed_statistics(L);
   L.nest_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   validate_bed(set, L);
   spdlog::info(
@@ -500,6 +517,87 @@ BedLayout arrange_sls_bed(const PartSet& set, const ProcessProfile& prof, const 
       "{:.1f} % of the bed, {:.2f} s",
       L.placed.size(), L.copies, L.bands.size(), L.beds.size(), 100 * L.density_used, 100 * L.density_full,
       L.nest_seconds);
+  return L;
+}
+
+BedLayout shelf_pack_bed_baseline(const PartSet& set, const ProcessProfile& prof, const BedOptions& opt) {
+  UMBRELLA_REQUIRE(prof.process == Process::Sls, "--process: build-volume layouts need an sls profile (",
+                   prof.name, " is a ", to_string(prof.process), " profile)");
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  BedLayout L;
+  init_bed_layout(set, prof, opt, L);
+  const double m = L.margin_mm, g = L.gap_mm, W = L.width_mm, D = L.depth_mm, H = L.height_mm;
+  std::vector<Extent> ext;
+  for (const auto& b : L.bodies) {
+    ext.push_back(extent_of(body_corners(set, b), Mat3::Identity()));
+    const Vec3 size = ext.back().size();
+    UMBRELLA_REQUIRE(size.x() <= W - 2 * m && size.y() <= D - 2 * m && size.z() <= H - 2 * m, b.name, ": ",
+                     size_text(size), " (as built) does not fit the ", W, " x ", D, " x ", H, " mm bed with ",
+                     m, " mm margin (shelf baseline, no rotation)");
+  }
+  struct Box {
+    int body, copy;
+  };
+  std::vector<Box> boxes;
+  for (int c = 1; c <= L.copies; ++c)
+    for (std::size_t b = 0; b < L.bodies.size(); ++b) boxes.push_back({static_cast<int>(b), c});
+  std::stable_sort(boxes.begin(), boxes.end(), [&](const Box& a, const Box& b) {
+    return ext[a.body].size().z() > ext[b.body].size().z();
+  });
+  // Shelves in layers: rows along x, rows stacked along y, a new layer (band) when a row would
+  // leave the floor; each layer as tall as its first (tallest) box.
+  double x = m, y = m, row = 0;
+  for (const Box& b : boxes) {
+    const Vec3 size = ext[b.body].size();
+    if (!L.bands.empty() && x + size.x() > W - m) {
+      x = m;
+      y += row + g;
+      row = 0;
+    }
+    if (L.bands.empty() || y + size.y() > D - m) {
+      L.bands.emplace_back();
+      L.bands.back().height_mm = size.z();
+      x = y = m;
+      row = 0;
+    }
+    BedPlacement pp;
+    pp.body = b.body;
+    pp.copy = b.copy;
+    pp.band = static_cast<int>(L.bands.size()) - 1;
+    pp.translation = Vec3(x, y, 0) - ext[b.body].lo;
+    L.placed.push_back(pp);
+    x += size.x() + g;
+    row = std::max(row, size.y());
+  }
+  std::stable_sort(L.placed.begin(), L.placed.end(), [](const BedPlacement& a, const BedPlacement& b) {
+    return a.copy != b.copy ? a.copy < b.copy : a.body < b.body;
+  });
+  for (std::size_t i = 0; i < L.placed.size(); ++i)
+    L.bands[L.placed[i].band].placements.push_back(static_cast<int>(i));
+  // Layers stacked in order with the gap between them; a new bed when the next one does not fit.
+  double z = H;  // forces a first bed
+  for (std::size_t b = 0; b < L.bands.size(); ++b) {
+    BedBand& band = L.bands[b];
+    if (z + band.height_mm > H - m + 0.5 * kTolMm) {
+      L.beds.emplace_back();
+      z = m;
+    }
+    band.bed = static_cast<int>(L.beds.size()) - 1;
+    band.z0_mm = z;
+    z += band.height_mm + g + kTolMm;
+    L.beds.back().bands.push_back(static_cast<int>(b));
+  }
+  for (auto& pp : L.placed) {
+    const BedBand& band = L.bands[pp.band];
+    pp.bed = band.bed;
+    pp.translation.z() += band.z0_mm;
+    pp.lo = ext[pp.body].lo + pp.translation;
+    pp.hi = ext[pp.body].hi + pp.translation;
+  }
+  bed_statistics(L);
+  L.nest_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  validate_bed(set, L);
   return L;
 }
 

@@ -7,6 +7,7 @@
 #include "umbrella/core/error.hpp"
 #include "umbrella/fab/bom.hpp"
 #include "umbrella/io/stl_io.hpp"
+#include "umbrella/io/threemf.hpp"
 
 namespace umbrella::fab {
 
@@ -26,10 +27,11 @@ core::TriangleMesh checked_mesh(const io::Solid& s, const Part& p, const io::Mes
 }
 
 void ExportOptions::validate() const {
-  UMBRELLA_REQUIRE(!step_path.empty() || !stl_path.empty() || !spacers_stl_path.empty() || !dxf_dir.empty() ||
-                       !bom_csv_path.empty(),
-                   "export: nothing to write (give --step, --stl, --spacers, --dxf-dir or --bom)");
-  UMBRELLA_REQUIRE(!split_stl || !stl_path.empty(), "--split needs --stl");
+  UMBRELLA_REQUIRE(
+      !step_path.empty() || !stl_path.empty() || !threemf_path.empty() || !spacers_stl_path.empty() ||
+          !dxf_dir.empty() || !gcode_dir.empty() || !bom_csv_path.empty(),
+      "export: nothing to write (give --step, --stl, --3mf, --spacers, --dxf-dir, --gcode or --bom)");
+  UMBRELLA_REQUIRE(!split_stl || !stl_path.empty() || !threemf_path.empty(), "--split needs --stl or --3mf");
   step.validate();
 }
 
@@ -54,8 +56,9 @@ ExportReport export_design(const core::Design& d, const ProcessProfile& prof, co
   rep.seconds_parts = seconds_since(t0);
   if (prof.process == Process::Sls) rep.rules = check_design_rules(set, prof);
 
+  const bool meshes = !o.stl_path.empty() || !o.threemf_path.empty() || !o.spacers_stl_path.empty();
   std::vector<io::Solid> solids;
-  if (!o.step_path.empty() || !o.stl_path.empty() || !o.spacers_stl_path.empty()) {
+  if (!o.step_path.empty() || meshes) {
     t0 = std::chrono::steady_clock::now();
     solids = build_solids(set);
     rep.seconds_solids = seconds_since(t0);
@@ -74,24 +77,31 @@ ExportReport export_design(const core::Design& d, const ProcessProfile& prof, co
     rep.files.push_back(o.step_path);
     rep.seconds_step = seconds_since(t0);
   }
-  if (!o.stl_path.empty() || !o.spacers_stl_path.empty()) {
+  if (meshes) {
+    // STL and 3MF are written from the same checked meshes: their triangles are identical.
     t0 = std::chrono::steady_clock::now();
+    const bool printed = !o.stl_path.empty() || !o.threemf_path.empty();
+    const std::string piece_name = d.name.empty() ? "umbrella-mesh" : d.name;
     core::TriangleMesh piece, spacers;
+    std::vector<io::NamedMesh> objects;  // 3MF: one per part with --split, else the piece
     for (std::size_t i = 0; i < set.parts.size(); ++i) {
       const Part& p = set.parts[i];
       const bool is_spacer = p.kind == PartKind::Spacer;
       if (is_spacer && o.spacers_stl_path.empty()) continue;
-      if (!is_spacer && o.stl_path.empty()) continue;
-      const core::TriangleMesh m = checked_mesh(solids[i], p, prof.mesh);
+      if (!is_spacer && !printed) continue;
+      core::TriangleMesh m = checked_mesh(solids[i], p, prof.mesh);
       if (is_spacer) {
         io::append_mesh(spacers, m);
         continue;
       }
       rep.stl_triangles += static_cast<int>(m.faces.size());
       if (o.split_stl) {
-        const std::string path = split_stl_path(o.stl_path, p.name);
-        io::write_stl_binary(path, m, p.name);
-        rep.files.push_back(path);
+        if (!o.stl_path.empty()) {
+          const std::string path = split_stl_path(o.stl_path, p.name);
+          io::write_stl_binary(path, m, p.name);
+          rep.files.push_back(path);
+        }
+        if (!o.threemf_path.empty()) objects.push_back({p.name, std::move(m)});
       } else {
         io::append_mesh(piece, m);
       }
@@ -100,16 +110,29 @@ ExportReport export_design(const core::Design& d, const ProcessProfile& prof, co
       io::write_stl_binary(o.stl_path, piece, d.name + " " + prof.name);
       rep.files.push_back(o.stl_path);
     }
+    if (!o.threemf_path.empty()) {
+      if (!o.split_stl) objects.push_back({piece_name, std::move(piece)});
+      io::write_3mf(o.threemf_path, objects);
+      rep.files.push_back(o.threemf_path);
+    }
     if (!o.spacers_stl_path.empty()) {
       io::write_stl_binary(o.spacers_stl_path, spacers, d.name + " spacers");
       rep.files.push_back(o.spacers_stl_path);
     }
     rep.seconds_stl = seconds_since(t0);
   }
-  if (!o.dxf_dir.empty()) {
+  if (!o.dxf_dir.empty() || !o.gcode_dir.empty()) {
     t0 = std::chrono::steady_clock::now();
-    rep.toolpaths = write_cnc_sheets(set, prof, o.dxf_dir);
-    for (const auto& s : rep.toolpaths.sheets) rep.files.push_back(s.file);
+    CncOutputOptions co;
+    co.dxf_dir = o.dxf_dir;
+    co.dxf_version = o.dxf_version;
+    co.gcode_dir = o.gcode_dir;
+    co.gcode_dialect = o.gcode_dialect;
+    rep.toolpaths = write_cnc_sheets(set, prof, co);
+    for (const auto& s : rep.toolpaths.sheets) {
+      if (!s.file.empty()) rep.files.push_back(s.file);
+      if (!s.gcode_file.empty()) rep.files.push_back(s.gcode_file);
+    }
     rep.seconds_dxf = seconds_since(t0);
   }
   if (!o.bom_csv_path.empty())
@@ -127,6 +150,11 @@ nlohmann::json ExportReport::to_json() const {
                       {"sheets", toolpaths.sheets.size()},
                       {"sheet_area_mm2", toolpaths.sheet_area_mm2},
                       {"toolpath_length_mm", toolpaths.cut_length_mm},
+                      {"gcode",
+                       {{"contours", toolpaths.gcode_contours},
+                        {"passes", toolpaths.gcode_passes},
+                        {"tab_lifts", toolpaths.gcode_tab_lifts},
+                        {"skipped_back_pockets", toolpaths.gcode_skipped_back_pockets}}},
                       {"seconds",
                        {{"parts", seconds_parts},
                         {"solids", seconds_solids},

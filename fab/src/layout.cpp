@@ -11,6 +11,7 @@
 #include <map>
 #include <random>
 #include <sstream>
+#include <tuple>
 
 #include "layout_common.hpp"
 #include "polygon_ops.hpp"
@@ -68,8 +69,87 @@ io::Polygon2 local_footprint(const Part& p, double tool_radius) {
 struct Group {
   std::string material;
   double thickness = 0;
+  std::vector<double> rotations;  // the allowed rotations that honour the parts' grain
   std::vector<const Part*> parts;
 };
+
+// Grain constraints (process_profile.hpp): the reference axis of a part in local coordinates
+// (arm pairs: the beams, local y; plates: local x), the profile key that constrains it, and the
+// angle in [0, π/2] between the placed axis and the required sheet axis.
+Vec2 grain_axis(const Part& p) {
+  return p.kind == PartKind::ArmPair ? Vec2(0, 1) : Vec2(1, 0);
+}
+GrainDirection grain_of(const GrainSpec& g, const Part& p) {
+  if (p.material == MaterialRole::Arm) return g.arm;
+  if (p.material == MaterialRole::Plate) return g.plate;
+  return GrainDirection::Any;
+}
+const char* grain_key(const Part& p) {
+  return p.material == MaterialRole::Arm ? "grain.arm" : "grain.plate";
+}
+const char* grain_what(const Part& p) {
+  return p.kind == PartKind::ArmPair ? "the arm pairs' beams" : "the plates' x axis";
+}
+double grain_deviation(const Part& p, bool mirrored, double rot_deg, GrainDirection g) {
+  if (g == GrainDirection::Any) return 0;
+  const Vec2 a = apply(grain_axis(p), mirrored, rot_deg, Vec2::Zero());
+  const Vec2 t = g == GrainDirection::AlongX ? Vec2(1, 0) : Vec2(0, 1);
+  return std::atan2(std::abs(a.x() * t.y() - a.y() * t.x()), std::abs(a.dot(t)));
+}
+// A rotation honours a grain constraint when it puts the axis within this angle of the sheet
+// axis (exact multiples of 90° give round-off only); the validator accepts 1e-6 rad.
+constexpr double kGrainSelectRad = 1e-9;
+constexpr double kGrainCheckRad = 1e-6;
+
+std::string join_angles(const std::vector<double>& r) {
+  std::ostringstream o;
+  for (std::size_t i = 0; i < r.size(); ++i) o << (i ? "," : "") << r[i];
+  return o.str();
+}
+
+// Flat parts grouped by material and thickness (each group gets its own sheets) and, within
+// that, by the rotations their grain allows (a profile giving arms and plates one material but
+// different grain splits them). Throws InvalidInput naming the grain field when no allowed
+// rotation honours it.
+std::vector<Group> sheet_groups(const PartSet& set, const ProcessProfile& prof, const LayoutOptions& opt) {
+  std::map<std::tuple<std::string, double, std::vector<double>>, Group> groups;
+  for (const auto& p : set.parts) {
+    if (!is_flat(p)) continue;
+    const GrainDirection g = grain_of(prof.grain, p);
+    std::vector<double> rots;
+    for (double r : opt.rotations_deg)
+      if (grain_deviation(p, mirrored_for_milling(p), r, g) <= kGrainSelectRad) rots.push_back(r);
+    if (rots.empty()) {
+      std::vector<double> would;
+      for (double r : {0.0, 90.0, 180.0, 270.0})
+        if (grain_deviation(p, mirrored_for_milling(p), r, g) <= kGrainSelectRad) would.push_back(r);
+      throw InvalidInput(str_cat(prof.source.empty() ? prof.name : prof.source, ": ", grain_key(p), ": \"",
+                                 to_string(g), "\" keeps ", grain_what(p), " parallel to the sheet's ",
+                                 g == GrainDirection::AlongX ? "x" : "y",
+                                 " axis, which none of the allowed rotations does (--rotations ",
+                                 join_angles(opt.rotations_deg), "; ", join_angles(would), " would)"));
+    }
+    Group& gr = groups[{material_of(prof, p).name, p.thickness(), rots}];
+    gr.material = material_of(prof, p).name;
+    gr.thickness = p.thickness();
+    gr.rotations = rots;
+    gr.parts.push_back(&p);
+  }
+  std::vector<Group> out;
+  for (auto& [key, g] : groups) out.push_back(std::move(g));
+  return out;
+}
+
+LayoutReport empty_report(const ProcessProfile& prof, const LayoutOptions& opt) {
+  LayoutReport rep;
+  rep.sheet_width_mm = opt.sheet_width_mm;
+  rep.sheet_height_mm = opt.sheet_height_mm;
+  rep.margin_mm = opt.margin(prof);
+  rep.spacing_mm = opt.spacing(prof);
+  rep.tool_radius_mm = 0.5 * prof.tool.diameter_mm;
+  rep.grain = prof.grain;
+  return rep;
+}
 
 }  // namespace
 
@@ -165,28 +245,34 @@ void nest_group(const Group& g, const LayoutOptions& opt, LayoutReport& rep) {
   if (opt.seed != 0) std::shuffle(order.begin(), order.end(), std::mt19937(opt.seed));
   std::vector<const Part*> parts;
   for (int i : order) parts.push_back(g.parts[i]);
+  // libnest2d leaves the first item of every bin at the rotation it was given (its NFP placer
+  // tries the configured rotations only against items already in the bin), so the items are fed
+  // turned by the first allowed rotation and the placer tries the others relative to it: every
+  // placed rotation is then one of g.rotations (which a grain constraint relies on).
+  const double r0 = g.rotations.front();
   for (const Part* p : parts) {
-    const io::Polygon2 outline = apply(p->outline.outer, mirrored_for_milling(*p), 0, Vec2::Zero());
+    const io::Polygon2 outline = apply(p->outline.outer, mirrored_for_milling(*p), r0, Vec2::Zero());
     const io::Polygon2 hull = inflated_hull(outline.points, rep.tool_radius_mm + half);
     const std::vector<io::Region2> grown{io::Region2{hull, {}}};
     // Fit check before nesting, so the error names the part (libnest2d silently drops it).
     bool fits = false;
-    for (double r : opt.rotations_deg) {
+    for (double r : g.rotations) {
       core::BoundingBox b;
       for (const auto& q : grown.front().outer.points) {
-        const Vec2 t = apply(q, false, r, Vec2::Zero());
+        const Vec2 t = apply(q, false, r - r0, Vec2::Zero());
         b.extend({t.x(), t.y(), 0});
       }
       fits = fits || (b.hi.x() - b.lo.x() < bw && b.hi.y() - b.lo.y() < bh);
     }
     UMBRELLA_REQUIRE(fits, p->name, ": footprint does not fit on a ", rep.sheet_width_mm, " x ",
                      rep.sheet_height_mm, " mm sheet with ", rep.margin_mm,
-                     " mm margin at any allowed rotation (--sheet, --margin, --rotations)");
+                     " mm margin at any allowed rotation (--sheet, --margin, --rotations",
+                     g.rotations.size() < opt.rotations_deg.size() ? ", the profile's grain" : "", ")");
     items.push_back(to_item(grown.front().outer));
   }
   libnest2d::NestConfig<libnest2d::NfpPlacer, libnest2d::FirstFitSelection> cfg;
   cfg.placer_config.rotations.clear();
-  for (double r : opt.rotations_deg) cfg.placer_config.rotations.emplace_back(r * kPi / 180.0);
+  for (double r : g.rotations) cfg.placer_config.rotations.emplace_back((r - r0) * kPi / 180.0);
   cfg.placer_config.alignment = libnest2d::NfpPlacer::Config::Alignment::BOTTOM_LEFT;
   cfg.placer_config.starting_point = libnest2d::NfpPlacer::Config::Alignment::BOTTOM_LEFT;
   cfg.placer_config.accuracy = static_cast<float>(opt.accuracy);
@@ -211,7 +297,7 @@ void nest_group(const Group& g, const LayoutOptions& opt, LayoutReport& rep) {
     pp.part = parts[i]->name;
     pp.sheet = first_sheet + bin_id;
     pp.mirrored = mirrored_for_milling(*parts[i]);
-    pp.rotation_deg = static_cast<double>(items[i].rotation()) * 180.0 / kPi;
+    pp.rotation_deg = r0 + static_cast<double>(items[i].rotation()) * 180.0 / kPi;
     const auto t = items[i].translation();
     pp.offset = Vec2(static_cast<double>(t.X) / kNm, static_cast<double>(t.Y) / kNm);
     pp.area_mm2 = io::area(parts[i]->outline);
@@ -220,28 +306,9 @@ void nest_group(const Group& g, const LayoutOptions& opt, LayoutReport& rep) {
     rep.placed.push_back(pp);
   }
 }
-}  // namespace
 
-LayoutReport nest_cnc_sheets(const PartSet& set, const ProcessProfile& prof, const LayoutOptions& opt) {
-  UMBRELLA_REQUIRE(prof.process == Process::Cnc, "--process: sheet layouts need a cnc profile (", prof.name,
-                   " is a ", to_string(prof.process), " profile)");
-  opt.validate();
-  const auto t0 = std::chrono::steady_clock::now();
-  LayoutReport rep;
-  rep.sheet_width_mm = opt.sheet_width_mm;
-  rep.sheet_height_mm = opt.sheet_height_mm;
-  rep.margin_mm = opt.margin(prof);
-  rep.spacing_mm = opt.spacing(prof);
-  rep.tool_radius_mm = 0.5 * prof.tool.diameter_mm;
-  std::map<std::pair<std::string, double>, Group> groups;
-  for (const auto& p : set.parts) {
-    if (!is_flat(p)) continue;
-    Group& g = groups[{material_of(prof, p).name, p.thickness()}];
-    g.material = material_of(prof, p).name;
-    g.thickness = p.thickness();
-    g.parts.push_back(&p);
-  }
-  for (const auto& [key, g] : groups) nest_group(g, opt, rep);
+// Per-sheet statistics and the overall utilisation (shared by the nesting and the baseline).
+void finish_sheets(const PartSet& set, LayoutReport& rep) {
   double area = 0;
   const double sheet_area = rep.sheet_width_mm * rep.sheet_height_mm;
   for (auto& s : rep.sheets) {
@@ -257,10 +324,87 @@ LayoutReport nest_cnc_sheets(const PartSet& set, const ProcessProfile& prof, con
     area += s.part_area_mm2;
   }
   rep.utilisation = rep.sheets.empty() ? 0 : area / (sheet_area * static_cast<double>(rep.sheets.size()));
+}
+}  // namespace
+
+LayoutReport nest_cnc_sheets(const PartSet& set, const ProcessProfile& prof, const LayoutOptions& opt) {
+  UMBRELLA_REQUIRE(prof.process == Process::Cnc, "--process: sheet layouts need a cnc profile (", prof.name,
+                   " is a ", to_string(prof.process), " profile)");
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  LayoutReport rep = empty_report(prof, opt);
+  for (const Group& g : sheet_groups(set, prof, opt)) nest_group(g, opt, rep);
+  finish_sheets(set, rep);
   rep.nest_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   validate_layout(set, rep);
   spdlog::info("layout: {} parts on {} sheets, utilisation {:.1f} %, {:.2f} s", rep.placed.size(),
                rep.sheets.size(), 100 * rep.utilisation, rep.nest_seconds);
+  return rep;
+}
+
+LayoutReport shelf_pack_baseline(const PartSet& set, const ProcessProfile& prof, const LayoutOptions& opt) {
+  UMBRELLA_REQUIRE(prof.process == Process::Cnc, "--process: sheet layouts need a cnc profile (", prof.name,
+                   " is a ", to_string(prof.process), " profile)");
+  opt.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  LayoutReport rep = empty_report(prof, opt);
+  const double m = rep.margin_mm, s = rep.spacing_mm, W = rep.sheet_width_mm, H = rep.sheet_height_mm;
+  for (const Group& g : sheet_groups(set, prof, opt)) {
+    struct Box {
+      const Part* part;
+      Vec2 lo;
+      double w, h;
+    };
+    // The group's first allowed rotation (0° unless the grain forbids it), as milled.
+    const double rot = g.rotations.front();
+    std::vector<Box> boxes;
+    for (const Part* p : g.parts) {
+      core::BoundingBox b;
+      for (const auto& q :
+           apply(local_footprint(*p, rep.tool_radius_mm), mirrored_for_milling(*p), rot, Vec2::Zero()).points)
+        b.extend({q.x(), q.y(), 0});
+      const Box box{p, Vec2(b.lo.x(), b.lo.y()), b.hi.x() - b.lo.x(), b.hi.y() - b.lo.y()};
+      UMBRELLA_REQUIRE(box.w <= W - 2 * m && box.h <= H - 2 * m, p->name, ": footprint (", box.w, " x ",
+                       box.h, " mm at ", rot, "°) does not fit on a ", W, " x ", H, " mm sheet with ", m,
+                       " mm margin (shelf baseline)");
+      boxes.push_back(box);
+    }
+    std::stable_sort(boxes.begin(), boxes.end(), [](const Box& a, const Box& b) { return a.h > b.h; });
+    double x = m, y = m, row = 0;
+    auto open_sheet = [&] {
+      LayoutSheet sh;
+      sh.material = g.material;
+      sh.thickness_mm = g.thickness;
+      rep.sheets.push_back(sh);
+      x = m;
+      y = m;
+      row = 0;
+    };
+    open_sheet();
+    for (const Box& b : boxes) {
+      if (x + b.w > W - m) {  // next shelf
+        x = m;
+        y += row + s;
+        row = 0;
+      }
+      if (y + b.h > H - m) open_sheet();
+      PlacedPart pp;
+      pp.part = b.part->name;
+      pp.sheet = static_cast<int>(rep.sheets.size()) - 1;
+      pp.offset = Vec2(x, y) - b.lo;
+      pp.rotation_deg = rot;
+      pp.mirrored = mirrored_for_milling(*b.part);
+      pp.area_mm2 = io::area(b.part->outline);
+      rep.sheets.back().parts.push_back(static_cast<int>(rep.placed.size()));
+      rep.sheets.back().part_area_mm2 += pp.area_mm2;
+      rep.placed.push_back(pp);
+      x += b.w + s;
+      row = std::max(row, b.h);
+    }
+  }
+  finish_sheets(set, rep);
+  rep.nest_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  validate_layout(set, rep);
   return rep;
 }
 
@@ -278,6 +422,16 @@ void validate_layout(const PartSet& set, const LayoutReport& L) {
   }
   UMBRELLA_REQUIRE_AS(Error, count.empty(), "layout: unknown part ",
                       count.empty() ? std::string() : count.begin()->first, " placed");
+  // Grain: each constrained part's reference axis parallel to its sheet axis.
+  for (const auto& pp : L.placed) {
+    const Part& p = *set.find(pp.part);
+    const GrainDirection g = grain_of(L.grain, p);
+    const double dev = grain_deviation(p, pp.mirrored, pp.rotation_deg, g);
+    UMBRELLA_REQUIRE_AS(Error, dev <= kGrainCheckRad, "layout: ", pp.part, " breaks ", grain_key(p), " = \"",
+                        to_string(g), "\": ", grain_what(p), " run ", dev * 180 / kPi, "° off the sheet's ",
+                        g == GrainDirection::AlongX ? "x" : "y", " axis (rotation ", pp.rotation_deg,
+                        "°, sheet ", pp.sheet + 1, ")");
+  }
   const double half = 0.5 * L.spacing_mm - kTolMm;
   struct Fp {
     io::Region2 grown;

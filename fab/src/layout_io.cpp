@@ -26,6 +26,7 @@ nlohmann::json layout_json(const PartSet& set, const ProcessProfile& prof, const
   j["spacing"] = L.spacing_mm;
   j["tool_radius"] = L.tool_radius_mm;
   j["placement"] = "sheet = R(rotation_deg) * mirror_x(local) + [x, y]";
+  j["grain"] = {{"arm", to_string(L.grain.arm)}, {"plate", to_string(L.grain.plate)}};
   j["utilisation"] = L.utilisation;
   j["nest_seconds"] = L.nest_seconds;
   nlohmann::json sheets = nlohmann::json::array();

@@ -21,6 +21,18 @@ const char* to_string(Process p) {
   return p == Process::Sls ? "sls" : "cnc";
 }
 
+const char* to_string(GrainDirection g) {
+  switch (g) {
+    case GrainDirection::AlongX:
+      return "along_x";
+    case GrainDirection::AlongY:
+      return "along_y";
+    case GrainDirection::Any:
+      break;
+  }
+  return "any";
+}
+
 double DesignRules::required_clearance(double size_mm) const {
   const double f = std::clamp((size_mm - 50.0) / 100.0, 0.0, 1.0);
   return clearance_min_mm + f * (clearance_max_mm - clearance_min_mm);
@@ -100,6 +112,19 @@ void read_material(const json& j, const std::string& where, MaterialSpec& m) {
   f.reject_unknown();
 }
 
+// `grain.<key>`: one of the GrainDirection names; anything else is refused naming the field.
+void read_grain(Fields& f, const char* key, GrainDirection& g) {
+  std::string v = to_string(g);
+  f.string(key, v);
+  for (GrainDirection d : {GrainDirection::Any, GrainDirection::AlongX, GrainDirection::AlongY})
+    if (v == to_string(d)) {
+      g = d;
+      return;
+    }
+  throw InvalidInput(
+      str_cat(f.path(key), ": unknown value \"", v, "\" (expected \"any\", \"along_x\" or \"along_y\")"));
+}
+
 std::string field(const ProcessProfile& p, const std::string& key) {
   return (p.source.empty() ? p.name : p.source) + ": " + key;
 }
@@ -174,6 +199,19 @@ ProcessProfile profile_from_json(const json& j, const std::string& source) {
     ft.number("height_mm", p.tabs.height_mm);
     ft.reject_unknown();
   }
+  if (const json* g = f.object("gcode")) {
+    Fields fg(*g, source + ": gcode.");
+    fg.number("safe_z_mm", p.gcode.safe_z_mm);
+    fg.number("breakthrough_mm", p.gcode.breakthrough_mm);
+    fg.number("spindle_dwell_s", p.gcode.spindle_dwell_s);
+    fg.reject_unknown();
+  }
+  if (const json* g = f.object("grain")) {
+    Fields fg(*g, source + ": grain.");
+    read_grain(fg, "arm", p.grain.arm);
+    read_grain(fg, "plate", p.grain.plate);
+    fg.reject_unknown();
+  }
   if (const json* r = f.object("rules")) {
     Fields fr(*r, source + ": rules.");
     fr.number("min_wall_mm", p.rules.min_wall_mm);
@@ -243,7 +281,21 @@ void ProcessProfile::validate() const {
                        field(*this, "tabs.height_mm"), ": must be less than the thinnest sheet (got ",
                        tabs.height_mm, ")");
     }
+    UMBRELLA_REQUIRE(gcode.safe_z_mm > 0 && gcode.safe_z_mm <= 100, field(*this, "gcode.safe_z_mm"),
+                     ": must be in (0, 100] mm above the stock (got ", gcode.safe_z_mm, ")");
+    UMBRELLA_REQUIRE(gcode.breakthrough_mm >= 0 && gcode.breakthrough_mm <= 1,
+                     field(*this, "gcode.breakthrough_mm"), ": must be in [0, 1] mm (got ",
+                     gcode.breakthrough_mm, ")");
+    UMBRELLA_REQUIRE(gcode.spindle_dwell_s >= 0 && gcode.spindle_dwell_s <= 60,
+                     field(*this, "gcode.spindle_dwell_s"), ": must be in [0, 60] s (got ",
+                     gcode.spindle_dwell_s, ")");
   } else {
+    // A one-piece print has no stock sheet to orient on.
+    UMBRELLA_REQUIRE(grain.arm == GrainDirection::Any, field(*this, "grain.arm"),
+                     ": only CNC profiles orient parts on stock sheets (got \"", to_string(grain.arm), "\")");
+    UMBRELLA_REQUIRE(grain.plate == GrainDirection::Any, field(*this, "grain.plate"),
+                     ": only CNC profiles orient parts on stock sheets (got \"", to_string(grain.plate),
+                     "\")");
     require_positive(*this, "rules.min_wall_mm", rules.min_wall_mm);
     require_positive(*this, "rules.hinge_min_mm", rules.hinge_min_mm);
     UMBRELLA_REQUIRE(rules.hinge_max_mm >= rules.hinge_min_mm, field(*this, "rules.hinge_max_mm"),
@@ -345,6 +397,11 @@ json profile_to_json(const ProcessProfile& p) {
         {"count", p.tabs.count},
         {"width_mm", p.tabs.width_mm},
         {"height_mm", p.tabs.height_mm}}},
+      {"gcode",
+       {{"safe_z_mm", p.gcode.safe_z_mm},
+        {"breakthrough_mm", p.gcode.breakthrough_mm},
+        {"spindle_dwell_s", p.gcode.spindle_dwell_s}}},
+      {"grain", {{"arm", to_string(p.grain.arm)}, {"plate", to_string(p.grain.plate)}}},
       {"rules",
        {{"min_wall_mm", p.rules.min_wall_mm},
         {"hinge_min_mm", p.rules.hinge_min_mm},

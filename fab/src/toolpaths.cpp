@@ -8,6 +8,7 @@
 
 #include "polygon_ops.hpp"
 #include "umbrella/core/error.hpp"
+#include "umbrella/fab/gcode.hpp"
 
 namespace umbrella::fab {
 
@@ -82,19 +83,44 @@ std::string layer_toolpath_pocket(double d) {
   return fmt("TOOLPATH_POCKET_D", d, 2);
 }
 
-io::DxfDocument sheet_document(const PartSet& set, const ProcessProfile& prof, const CncSheet& sheet) {
+const char* to_string(CutOperation op) {
+  switch (op) {
+    case CutOperation::Pocket:
+      return "pocket";
+    case CutOperation::PocketBack:
+      return "pocket-back";
+    case CutOperation::Inside:
+      return "inside";
+    case CutOperation::Outside:
+      return "outside";
+  }
+  return "?";
+}
+
+namespace {
+
+// One pass over the sheet's parts builds both the DXF document and the tool-centre contours, so
+// the G-code follows exactly the polylines of the TOOLPATH_* layers. Either output may be null.
+void build_sheet(const PartSet& set, const ProcessProfile& prof, const CncSheet& sheet, io::DxfDocument* doc,
+                 std::vector<ToolpathContour>* contours) {
   const double T = sheet.thickness_mm, r = 0.5 * prof.tool.diameter_mm;
-  io::DxfDocument doc;
+  io::DxfDocument scratch;
+  io::DxfDocument& d = doc ? *doc : scratch;
   std::map<std::string, int> layers;
   auto layer = [&](const std::string& name, int color) {
     if (!layers.count(name)) {
       layers[name] = color;
-      doc.layers.push_back({name, color});
+      d.layers.push_back({name, color});
     }
     return name;
   };
   auto add = [&](const std::string& l, const io::Polygon2& p, double z) {
-    doc.polylines.push_back({l, p.points, z, true});
+    d.polylines.push_back({l, p.points, z, true});
+  };
+  auto contour = [&](CutOperation op, const std::string& part, const io::Polygon2& p, double depth) {
+    if (!contours) return static_cast<ToolpathContour*>(nullptr);
+    contours->push_back({op, part, p.points, depth, {}});
+    return &contours->back();
   };
   layer("SHEET", 9);
   add("SHEET", poly::rect(0, 0, prof.sheet_width_mm, prof.sheet_height_mm), 0);
@@ -110,18 +136,26 @@ io::DxfDocument sheet_document(const PartSet& set, const ProcessProfile& prof, c
     // Tool-centre paths: outside grows by r, each hole shrinks by r.
     for (const auto& o : poly::offset(io::Region2{outline.outer, {}}, r)) {
       add(tp_out, o.outer, -T);
+      ToolpathContour* c = contour(CutOperation::Outside, sp.part, o.outer, T);
       if (prof.tabs.enabled) {
         const double L = perimeter(o.outer);
         for (int k = 0; k < prof.tabs.count; ++k) {
-          const auto [c, dir] = point_at(o.outer, L * (k + 0.5) / prof.tabs.count);
+          const double s = L * (k + 0.5) / prof.tabs.count;
+          const auto [at, dir] = point_at(o.outer, s);
           const Vec2 n(-dir.y(), dir.x());
-          add(tabs, poly::oriented_rect(c, dir, 0.5 * prof.tabs.width_mm, n, r), -T + prof.tabs.height_mm);
+          add(tabs, poly::oriented_rect(at, dir, 0.5 * prof.tabs.width_mm, n, r), -T + prof.tabs.height_mm);
+          if (c)
+            c->tabs.emplace_back(std::max(0.0, s - 0.5 * prof.tabs.width_mm),
+                                 std::min(L, s + 0.5 * prof.tabs.width_mm));
         }
       }
     }
     for (const auto& h : outline.holes)
-      for (const auto& o : poly::offset(io::Region2{poly::reversed(h), {}}, -r))
-        add(tp_in, poly::reversed(o.outer), -T);
+      for (const auto& o : poly::offset(io::Region2{poly::reversed(h), {}}, -r)) {
+        const io::Polygon2 path = poly::reversed(o.outer);
+        add(tp_in, path, -T);
+        contour(CutOperation::Inside, sp.part, path, T);
+      }
     // The mirrored layout puts the face the X pocket is milled from on top.
     for (const auto& pk : p.pockets) {
       const bool top = pk.from_positive_face != sp.mirrored;
@@ -136,23 +170,51 @@ io::DxfDocument sheet_document(const PartSet& set, const ProcessProfile& prof, c
       for (int ring = 0; ring < 200; ++ring) {
         const auto rings = poly::offset(clear, -(r + ring * step));
         if (rings.empty()) break;
-        for (const auto& o : rings) add(tl, o.outer, -pk.depth_mm);
+        for (const auto& o : rings) {
+          add(tl, o.outer, -pk.depth_mm);
+          contour(top ? CutOperation::Pocket : CutOperation::PocketBack, sp.part, o.outer, pk.depth_mm);
+        }
       }
     }
     const Vec2 at = Vec2(0, 0) + sp.offset;
-    doc.texts.push_back({label, at, 1.5, sp.part});
+    d.texts.push_back({label, at, 1.5, sp.part});
   }
+}
+
+}  // namespace
+
+io::DxfDocument sheet_document(const PartSet& set, const ProcessProfile& prof, const CncSheet& sheet) {
+  io::DxfDocument doc;
+  build_sheet(set, prof, sheet, &doc, nullptr);
   return doc;
 }
 
+std::vector<ToolpathContour> sheet_toolpaths(const PartSet& set, const ProcessProfile& prof,
+                                             const CncSheet& sheet) {
+  std::vector<ToolpathContour> c;
+  build_sheet(set, prof, sheet, nullptr, &c);
+  return c;
+}
+
 ToolpathReport write_cnc_sheets(const PartSet& set, const ProcessProfile& prof, const std::string& dir) {
-  UMBRELLA_REQUIRE(prof.process == Process::Cnc, "--dxf-dir: DXF toolpaths need a cnc profile (", prof.name,
-                   " is a ", to_string(prof.process), " profile)");
+  CncOutputOptions out;
+  out.dxf_dir = dir;
+  return write_cnc_sheets(set, prof, out);
+}
+
+ToolpathReport write_cnc_sheets(const PartSet& set, const ProcessProfile& prof, const CncOutputOptions& out) {
+  const char* flag = out.dxf_dir.empty() ? "--gcode" : "--dxf-dir";
+  UMBRELLA_REQUIRE(prof.process == Process::Cnc, flag, ": DXF toolpaths and G-code need a cnc profile (",
+                   prof.name, " is a ", to_string(prof.process), " profile)");
+  UMBRELLA_REQUIRE(!out.dxf_dir.empty() || !out.gcode_dir.empty(),
+                   "CNC output: give a DXF or a G-code folder");
   namespace fs = std::filesystem;
-  std::error_code ec;
-  fs::create_directories(dir, ec);
-  UMBRELLA_REQUIRE_AS(IoError, fs::is_directory(dir), "--dxf-dir: cannot create folder ", dir);
-  const double r = 0.5 * prof.tool.diameter_mm;
+  for (const auto& [dir, what] : {std::pair{out.dxf_dir, "--dxf-dir"}, std::pair{out.gcode_dir, "--gcode"}}) {
+    if (dir.empty()) continue;
+    std::error_code ec;
+    fs::create_directories(dir, ec);
+    UMBRELLA_REQUIRE_AS(IoError, fs::is_directory(dir), what, ": cannot create folder ", dir);
+  }
   const double gap = prof.tool.diameter_mm + prof.part_spacing_mm;  // between part outlines
   const double margin = gap;                                        // to the sheet edge
   ToolpathReport rep;
@@ -201,18 +263,28 @@ ToolpathReport write_cnc_sheets(const PartSet& set, const ProcessProfile& prof, 
       row_h = std::max(row_h, h);
     }
     for (std::size_t i = 0; i < sheets.size(); ++i) {
-      char name[128];
-      std::snprintf(name, sizeof name, "%s-T%.1f-sheet%02zu.dxf", key.first.c_str(), key.second, i + 1);
-      sheets[i].file = (fs::path(dir) / name).string();
-      const io::DxfDocument doc = sheet_document(set, prof, sheets[i]);
-      for (const auto& pl : doc.polylines)
-        if (pl.layer.rfind("TOOLPATH", 0) == 0) rep.cut_length_mm += perimeter(io::Polygon2{pl.points});
-      io::write_dxf_r12(sheets[i].file, doc);
+      char stem[128];
+      std::snprintf(stem, sizeof stem, "%s-T%.1f-sheet%02zu", key.first.c_str(), key.second, i + 1);
+      io::DxfDocument doc;
+      std::vector<ToolpathContour> contours;
+      build_sheet(set, prof, sheets[i], &doc, &contours);
+      for (const auto& c : contours) rep.cut_length_mm += perimeter(io::Polygon2{c.path});
+      if (!out.dxf_dir.empty()) {
+        sheets[i].file = (fs::path(out.dxf_dir) / (std::string(stem) + ".dxf")).string();
+        io::write_dxf(sheets[i].file, doc, out.dxf_version);
+      }
+      if (!out.gcode_dir.empty()) {
+        sheets[i].gcode_file = (fs::path(out.gcode_dir) / (std::string(stem) + ".nc")).string();
+        const GcodeReport g = write_gcode(sheets[i].gcode_file, contours, prof, sheets[i], out.gcode_dialect);
+        rep.gcode_contours += g.contours;
+        rep.gcode_passes += g.passes;
+        rep.gcode_tab_lifts += g.tab_lifts;
+        rep.gcode_skipped_back_pockets += g.skipped_back_pockets;
+      }
       rep.sheet_area_mm2 += prof.sheet_width_mm * prof.sheet_height_mm;
       rep.sheets.push_back(sheets[i]);
     }
   }
-  (void)r;
   return rep;
 }
 

@@ -97,51 +97,6 @@ double check_bed_independently(const fab::PartSet& set, const fab::BedLayout& L)
   return dmin;
 }
 
-// Shelf packing of the bodies' axis-aligned boxes as built (no rotation, no laying down), in
-// layers as tall as their tallest box, stacked with the gap: total height over all beds.
-double shelf_baseline_height(const fab::PartSet& set, const fab::BedLayout& L) {
-  struct B {
-    double w, d, h;
-  };
-  std::vector<B> boxes;
-  for (const auto& pp : L.placed) {
-    Vec3 lo = Vec3::Constant(1e300), hi = -lo;
-    for (const auto& name : L.bodies[pp.body].parts) {
-      const fab::Part& p = *set.find(name);
-      for (const auto& q : p.outline.outer.points)
-        for (double z : {p.z0, p.z1}) {
-          lo = lo.cwiseMin(p.placement.to_world(q, z));
-          hi = hi.cwiseMax(p.placement.to_world(q, z));
-        }
-    }
-    boxes.push_back({hi.x() - lo.x(), hi.y() - lo.y(), hi.z() - lo.z()});
-  }
-  std::sort(boxes.begin(), boxes.end(), [](const B& a, const B& b) { return a.h > b.h; });
-  const double g = L.gap_mm, W = L.width_mm, D = L.depth_mm;
-  double total = 0, layer_h = 0, x = 0, y = 0, row = 0;
-  bool open = false;
-  for (const B& b : boxes) {
-    if (!open) {
-      open = true;
-      layer_h = b.h;
-      x = y = row = 0;
-    }
-    if (x + b.w > W) {
-      x = 0;
-      y += row + g;
-      row = 0;
-    }
-    if (y + b.d > D) {  // layer full: next layer
-      total += layer_h + g;
-      layer_h = b.h;
-      x = y = row = 0;
-    }
-    x += b.w + g;
-    row = std::max(row, b.d);
-  }
-  return total + layer_h;
-}
-
 double total_used_height(const fab::BedLayout& L) {
   double h = 0;
   for (const auto& b : L.beds) h += b.used_height_mm;
@@ -224,7 +179,13 @@ TEST(FabBedLayout, DomeCopiesOnAGridBeatShelfBaseline) {
   const fab::BedLayout L = fab::arrange_sls_bed(set, test::sls_profile(), o);
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   check_bed_independently(set, L);
-  const double shelf = shelf_baseline_height(set, L), used = total_used_height(L);
+  // The shelf baseline (fab::shelf_pack_bed_baseline: boxes as built, tallest first, in layers) on
+  // the same options; its layout is checked here like the arrangement's.
+  const fab::BedLayout B = fab::shelf_pack_bed_baseline(set, test::sls_profile(), o);
+  check_bed_independently(set, B);
+  for (const auto& p : B.placed) EXPECT_EQ(p.orientation, "as-built") << fab::placement_label(B, p);
+  const double shelf = total_used_height(B), used = total_used_height(L);
+  EXPECT_LT(B.density_used, L.density_used);
   std::printf(
       "dome, 4 copies, default bed: %zu bands, used height %.1f mm (shelf baseline %.1f mm), density "
       "%.4f used / %.4f full, %.2f s\n",

@@ -97,43 +97,13 @@ double check_layout_independently(const fab::PartSet& set, const fab::LayoutRepo
   return dmin;
 }
 
-// Shelf packing of the (unrotated, as-milled) footprint boxes, tallest first: the baseline the
-// nesting must beat. Returns the number of sheets per material group, summed.
-int shelf_baseline_sheets(const fab::PartSet& set, const fab::LayoutReport& L) {
-  std::map<std::pair<int, double>, std::vector<Box2>> groups;
-  for (const auto& pp : L.placed) {
-    fab::PlacedPart as_is = pp;
-    as_is.rotation_deg = 0;
-    as_is.offset = Vec2::Zero();
-    const fab::Part& p = *set.find(pp.part);
-    groups[{static_cast<int>(p.material), p.thickness()}].push_back(
-        box_of(fab::placed_footprint(p, as_is, L.tool_radius_mm)));
-  }
-  int sheets = 0;
-  for (auto& [key, boxes] : groups) {
-    std::sort(boxes.begin(), boxes.end(),
-              [](const Box2& a, const Box2& b) { return a.y1 - a.y0 > b.y1 - b.y0; });
-    const double m = L.margin_mm, s = L.spacing_mm, W = L.sheet_width_mm, H = L.sheet_height_mm;
-    double x = m, y = m, row = 0;
-    ++sheets;
-    for (const Box2& b : boxes) {
-      const double w = b.x1 - b.x0, h = b.y1 - b.y0;
-      if (x + w > W - m) {
-        x = m;
-        y += row + s;
-        row = 0;
-      }
-      if (y + h > H - m) {
-        ++sheets;
-        x = m;
-        y = m;
-        row = 0;
-      }
-      x += w + s;
-      row = std::max(row, h);
-    }
-  }
-  return sheets;
+// The shelf-packing baseline (fab::shelf_pack_baseline: unrotated footprint boxes, as milled,
+// tallest first) on the same options; its layout is checked here like the nesting's.
+fab::LayoutReport shelf_baseline(const fab::PartSet& set, const fab::LayoutOptions& o) {
+  const fab::LayoutReport b = fab::shelf_pack_baseline(set, test::cnc_profile(), o);
+  check_layout_independently(set, b);
+  for (const auto& p : b.placed) EXPECT_EQ(p.rotation_deg, 0.0) << p.part;
+  return b;
 }
 
 TEST(FabLayout, DomeNestsWithoutOverlapInsideMarginsEachPartOnce) {
@@ -155,10 +125,12 @@ TEST(FabLayout, DomeNestsWithoutOverlapInsideMarginsEachPartOnce) {
 
 TEST(FabLayout, UtilisationBeatsShelfBaseline) {
   const auto& L = dome_layout().report;
-  const int shelf = shelf_baseline_sheets(dome_parts(), L);
+  const fab::LayoutReport B = shelf_baseline(dome_parts(), sheet_options());
+  const int shelf = static_cast<int>(B.sheets.size());
   double area = 0;
   for (const auto& p : L.placed) area += p.area_mm2;
   const double shelf_util = area / (shelf * L.sheet_width_mm * L.sheet_height_mm);
+  EXPECT_NEAR(B.utilisation, shelf_util, 1e-12);
   std::printf("dome: nest %zu sheets (%.3f), shelf %d sheets (%.3f)\n", L.sheets.size(), L.utilisation, shelf,
               shelf_util);
   EXPECT_GT(L.utilisation, shelf_util);
@@ -308,10 +280,160 @@ TEST(FabLayout, SaddleNestsValid) {
   const auto L = fab::nest_cnc_sheets(saddle_parts(), test::cnc_profile(), sheet_options());
   const double sec = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   check_layout_independently(saddle_parts(), L);
-  const int shelf = shelf_baseline_sheets(saddle_parts(), L);
+  const int shelf = static_cast<int>(shelf_baseline(saddle_parts(), sheet_options()).sheets.size());
   std::printf("saddle: %zu parts, %zu sheets (shelf %d), utilisation %.3f, %.2f s\n", L.placed.size(),
               L.sheets.size(), shelf, L.utilisation, sec);
   EXPECT_LE(static_cast<int>(L.sheets.size()), shelf);
+}
+
+// ---- grain / orientation constraints (profile key "grain") ----
+
+constexpr double kPi = 3.14159265358979323846;
+
+// The first `arms` arm pairs and `plates` plates of the dome (fast, both kinds).
+fab::PartSet mixed_subset(int arms, int plates) {
+  fab::PartSet subset = dome_parts();
+  std::vector<fab::Part> keep;
+  int a = 0, b = 0;
+  for (const auto& p : subset.parts) {
+    if (p.kind == fab::PartKind::ArmPair && a < arms) {
+      ++a;
+      keep.push_back(p);
+    } else if (p.kind != fab::PartKind::ArmPair && p.kind != fab::PartKind::Spacer && b < plates) {
+      ++b;
+      keep.push_back(p);
+    }
+  }
+  EXPECT_EQ(a, arms);
+  EXPECT_EQ(b, plates);
+  subset.parts = keep;
+  return subset;
+}
+
+fab::ProcessProfile cnc_with_grain(const nlohmann::json& grain) {
+  nlohmann::json j = fab::profile_to_json(test::cnc_profile());
+  j["grain"] = grain;
+  return fab::profile_from_json(j, "grain.json");
+}
+
+// Direction of the longest edge of a polygon (an arm pair's outer beam side), as an angle in
+// [0, π) to the x axis.
+double longest_edge_angle(const io::Polygon2& p) {
+  double best = -1, angle = 0;
+  for (std::size_t i = 0; i < p.points.size(); ++i) {
+    const Vec2 d = p.points[(i + 1) % p.points.size()] - p.points[i];
+    if (d.norm() > best) {
+      best = d.norm();
+      angle = std::atan2(d.y(), d.x());
+    }
+  }
+  return angle < 0 ? angle + kPi : (angle >= kPi ? angle - kPi : angle);
+}
+
+TEST(FabLayoutGrain, ArmsAlongXStayParallelToTheSheetX) {
+  const fab::ProcessProfile prof = cnc_with_grain({{"arm", "along_x"}});
+  EXPECT_EQ(prof.grain.arm, fab::GrainDirection::AlongX);
+  EXPECT_EQ(prof.grain.plate, fab::GrainDirection::Any);
+  // A subset of the dome (arms and plates; fast) on small sheets.
+  const fab::PartSet subset = mixed_subset(24, 16);
+  // Unconstrained, some arm pairs are turned (their beams then run along y).
+  const auto free = fab::nest_cnc_sheets(subset, test::cnc_profile(), sheet_options());
+  int turned = 0;
+  for (const auto& pp : free.placed)
+    if (subset.find(pp.part)->kind == fab::PartKind::ArmPair)
+      turned += std::abs(std::sin(longest_edge_angle(
+                    fab::placed_footprint(*subset.find(pp.part), pp, free.tool_radius_mm)))) > 0.5;
+  EXPECT_GT(turned, 0) << "the test needs a layout that turns arm pairs when it may";
+
+  const auto L = fab::nest_cnc_sheets(subset, prof, sheet_options());
+  check_layout_independently(subset, L);
+  EXPECT_EQ(L.grain.arm, fab::GrainDirection::AlongX);
+  int checked = 0;
+  for (const auto& pp : L.placed) {
+    const fab::Part& p = *subset.find(pp.part);
+    if (p.kind != fab::PartKind::ArmPair) continue;
+    // The beams (the longest straight edges of the placed tool-compensated outline) run along x.
+    const double a = longest_edge_angle(fab::placed_footprint(p, pp, L.tool_radius_mm));
+    EXPECT_LT(std::min(a, kPi - a), 1e-6) << pp.part << " rotation " << pp.rotation_deg;
+    ++checked;
+  }
+  EXPECT_EQ(checked, 24);
+  // The baseline honours the grain too (it is a valid layout of the same constraints).
+  const auto B = fab::shelf_pack_baseline(subset, prof, sheet_options());
+  for (const auto& pp : B.placed) {
+    if (subset.find(pp.part)->kind != fab::PartKind::ArmPair) continue;
+    EXPECT_EQ(pp.rotation_deg, 90.0) << pp.part;
+  }
+  std::printf("grain: %zu parts, %zu sheets (free rotations: %zu sheets, %d arm pairs turned), shelf %zu\n",
+              L.placed.size(), L.sheets.size(), free.sheets.size(), turned, B.sheets.size());
+
+  // The validator fails loudly when a placed arm breaks the constraint, naming it and the field.
+  fab::LayoutReport bad = L;
+  for (auto& pp : bad.placed)
+    if (subset.find(pp.part)->kind == fab::PartKind::ArmPair) {
+      pp.rotation_deg += 90;
+      try {
+        fab::validate_layout(subset, bad);
+        FAIL() << "grain violation not detected";
+      } catch (const Error& e) {
+        const std::string msg = e.what();
+        EXPECT_NE(msg.find(pp.part), std::string::npos) << msg;
+        EXPECT_NE(msg.find("grain.arm"), std::string::npos) << msg;
+      }
+      break;
+    }
+}
+
+TEST(FabLayoutGrain, RotationsThatCannotHonourTheGrainNameTheField) {
+  const fab::ProcessProfile prof = cnc_with_grain({{"arm", "along_x"}});
+  const fab::PartSet subset = mixed_subset(6, 4);
+  fab::LayoutOptions o = sheet_options();
+  o.rotations_deg = {0, 180};  // arm pairs' beams run along local y: only 90/270 keep them along x
+  try {
+    fab::nest_cnc_sheets(subset, prof, o);
+    FAIL() << "no error";
+  } catch (const InvalidInput& e) {
+    const std::string msg = e.what();
+    EXPECT_NE(msg.find("grain.json: grain.arm: \"along_x\""), std::string::npos) << msg;
+    EXPECT_NE(msg.find("--rotations 0,180"), std::string::npos) << msg;
+    EXPECT_NE(msg.find("90,270 would"), std::string::npos) << msg;
+  }
+  // along_y keeps them as milled: 0 and 180 are allowed.
+  const auto L = fab::nest_cnc_sheets(subset, cnc_with_grain({{"arm", "along_y"}}), o);
+  check_layout_independently(subset, L);
+}
+
+TEST(FabLayoutGrain, ProfileValuesAreValidatedNamingTheField) {
+  try {
+    cnc_with_grain({{"arm", "diagonal"}});
+    FAIL() << "unknown value accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(),
+                 "grain.json: grain.arm: unknown value \"diagonal\" (expected \"any\", \"along_x\" or "
+                 "\"along_y\")");
+  }
+  try {
+    cnc_with_grain({{"spacer", "along_x"}});
+    FAIL() << "unknown key accepted";
+  } catch (const InvalidInput& e) {
+    EXPECT_STREQ(e.what(), "grain.json: grain.spacer: unknown field");
+  }
+  EXPECT_THROW(cnc_with_grain({{"arm", 1}}), InvalidInput);
+  EXPECT_EQ(cnc_with_grain({{"plate", "along_y"}}).grain.plate, fab::GrainDirection::AlongY);
+  // Round trip, and the default is unconstrained.
+  const auto back = fab::profile_from_json(fab::profile_to_json(cnc_with_grain({{"arm", "along_x"}})), "rt");
+  EXPECT_EQ(back.grain.arm, fab::GrainDirection::AlongX);
+  EXPECT_FALSE(test::cnc_profile().grain.constrained());
+  // SLS prints have no sheet to orient on.
+  nlohmann::json j = fab::profile_to_json(test::sls_profile());
+  j["grain"] = {{"arm", "along_x"}};
+  try {
+    fab::profile_from_json(j, "sls.json");
+    FAIL() << "grain accepted on an SLS profile";
+  } catch (const InvalidInput& e) {
+    EXPECT_NE(std::string(e.what()).find("sls.json: grain.arm: only CNC profiles"), std::string::npos)
+        << e.what();
+  }
 }
 
 }  // namespace

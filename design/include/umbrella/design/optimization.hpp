@@ -72,6 +72,8 @@ struct OptimizationOptions {
   OptimizationAlgorithm algorithm = OptimizationAlgorithm::Lbfgs;
   /// Stop after this many accepted (objective-decreasing) iterations. Default 100.
   int max_iterations = 100;
+  /// Restarts of NLopt from the best point after a line-search failure that followed progress.
+  int max_restarts = 5;
   /// Hard cap on objective evaluations (each needs an equilibrium solve); <= 0: 5 × max_iterations.
   int max_evaluations = 0;
   /// NLopt stopping rules, set explicitly (loose defaults end L-BFGS/SLSQP "roundoff-limited").
@@ -153,6 +155,7 @@ struct OptimizationReport {
   int evaluations = 0;   ///< objective evaluations (equilibrium solves)
   int newton_iterations = 0;
   int rejected_evaluations = 0;  ///< failed equilibria (returned +∞, never accepted)
+  int restarts = 0;              ///< NLopt restarts after line-search failures (max_restarts)
   std::vector<std::string> rejection_reasons;
   ObjectiveTerms before, after;
   double gradient_norm_before = 0, gradient_norm_after = 0;

@@ -1,15 +1,29 @@
 #pragma once
-// A small DXF R12 (AC1009) ASCII writer and a reader for what it writes. We write our own rather
-// than use dxflib: R12 needs only HEADER/TABLES(LTYPE, LAYER)/ENTITIES with POLYLINE/VERTEX/SEQEND
-// and TEXT, and a ~150-line writer gives full control over group codes, closed flags, layer
-// colours and number formatting (what old laser/CNC software reads). No splines, no LWPOLYLINE.
-// Units: millimetres ($INSUNITS = 4).
+// A small DXF ASCII writer and a reader for what it writes. We write our own rather than use
+// dxflib: a ~300-line writer gives full control over group codes, closed flags, layer colours,
+// handles and number formatting. Two versions:
+//   R12 (AC1009, the default): HEADER/TABLES(LTYPE, LAYER)/ENTITIES with POLYLINE/VERTEX/SEQEND and
+//     TEXT, no handles: what old laser/CNC software reads.
+//   R2000 (AC1015, on request): everything AutoCAD requires of an R13+ file (HEADER with
+//     $HANDSEED, CLASSES, the nine TABLES with BLOCK_RECORD *Model_Space/*Paper_Space, BLOCKS,
+//     OBJECTS with the root dictionary and ACAD_GROUP), every entity with a handle (5), its owner
+//     (330) and subclass markers (100); polylines as LWPOLYLINE. Layer "0" is added when the document
+//     does not declare it (R13+ requires it).
+// Both: the same layers and colours, no splines, units millimetres ($INSUNITS = 4).
 #include <string>
 #include <vector>
 
 #include "umbrella/core/geometry.hpp"
 
 namespace umbrella::io {
+
+enum class DxfVersion {
+  R12,    ///< AC1009
+  R2000,  ///< AC1015
+};
+const char* to_string(DxfVersion v);  ///< "r12", "r2000"
+/// "r12" / "r2000" (case-insensitive; also "AC1009" / "AC1015"); InvalidInput otherwise.
+DxfVersion parse_dxf_version(const std::string& s);
 
 struct DxfLayer {
   std::string name;
@@ -35,15 +49,18 @@ struct DxfDocument {
   std::vector<DxfLayer> layers;
   std::vector<DxfPolyline> polylines;
   std::vector<DxfText> texts;
-  int insunits = 4;  ///< 4 = millimetres
+  int insunits = 4;     ///< 4 = millimetres
+  std::string acadver;  ///< set by read_dxf ("AC1009", "AC1015"); the writer ignores it
   const DxfLayer* find_layer(const std::string& name) const;
 };
 
-/// Writes R12 ASCII atomically. Throws InvalidInput when an entity names an undeclared layer or a
-/// polyline has fewer than 2 points, IoError on write failure.
+/// Writes ASCII DXF of `version` atomically. Throws InvalidInput when an entity names an undeclared
+/// layer or a polyline has fewer than 2 points, IoError on write failure.
+void write_dxf(const std::string& path, const DxfDocument& doc, DxfVersion version = DxfVersion::R12);
+/// write_dxf(path, doc, DxfVersion::R12).
 void write_dxf_r12(const std::string& path, const DxfDocument& doc);
-/// Reads the subset written by write_dxf_r12 (layers, POLYLINE/VERTEX/SEQEND, TEXT, $INSUNITS).
-/// Throws IoError / InvalidInput naming the line.
+/// Reads the subset write_dxf produces in either version (layers, POLYLINE/VERTEX/SEQEND,
+/// LWPOLYLINE, TEXT, $INSUNITS, $ACADVER). Throws IoError / InvalidInput naming the line.
 DxfDocument read_dxf(const std::string& path);
 
 }  // namespace umbrella::io

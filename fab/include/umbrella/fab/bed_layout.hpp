@@ -103,6 +103,15 @@ struct BedLayout {
 /// body that fits no bed (naming it and its size), Error when the validator rejects the result.
 BedLayout arrange_sls_bed(const PartSet& parts, const ProcessProfile& profile, const BedOptions& options);
 
+/// The simple baseline every arrangement must beat (tests, `bench layout`): the bodies' axis-aligned
+/// boxes as built (no rotation, no laying down), tallest first, filled into shelves (rows along x,
+/// `gap` apart, rows stacked along y) in layers as tall as their first box; layers stacked in
+/// order with `gap` between them, a new bed when the next layer does not fit. The result is a real
+/// layout (validated with validate_bed, timed in nest_seconds). Throws InvalidInput naming a body
+/// whose box does not fit the bed.
+BedLayout shelf_pack_bed_baseline(const PartSet& parts, const ProcessProfile& profile,
+                                  const BedOptions& options);
+
 /// Independent check (recomputes every hull prism from the parts and the placement matrices):
 /// matrices are rotations, each body of each copy placed once, everything inside the bed minus
 /// margin, hull prisms of one bed ≥ gap apart. Throws umbrella::Error naming the bodies and copies.

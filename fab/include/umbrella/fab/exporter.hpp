@@ -1,6 +1,6 @@
 #pragma once
-// The whole fabrication export of one design: parts -> solids -> STEP / STL / DXF / BOM, with a
-// report of what was written, the design-rule checks and timings.
+// The whole fabrication export of one design: parts -> solids -> STEP / STL / 3MF / DXF / G-code /
+// BOM, with a report of what was written, the design-rule checks and timings.
 #include <string>
 #include <vector>
 
@@ -18,10 +18,14 @@ struct ExportOptions {
   std::string stl_path;          ///< STL of the printed piece (plates + arm pairs)
   bool split_stl = false;        ///< one STL per part: <stem>-<part with / as _>.stl
   std::string spacers_stl_path;  ///< STL of all spacers
+  std::string threemf_path;      ///< 3MF of the printed piece: one object, or one per part with --split
   std::string dxf_dir;           ///< CNC sheets (cnc profiles only)
-  std::string bom_csv_path;      ///< BOM (+ -assembly.csv and .json beside it)
+  io::DxfVersion dxf_version = io::DxfVersion::R12;
+  std::string gcode_dir;  ///< one G-code program per CNC sheet (cnc profiles only)
+  GcodeDialect gcode_dialect = GcodeDialect::Grbl;
+  std::string bom_csv_path;  ///< BOM (+ -assembly.csv and .json beside it)
   io::StepOptions step;
-  /// Throws InvalidInput when nothing is requested or --split lacks --stl.
+  /// Throws InvalidInput when nothing is requested or --split lacks --stl / --3mf.
   void validate() const;
 };
 
@@ -31,7 +35,7 @@ struct ExportReport {
   std::vector<std::string> files;
   DesignRuleReport rules;  ///< SLS profiles only (empty otherwise)
   ToolpathReport toolpaths;
-  int stl_triangles = 0;
+  int stl_triangles = 0;  ///< triangles of the printed piece (STL and 3MF alike)
   double seconds_parts = 0, seconds_solids = 0, seconds_step = 0, seconds_stl = 0, seconds_dxf = 0;
   nlohmann::json to_json() const;
 };

@@ -7,7 +7,11 @@
 //   * footprints of two parts on one sheet are at least `spacing` apart;
 //   * every footprint keeps `margin` to the sheet edge;
 //   * every flat part is placed exactly once; parts are grouped by material and thickness
-//     (PP arms, PMMA plates) and each group gets its own sheets.
+//     (PP arms, PMMA plates) and each group gets its own sheets;
+//   * where the profile has a grain constraint (ProcessProfile::grain, e.g. `"grain": {"arm":
+//     "along_x"}`), only the allowed rotations that keep the part's reference axis parallel to the
+//     sheet axis are tried (arm pairs along x: 90° and 270°, their beams run along local y), and
+//     every placed part's axis is within 1e-6 rad of it.
 // libnest2d's Clipper backend only places convex shapes reliably, so it is fed the convex hull of
 // each footprint (integer nanometres); the validator then checks the real footprints. The
 // placement objective keeps each sheet's pile a compact rectangle in one corner (libnest2d's
@@ -68,19 +72,32 @@ struct LayoutReport {
   double sheet_width_mm = 0, sheet_height_mm = 0, margin_mm = 0, spacing_mm = 0, tool_radius_mm = 0;
   std::vector<PlacedPart> placed;
   std::vector<LayoutSheet> sheets;
-  double utilisation = 0;  ///< total part area / (sheets × sheet area)
-  double nest_seconds = 0;
+  double utilisation = 0;   ///< total part area / (sheets × sheet area)
+  double nest_seconds = 0;  ///< wall time of the arrangement (without the final validation), s
+  GrainSpec grain;          ///< the profile's grain constraints the layout honours (validated)
 };
 
-/// Nests the flat parts (spacers excluded). Throws InvalidInput for a non-CNC profile or a part
-/// whose footprint cannot fit a sheet (naming the part), Error when the validator rejects the
-/// result.
+/// Nests the flat parts (spacers excluded); every placed rotation is one of the allowed ones that
+/// honours the part's grain. Throws InvalidInput for a non-CNC profile, a part whose footprint
+/// cannot fit a sheet (naming the part) or a grain no allowed rotation honours (naming the profile
+/// field), Error when the validator rejects the result.
 LayoutReport nest_cnc_sheets(const PartSet& parts, const ProcessProfile& profile,
                              const LayoutOptions& options);
 
+/// The simple baseline every nesting must beat (tests, `bench layout`): per material group (and
+/// grain, as in nest_cnc_sheets), the axis-aligned boxes of the tool-compensated footprints at the
+/// group's first allowed rotation (0° unless the grain forbids it), as milled, sorted tallest
+/// first, filled into shelves: left to right with `spacing` between boxes, a new shelf above the
+/// tallest box of the last one, a new sheet when a shelf would leave the sheet minus margin. The
+/// result is a real layout (validated with validate_layout, timed in nest_seconds). Throws
+/// InvalidInput naming a part whose box does not fit a sheet.
+LayoutReport shelf_pack_baseline(const PartSet& parts, const ProcessProfile& profile,
+                                 const LayoutOptions& options);
+
 /// Independent check of a layout: footprints (inflated by half the spacing, minus a 1 µm
 /// tolerance) do not intersect, lie inside the sheet minus margin, every flat part is placed
-/// exactly once. Throws umbrella::Error naming the parts of the first violation.
+/// exactly once, every part the layout's grain constrains has its reference axis within 1e-6 rad
+/// of the sheet axis. Throws umbrella::Error naming the parts of the first violation.
 void validate_layout(const PartSet& parts, const LayoutReport& layout);
 
 /// Footprint of a placed part in sheet coordinates (tool-compensated outer outline).

@@ -42,6 +42,31 @@ struct TabSpec {
   double height_mm = 1.0;  ///< material left under the tab
 };
 
+/// G-code output (CNC only, `export --gcode`). Coordinates: Z0 = top face of the stock, Z up;
+/// X0 Y0 = the sheet corner of the DXF.
+struct GcodeSpec {
+  double safe_z_mm = 5.0;        ///< rapid height above the stock between contours, (0, 100]
+  double breakthrough_mm = 0.2;  ///< through-cuts go this far below the sheet's bottom, [0, 1]
+  double spindle_dwell_s = 2.0;  ///< pause after M3 for the spindle to reach speed, [0, 60] s
+};
+
+/// Grain / orientation constraint of a CNC part on its stock sheet (profile key `grain`, e.g.
+/// `"grain": {"arm": "along_x"}`; CNC only). A part's *reference axis* must end parallel to the
+/// sheet's x or y axis (within 1e-6 rad), so only the rotations that keep it there are tried:
+///   * arm pairs (`arm`): the beams' long axis (local y of the arm-pair outline, parts.hpp), so
+///     the grain of an extruded PP sheet can run along the beams that bend;
+///   * plates (`plate`): the design's x axis in the rest state (local x of the plate outline), so
+///     every plate of a veneered or printed sheet shows the same grain.
+/// Mirroring (pockets milled from the other face) keeps an axis parallel to itself.
+enum class GrainDirection { Any, AlongX, AlongY };
+/// "any", "along_x", "along_y".
+const char* to_string(GrainDirection g);
+struct GrainSpec {
+  GrainDirection arm = GrainDirection::Any;
+  GrainDirection plate = GrainDirection::Any;
+  bool constrained() const { return arm != GrainDirection::Any || plate != GrainDirection::Any; }
+};
+
 /// Design rules of a typical PA12 SLS/MJF service (SLS only).
 struct DesignRules {
   double min_wall_mm = 1.0;
@@ -79,6 +104,8 @@ struct ProcessProfile {
   MaterialSpec arm_material, plate_material, spacer_material;
   ToolSpec tool;
   TabSpec tabs;
+  GcodeSpec gcode;
+  GrainSpec grain;  ///< CNC sheet orientation constraints (default: none)
   DesignRules rules;
   io::MeshOptions mesh;
 
