@@ -39,7 +39,8 @@ std::vector<OptimizeConfig> all_configs() {
           {"fit+energy+force single-height", true, true, A::Lbfgs, ""},
           {"fit+energy mma", false, false, A::Mma, ""},
           {"fit+energy slsqp", false, false, A::Slsqp, ""},
-          {"fit+energy tnewton", false, false, A::TNewton, ""}};
+          {"fit+energy tnewton", false, false, A::TNewton, ""},
+          {"fit+energy newton-cg", false, false, A::NewtonCg, "Knitro Newton-CG: 13 s"}};
 }
 
 struct OptimizeRow {

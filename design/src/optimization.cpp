@@ -26,15 +26,17 @@ const char* to_string(OptimizationAlgorithm a) {
       return "slsqp";
     case OptimizationAlgorithm::TNewton:
       return "tnewton";
+    case OptimizationAlgorithm::NewtonCg:
+      return "newton-cg";
   }
   return "?";
 }
 
 OptimizationAlgorithm optimization_algorithm_from_string(const std::string& s) {
   for (auto a : {OptimizationAlgorithm::Lbfgs, OptimizationAlgorithm::Mma, OptimizationAlgorithm::Slsqp,
-                 OptimizationAlgorithm::TNewton})
+                 OptimizationAlgorithm::TNewton, OptimizationAlgorithm::NewtonCg})
     if (s == to_string(a)) return a;
-  throw InvalidInput(str_cat("--algorithm: \"", s, "\" is not one of lbfgs, mma, slsqp, tnewton"));
+  throw InvalidInput(str_cat("--algorithm: \"", s, "\" is not one of lbfgs, mma, slsqp, tnewton, newton-cg"));
 }
 
 simulate::NewtonOptions OptimizationOptions::default_equilibrium() {
@@ -67,6 +69,9 @@ void OptimizationOptions::validate() const {
                    "optimize: simulation attraction must be > 0 (it fixes the rigid motion), got ",
                    simulation_attraction);
   UMBRELLA_REQUIRE(std::isfinite(max_height_step), "optimize: max_height_step must be finite");
+  UMBRELLA_REQUIRE(std::isfinite(trust_radius) && trust_radius > 0, "optimize: trust_radius must be > 0");
+  UMBRELLA_REQUIRE(std::isfinite(gradient_tolerance) && gradient_tolerance >= 0,
+                   "optimize: gradient_tolerance must be >= 0");
   UMBRELLA_REQUIRE(max_restarts >= 0 && max_restarts <= 1000, "optimize: max_restarts must lie in [0, 1000]");
   UMBRELLA_REQUIRE(max_iterations >= 1 && max_iterations <= 100000,
                    "optimize: --max-iters must lie in [1, 100000], got ", max_iterations);
@@ -471,6 +476,105 @@ VectorXd HeightOptimizer::elastic_parameter_gradient() const {
   return to_parameter_gradient(impl_->model.elastic_energy_rest_length_gradient());
 }
 
+VectorXd HeightOptimizer::hessian_vector_product(const VectorXd& dp) {
+  Impl& I = *impl_;
+  simulate::Model& m = I.model;
+  UMBRELLA_REQUIRE(dp.size() == I.nvars, "optimize: expected ", I.nvars, " variables, got ", dp.size());
+  I.factorize_at_accepted();  // leaves the model at the accepted state and rest lengths
+  const int n = m.num_dofs();
+  const std::vector<bool>& fixed = I.factor_fixed;
+  auto zero_fixed = [&](VectorXd v) {
+    for (int i = 0; i < n; ++i)
+      if (fixed[i]) v[i] = 0;
+    return v;
+  };
+  const VectorXd x0 = m.x();
+  const VectorXd L0 = I.accepted_rest;
+  VectorXd dL = VectorXd::Zero(L0.size());
+  for (int s = 0; s < dL.size(); ++s)
+    if (I.var_of_segment[s] >= 0) dL[s] = dp[I.var_of_segment[s]];  // dL_s/dp_v = 1
+
+  // ∂J/∂x (the adjoint right-hand side) and H·v for the simulation scene at the model's (x, L).
+  auto objective_x_gradient = [&]() {
+    VectorXd gE = VectorXd::Zero(n), gT = VectorXd::Zero(n);
+    m.elastic_energy(&gE, nullptr);
+    I.fit->evaluate(m, &gT, nullptr);
+    VectorXd r = (I.opt.energy_weight / I.U0) * gE + gT;
+    if (I.force_scale > 0) {
+      VectorXd dD;
+      I.force->evaluate(m, &dD, nullptr);
+      r += I.force_scale * dD;
+    }
+    return r;
+  };
+  auto hessian_times = [&](const VectorXd& v) {
+    simulate::Triplets trip;
+    VectorXd g = VectorXd::Zero(n);
+    I.problem->evaluate(&g, &trip);
+    SpMat H(n, n);
+    H.setFromTriplets(trip.begin(), trip.end());
+    const SpMat lower = H.triangularView<Eigen::Lower>();
+    return VectorXd(lower.selfadjointView<Eigen::Lower>() * v);
+  };
+  // (∂²E/∂L∂x)·v at the model's (x, L): central difference of ∂E/∂L along v.
+  auto mixed_times = [&](const VectorXd& v) {
+    const double vmax = v.lpNorm<Eigen::Infinity>();
+    if (vmax == 0) return VectorXd(VectorXd::Zero(L0.size()));
+    const double h = 1e-6 / vmax;
+    const VectorXd x = m.x();
+    m.set_x(x + h * v);
+    const VectorXd plus = m.elastic_energy_rest_length_gradient();
+    m.set_x(x - h * v);
+    const VectorXd minus = m.elastic_energy_rest_length_gradient();
+    m.set_x(x);
+    return VectorXd((plus - minus) / (2 * h));
+  };
+  // ∂J/∂L at fixed w: the gradient formula of gradient() as a function of (x, L).
+  auto parameter_gradient_at_fixed_w = [&](const VectorXd& w) {
+    VectorXd seed = VectorXd::Zero(n);
+    if (I.force_scale > 0) {
+      VectorXd dD;
+      I.force->evaluate(m, &dD, &seed);
+      seed *= I.force_scale;
+    }
+    return VectorXd((I.opt.energy_weight / I.U0) * m.elastic_energy_rest_length_gradient() +
+                    mixed_times(seed - w));
+  };
+  auto move_to = [&](double t, const VectorXd& dx) {
+    m.set_x(x0 + t * dx);
+    I.apply_rest_lengths(L0 + t * dL);
+  };
+
+  const VectorXd w = I.factor->solve(zero_fixed(objective_x_gradient()));
+  // δx = −H⁻¹ (∂²U/∂x∂L) δL; U depends on L only through E_el.
+  VectorXd b;
+  {
+    const double h = 1e-6 / std::max(dL.lpNorm<Eigen::Infinity>(), 1e-300);
+    VectorXd gp = VectorXd::Zero(n), gm = VectorXd::Zero(n);
+    I.apply_rest_lengths(L0 + h * dL);
+    m.elastic_energy(&gp, nullptr);
+    I.apply_rest_lengths(L0 - h * dL);
+    m.elastic_energy(&gm, nullptr);
+    I.apply_rest_lengths(L0);
+    b = (gp - gm) / (2 * h);
+  }
+  const VectorXd dx = -I.factor->solve(zero_fixed(b));
+  // Directional derivatives along (δx, δL) at fixed w, by central differences.
+  const double scale = std::max(dx.lpNorm<Eigen::Infinity>(), dL.lpNorm<Eigen::Infinity>());
+  if (!(scale > 0) || !std::isfinite(scale)) return VectorXd::Zero(I.nvars);
+  const double eps = 1e-4 / scale;
+  move_to(eps, dx);
+  const VectorXd Fp = objective_x_gradient() - hessian_times(w);
+  const VectorXd Gp = parameter_gradient_at_fixed_w(w);
+  move_to(-eps, dx);
+  const VectorXd Fm = objective_x_gradient() - hessian_times(w);
+  const VectorXd Gm = parameter_gradient_at_fixed_w(w);
+  move_to(0, dx);
+  const VectorXd dw = I.factor->solve(zero_fixed((Fp - Fm) / (2 * eps)));
+  const VectorXd HdL = (Gp - Gm) / (2 * eps) - mixed_times(dw);
+  return to_parameter_gradient(HdL);
+}
+
 VectorXd HeightOptimizer::gradient() {
   Impl& I = *impl_;
   simulate::Model& m = I.model;
@@ -560,11 +664,166 @@ nlopt::algorithm nlopt_algorithm(OptimizationAlgorithm a) {
       return nlopt::LD_SLSQP;
     case OptimizationAlgorithm::TNewton:
       return nlopt::LD_TNEWTON_PRECOND_RESTART;
+    case OptimizationAlgorithm::NewtonCg:
+      break;  // our own (newton_cg below), not NLopt
   }
   return nlopt::LD_LBFGS;
 }
 
 }  // namespace
+
+namespace {
+
+// Steihaug–Toint truncated CG for min gᵀd + ½dᵀHd, ‖d‖ ≤ Δ, over the free variables (the others
+// stay 0). Returns d and H d; stops on negative curvature or the boundary (there: to the sphere).
+struct CgResult {
+  VectorXd d, Hd;
+  int products = 0;
+  std::string stop;
+};
+CgResult steihaug_cg(const std::function<VectorXd(const VectorXd&)>& H, const VectorXd& g,
+                     const std::vector<bool>& free, double radius, int max_iterations, double rel_tol) {
+  const int n = static_cast<int>(g.size());
+  auto mask = [&](VectorXd v) {
+    for (int i = 0; i < n; ++i)
+      if (!free[i]) v[i] = 0;
+    return v;
+  };
+  CgResult out{VectorXd::Zero(n), VectorXd::Zero(n), 0, "max iterations"};
+  VectorXd r = mask(-g), dir = r;
+  const double r0 = r.norm();
+  if (r0 == 0) {
+    out.stop = "zero gradient";
+    return out;
+  }
+  auto to_boundary = [&](const VectorXd& d, const VectorXd& p) {
+    // τ ≥ 0 with ‖d + τp‖ = Δ.
+    const double a = p.squaredNorm(), b = 2 * d.dot(p), c = d.squaredNorm() - radius * radius;
+    return (-b + std::sqrt(std::max(b * b - 4 * a * c, 0.0))) / (2 * a);
+  };
+  for (int k = 0; k < max_iterations; ++k) {
+    const VectorXd Hp = mask(H(dir));
+    ++out.products;
+    const double curvature = dir.dot(Hp);
+    if (curvature <= 0) {
+      const double tau = to_boundary(out.d, dir);
+      out.d += tau * dir;
+      out.Hd += tau * Hp;
+      out.stop = "negative curvature";
+      return out;
+    }
+    const double alpha = r.squaredNorm() / curvature;
+    if ((out.d + alpha * dir).norm() >= radius) {
+      const double tau = to_boundary(out.d, dir);
+      out.d += tau * dir;
+      out.Hd += tau * Hp;
+      out.stop = "trust region boundary";
+      return out;
+    }
+    out.d += alpha * dir;
+    out.Hd += alpha * Hp;
+    const VectorXd r_new = r - alpha * Hp;
+    if (r_new.norm() <= rel_tol * r0) {
+      out.stop = "converged";
+      return out;
+    }
+    dir = r_new + (r_new.squaredNorm() / r.squaredNorm()) * dir;
+    r = r_new;
+  }
+  return out;
+}
+
+}  // namespace
+
+// Bound-constrained trust-region Newton-CG (the authors' Knitro "active-set + CG" in spirit):
+// the variables at their lower bound with the gradient pushing outwards are held; Steihaug CG
+// on the others with exact Hessian-vector products (hessian_vector_product); the step is
+// projected onto the bounds, and accepted when J decreases by at least 10 % of the model's
+// prediction; the radius grows after good steps and shrinks after poor or rejected ones.
+void run_newton_cg(HeightOptimizer& hopt, const OptimizationOptions& options, OptimizationReport& rep,
+                   VectorXd& p, double& J, VectorXd& g) {
+  const VectorXd lower = hopt.lower_bounds();
+  const int nv = static_cast<int>(p.size());
+  const int max_evaluations =
+      options.max_evaluations > 0 ? options.max_evaluations : 5 * options.max_iterations;
+  double radius = options.trust_radius * lower.minCoeff();
+  int evaluations = 1, products = 0;
+  rep.status = "MAX_ITERATIONS";
+  std::string why;
+  while (rep.iterations < options.max_iterations) {
+    std::vector<bool> free(nv, true);
+    VectorXd pg = g;  // projected gradient
+    for (int i = 0; i < nv; ++i)
+      if (p[i] <= lower[i] * (1 + 1e-12) && g[i] > 0) {
+        free[i] = false;
+        pg[i] = 0;
+      }
+    if (pg.norm() <= options.gradient_tolerance * std::max(1.0, std::abs(J))) {
+      rep.status = "GRADIENT_TOLERANCE";
+      break;
+    }
+    const CgResult cg = steihaug_cg([&](const VectorXd& v) { return hopt.hessian_vector_product(v); }, g,
+                                    free, radius, std::max(10, nv), 0.1);
+    products += cg.products;
+    VectorXd d = (p + cg.d).cwiseMax(lower) - p;
+    const bool projected = (d - cg.d).lpNorm<Eigen::Infinity>() > 0;
+    VectorXd Hd = cg.Hd;
+    if (projected) {
+      Hd = hopt.hessian_vector_product(d);
+      ++products;
+    }
+    const double predicted = -(g.dot(d) + 0.5 * d.dot(Hd));
+    if (!(predicted > 0)) {
+      radius *= 0.25;
+      if (radius < 1e-12 * lower.minCoeff()) {
+        rep.status = "TRUST_REGION_COLLAPSED";
+        break;
+      }
+      continue;
+    }
+    if (evaluations >= max_evaluations) {
+      rep.status = "MAXEVAL_REACHED";
+      break;
+    }
+    ++evaluations;
+    const ObjectiveTerms t = hopt.evaluate(p + d, &why);
+    const double actual = std::isfinite(t.total) ? J - t.total : -HUGE_VAL;
+    if (!std::isfinite(t.total)) {
+      ++rep.rejected_evaluations;
+      rep.rejection_reasons.push_back(why);
+      spdlog::warn("optimize: newton-cg trial rejected: {}", why);
+    }
+    const double rho = actual / predicted;
+    spdlog::debug("newton-cg: radius {:.3e}, |d| {:.3e}, CG {} ({}), predicted {:.3e}, actual {:.3e}", radius,
+                  d.norm(), cg.products, cg.stop, predicted, actual);
+    if (rho > 0.1) {
+      const double previous = J;
+      p += d;
+      J = t.total;
+      hopt.remember_best();
+      g = hopt.gradient();
+      ++rep.iterations;
+      IterationRecord rec{rep.iterations, evaluations, t, g.norm(), hopt.deviation().max_rel};
+      rep.history.push_back(rec);
+      if (options.on_iteration) options.on_iteration(rec);
+      if (rho > 0.75 && d.norm() > 0.8 * radius) radius *= 2;
+      if (std::abs(previous - J) <= options.relative_objective_tolerance * std::abs(J)) {
+        rep.status = "FTOL_REACHED";
+        break;
+      }
+    } else {
+      hopt.restore_best();  // back to the equilibrium at p (the trial moved the warm start)
+      radius = 0.25 * std::min(radius, d.norm());
+      if (radius < 1e-12 * lower.minCoeff()) {
+        rep.status = "TRUST_REGION_COLLAPSED";
+        break;
+      }
+    }
+  }
+  rep.success = rep.status != "TRUST_REGION_COLLAPSED";
+  rep.evaluations = evaluations;
+  rep.hessian_vector_products = products;
+}
 
 OptimizationReport run_height_optimization(HeightOptimizer& hopt, const OptimizationOptions& options) {
   options.validate();
@@ -589,6 +848,22 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     if (options.on_iteration) options.on_iteration(rec);
   }
 
+  if (options.algorithm == OptimizationAlgorithm::NewtonCg) {
+    double J = best_J;
+    run_newton_cg(hopt, options, rep, best_p, J, g);
+    best_J = J;
+    hopt.restore_best();
+    rep.after = hopt.evaluate(best_p, &why);
+    if (!std::isfinite(rep.after.total))
+      throw SolverError("optimize: re-solving the best heights failed: " + why);
+    rep.gradient_norm_after = hopt.gradient().norm();
+    rep.deviation_after = hopt.deviation();
+    std::tie(rep.top_mm, rep.bottom_mm) = hopt.heights_mm(best_p);
+    rep.newton_iterations = hopt.newton_iterations() - newton0;
+    (void)solves0;
+    rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  }
   const int max_evaluations =
       options.max_evaluations > 0 ? options.max_evaluations : 5 * options.max_iterations;
   const double upper = 10 * p.maxCoeff();
@@ -762,6 +1037,7 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
           {"evaluations", r.evaluations},
           {"rejected_evaluations", r.rejected_evaluations},
           {"restarts", r.restarts},
+          {"hessian_vector_products", r.hessian_vector_products},
           {"rejection_reasons", r.rejection_reasons},
           {"newton_iterations", r.newton_iterations},
           {"optimization_time_s", r.wall_time_s},

@@ -264,6 +264,41 @@ TEST(HeightOptimizer, AdjointGradientWithTheForceTermMatchesFiniteDifferences) {
   }
 }
 
+// H_J·δp from the second-order sensitivities against central differences of the adjoint gradient
+// (each gradient at a re-solved equilibrium), for fit + energy and with the force term.
+TEST(HeightOptimizer, HessianVectorProductMatchesDifferencesOfTheGradient) {
+  for (double force : {0.0, 1e8}) {
+    OptimizationOptions o;
+    o.force_weight = force;
+    o.equilibrium.gradient_tolerance = 1e-11;
+    o.equilibrium.max_iterations = 100;
+    HeightOptimizer opt(deployed_dome(), o);
+    const Eigen::VectorXd p0 = opt.initial_parameters();
+    std::string why;
+    ASSERT_TRUE(std::isfinite(opt.evaluate(p0, &why).total)) << why;
+    const Eigen::VectorXd d = test::random_direction(static_cast<int>(p0.size()), 17);
+    const Eigen::VectorXd Hd = opt.hessian_vector_product(d);
+    ASSERT_TRUE(Hd.allFinite());
+    double best = 1e300;
+    for (double h : {4e-6, 2e-6, 1e-6}) {
+      ASSERT_TRUE(std::isfinite(opt.evaluate(p0 + h * d, &why).total)) << why;
+      const Eigen::VectorXd gp = opt.gradient();
+      ASSERT_TRUE(std::isfinite(opt.evaluate(p0 - h * d, &why).total)) << why;
+      const Eigen::VectorXd gm = opt.gradient();
+      const Eigen::VectorXd fd = (gp - gm) / (2 * h);
+      best = std::min(best, (fd - Hd).norm() / std::max(fd.norm(), 1e-300));
+    }
+    std::printf("HVP vs FD of the gradient (force weight %g): relative error %.2e, |Hd| %.3e\n", force, best,
+                Hd.norm());
+    EXPECT_LT(best, 1e-2) << "force weight " << force;
+    // Symmetry: d2ᵀ(H d1) = d1ᵀ(H d2) (a wrong sign or a missing term breaks it).
+    ASSERT_TRUE(std::isfinite(opt.evaluate(p0, &why).total)) << why;
+    const Eigen::VectorXd d2 = test::random_direction(static_cast<int>(p0.size()), 18);
+    const Eigen::VectorXd Hd2 = opt.hessian_vector_product(d2);
+    EXPECT_NEAR(d2.dot(Hd), d.dot(Hd2), 1e-3 * Hd.norm() * 1.0) << "force weight " << force;
+  }
+}
+
 TEST(HeightOptimizer, ShortRunDecreasesJAndRespectsBounds) {
   OptimizationOptions o;
   o.max_iterations = 3;
@@ -300,6 +335,25 @@ TEST(HeightOptimizer, ShortRunDecreasesJAndRespectsBounds) {
   EXPECT_EQ((released.x() - opt.model().x()).lpNorm<Eigen::Infinity>() > 0, true);
 }
 
+TEST(HeightOptimizer, NewtonCgDecreasesJWithinTheBounds) {
+  OptimizationOptions o;
+  o.algorithm = OptimizationAlgorithm::NewtonCg;
+  o.max_iterations = 3;
+  HeightOptimizer opt(deployed_dome(), o);
+  const OptimizationReport r = run_height_optimization(opt, o);
+  EXPECT_EQ(r.iterations, 3) << r.status;
+  EXPECT_GT(r.hessian_vector_products, 3);
+  ASSERT_EQ(r.history.size(), 4u);
+  for (std::size_t i = 1; i < r.history.size(); ++i)
+    EXPECT_LT(r.history[i].terms.total, r.history[i - 1].terms.total);
+  // Newton steps: three iterations take J much further than a gradient method's first steps.
+  EXPECT_LT(r.after.total, 0.5 * r.before.total);
+  for (std::size_t u = 0; u < r.top_mm.size(); ++u) {
+    EXPECT_GE(r.top_mm[u], dome().params.min_height);
+    EXPECT_GE(r.bottom_mm[u], dome().params.min_height);
+  }
+}
+
 TEST(HeightOptimizer, SingleHeightKeepsTopEqualToBottom) {
   OptimizationOptions o;
   o.single_height = true;
@@ -332,7 +386,7 @@ TEST(HeightOptimizer, OptionsRejectBadValues) {
     optimization_algorithm_from_string("knitro");
     FAIL();
   } catch (const InvalidInput& e) {
-    EXPECT_STREQ(e.what(), "--algorithm: \"knitro\" is not one of lbfgs, mma, slsqp, tnewton");
+    EXPECT_STREQ(e.what(), "--algorithm: \"knitro\" is not one of lbfgs, mma, slsqp, tnewton, newton-cg");
   }
 }
 

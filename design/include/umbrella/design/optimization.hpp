@@ -28,9 +28,11 @@
 
 namespace umbrella::design {
 
-enum class OptimizationAlgorithm { Lbfgs, Mma, Slsqp, TNewton };
+/// NLopt's gradient algorithms, and our bound-constrained trust-region Newton-CG with exact
+/// Hessian-vector products (NLopt has no Hessian interface).
+enum class OptimizationAlgorithm { Lbfgs, Mma, Slsqp, TNewton, NewtonCg };
 const char* to_string(OptimizationAlgorithm a);
-/// "lbfgs", "mma", "slsqp", "tnewton"; throws InvalidInput naming the value otherwise.
+/// "lbfgs", "mma", "slsqp", "tnewton", "newton-cg"; throws InvalidInput naming the value otherwise.
 OptimizationAlgorithm optimization_algorithm_from_string(const std::string& s);
 
 /// Objective value and its terms (already weighted), at one equilibrium.
@@ -72,6 +74,10 @@ struct OptimizationOptions {
   OptimizationAlgorithm algorithm = OptimizationAlgorithm::Lbfgs;
   /// Stop after this many accepted (objective-decreasing) iterations. Default 100.
   int max_iterations = 100;
+  /// newton-cg: initial trust radius as a fraction of min_height, and the stop on the projected
+  /// gradient norm relative to max(1, |J|).
+  double trust_radius = 0.05;
+  double gradient_tolerance = 1e-6;
   /// Restarts of NLopt from the best point after a line-search failure that followed progress.
   int max_restarts = 5;
   /// Hard cap on objective evaluations (each needs an equilibrium solve); <= 0: 5 × max_iterations.
@@ -126,6 +132,13 @@ class HeightOptimizer {
   void restore_best();
   /// dJ/dp by the adjoint method at the equilibrium of the last successful evaluate().
   Eigen::VectorXd gradient();
+  /// H_J·δp, the design Hessian of J(p) = J(x*(p), p) times a direction, at the equilibrium of the
+  /// last successful evaluate(), from the second-order sensitivities (paper §5.2.4, method-notes
+  /// §3.5): δx = −H⁻¹(∂²U/∂x∂p)δp; δw = H⁻¹ D_(δx,δp)[J_x − H w]; H_J δp = D_(δx,δp)[J_p − U_px w]
+  /// − U_px δw. The third-derivative pieces D_(δx,δp)[·] (directional derivatives of Hessian-times-
+  /// w products; the authors use forward-mode AD) are central differences along (δx, δp) of exact
+  /// first/second-derivative expressions, accurate to O(ε²).
+  Eigen::VectorXd hessian_vector_product(const Eigen::VectorXd& dp);
   /// J's explicit and total derivative pieces at the current state (exposed for tests):
   /// ∂E_el/∂p at fixed x.
   Eigen::VectorXd elastic_parameter_gradient() const;
@@ -154,8 +167,9 @@ struct OptimizationReport {
   int iterations = 0;    ///< accepted, objective-decreasing iterations
   int evaluations = 0;   ///< objective evaluations (equilibrium solves)
   int newton_iterations = 0;
-  int rejected_evaluations = 0;  ///< failed equilibria (returned +∞, never accepted)
-  int restarts = 0;              ///< NLopt restarts after line-search failures (max_restarts)
+  int rejected_evaluations = 0;     ///< failed equilibria (returned +∞, never accepted)
+  int restarts = 0;                 ///< NLopt restarts after line-search failures (max_restarts)
+  int hessian_vector_products = 0;  ///< newton-cg only
   std::vector<std::string> rejection_reasons;
   ObjectiveTerms before, after;
   double gradient_norm_before = 0, gradient_norm_after = 0;
