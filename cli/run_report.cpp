@@ -302,7 +302,7 @@ void write_report(const RunPaths& p, const json& run) {
                      " of the one-piece print and its spacers in " + std::to_string(bed["beds"].size()) +
                      " bed(s); packing density " + pct(bed.value("density_used", 0.0)) +
                      " % of the used volume, " + pct(bed.value("density_full", 0.0)) +
-                     " % of the full bed (layout/bed*.stl is ready to print).");
+                     " % of the full bed (layout/bed*.stl and bed*.3mf, in mm, are ready to print).");
     }
     std::vector<io::HtmlReport::Picture> pics;
     std::vector<fs::path> svgs;
