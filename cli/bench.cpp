@@ -36,10 +36,14 @@ namespace {
 void register_bench(CLI::App& app, Action& action) {
   CLI::App* bench =
       add_command(app, "bench",
-                  "Benchmark studies that write reports: `extremes` deploys designs with one parameter "
-                  "at an end of its range and checks every result.",
+                  "Benchmark studies that write reports: `extremes` (designs with one parameter at an end "
+                  "of its range), `accuracy` (the speed/accuracy trade of deployment), `optimize` (design "
+                  "optimisation configurations), `layout` (nesting against a shelf baseline), `validate` "
+                  "(scan validation at 100 k to 5 M points).",
                   "  umbrella-fab bench extremes -o study/\n"
-                  "  umbrella-fab bench extremes -o study/ --no-large --subdivisions 5\n");
+                  "  umbrella-fab bench extremes -o study/ --no-large --subdivisions 5\n"
+                  "  umbrella-fab bench optimize dome.json -o study/\n"
+                  "  umbrella-fab bench validate -o study/ --sizes 100000,1000000\n");
   bench->require_subcommand(1);
   auto studies = bench_registry();
   std::stable_sort(studies.begin(), studies.end(),

@@ -39,7 +39,9 @@ void register_export(CLI::App& app, Action& action) {
       "  umbrella-fab export saddle.json --process my-profile.json --stl parts.stl --split\n"
       "  umbrella-fab export dome.json --process cnc-pp-pmma --dxf-dir sheets --dxf-version r2000 --gcode nc "
       "--gcode-dialect linuxcnc\n"
-      "  umbrella-fab export dome.json --process sls-pa12 --3mf dome.3mf\n");
+      "  umbrella-fab export dome.json --process sls-pa12 --3mf dome.3mf\n"
+      "  umbrella-fab export dome.json --process sls-pa12 --fuse --stl dome-fused.stl --step "
+      "dome-fused.step\n");
   sub->add_option("design", o->design, "design file (.json or .json.gz)")->required();
   sub->add_option("--process", o->process, "process profile: sls-pa12, cnc-pp-pmma or FILE.json")
       ->capture_default_str();
@@ -51,6 +53,12 @@ void register_export(CLI::App& app, Action& action) {
   sub->add_option(
       "--3mf", o->ex.threemf_path,
       "3MF of the printed piece (unit mm; one object, or one named object per part with --split)");
+  sub->add_flag("--fuse", o->ex.fuse,
+                "SLS: write the printed piece as one Boolean union of its parts (STL/3MF: one closed solid; "
+                "STEP: one product \"one-piece\") instead of the touching part shells");
+  sub->add_option("--fuzzy", o->ex.one_piece.fuse.fuzzy_mm,
+                  "--fuse: faces closer than this count as touching, mm")
+      ->capture_default_str();
   sub->add_option("--spacers", o->ex.spacers_stl_path, "binary STL of the spacers");
   sub->add_option("--dxf-dir", o->ex.dxf_dir, "folder for CNC sheets (DXF, one per sheet; cnc profiles)");
   sub->add_option("--dxf-version", o->dxf_version,
@@ -96,11 +104,30 @@ void register_export(CLI::App& app, Action& action) {
             "G-code: {} pocket rings on the far face of parts need a second setup and are not in the "
             "programs",
             rep.toolpaths.gcode_skipped_back_pockets);
+      if (rep.fused) {
+        const fab::OnePiece& op = rep.one_piece;
+        spdlog::info(
+            "one-piece: {} parts fused into {} solid(s), {} shell(s); volume {:.3f} mm3 (parts {:.3f} mm3)",
+            op.parts, op.bodies.size(),
+            [&] {
+              int n = 0;
+              for (const auto& b : op.bodies) n += b.shells;
+              return n;
+            }(),
+            op.volume_mm3, op.parts_volume_mm3);
+        if (!op.connected_as_designed())
+          spdlog::warn(
+              "one-piece: {} solid(s) where the design has {} connected structure(s); {} designed "
+              "join(s) not made by the geometry{}{}",
+              op.bodies.size(), op.designed_bodies, op.unjoined.size(), op.unjoined.empty() ? "" : ", e.g. ",
+              op.unjoined.empty() ? "" : op.unjoined.front());
+      }
       spdlog::info(
-          "export {} with {}: {} parts for {} umbrellas; solids {:.2f} s, STEP {:.2f} s, STL {:.2f} s, "
+          "export {} with {}: {} parts for {} umbrellas; solids {:.2f} s, {}STEP {:.2f} s, STL {:.2f} s, "
           "DXF {:.2f} s",
-          d.name, prof.name, rep.parts, rep.umbrellas, rep.seconds_solids, rep.seconds_step, rep.seconds_stl,
-          rep.seconds_dxf);
+          d.name, prof.name, rep.parts, rep.umbrellas, rep.seconds_solids,
+          rep.fused ? fmt::format("fuse {:.2f} s, ", rep.seconds_fuse) : std::string(), rep.seconds_step,
+          rep.seconds_stl, rep.seconds_dxf);
       if (!o->report.empty()) io::write_json(o->report, rep.to_json());
       return static_cast<int>(kOk);
     };

@@ -28,8 +28,9 @@ void register_layout(CLI::App& app, Action& action) {
       "with libnest2d, one set of sheets per material and thickness; writes <material>-T<t>-sheetNN.dxf and "
       ".svg per sheet and layout.json. SLS profiles: arrange --copies copies of the one-piece print and its "
       "spacers in the build volume (footprints nested per height band, bands stacked with the gap, more beds "
-      "when needed); writes bedNN.stl, bedNN.svg and bed.json. Every result is re-checked independently (no "
-      "overlap, spacing or gap, inside the sheet or bed, each part once). All lengths mm.",
+      "when needed); writes bedNN.stl, bedNN.3mf (one named object per body), bedNN.svg and bed.json. Every "
+      "result is re-checked independently (no overlap, spacing or gap, inside the sheet or bed, each part "
+      "once). All lengths mm.",
       "  umbrella-fab layout dome.json --process cnc-pp-pmma --sheet 1000x600 -o layout/\n"
       "  umbrella-fab layout dome.json --sheet 600x400 --margin 8 --spacing 4 --rotations free -o layout/\n"
       "  umbrella-fab layout dome.json --process sls-pa12 --bed 340x340x600 --copies 4 --gap 3 -o bed/\n");
@@ -97,9 +98,9 @@ void register_layout(CLI::App& app, Action& action) {
         for (std::size_t b = 0; b < bl.beds.size(); ++b)
           spdlog::info(
               "bed {}: {} bands, used height {:.1f} mm, density {:.1f} % of the used volume, {:.1f} % "
-              "of the bed -> {}",
+              "of the bed -> {}, {}",
               b + 1, bl.beds[b].bands.size(), bl.beds[b].used_height_mm, 100 * bl.beds[b].density_used,
-              100 * bl.beds[b].density_full, bl.beds[b].stl);
+              100 * bl.beds[b].density_full, bl.beds[b].stl, bl.beds[b].threemf);
         return static_cast<int>(kOk);
       }
       fab::LayoutOptions opt;

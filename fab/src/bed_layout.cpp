@@ -140,6 +140,11 @@ std::string placement_label(const BedLayout& L, const BedPlacement& p) {
   return L.bodies.at(p.body).name + " #" + std::to_string(p.copy);
 }
 
+std::string placement_object_name(const BedLayout& L, const BedPlacement& p) {
+  // Copy first: a slicer's object tree then groups each copy's bodies together.
+  return "copy" + std::to_string(p.copy) + "/" + L.bodies.at(p.body).name;
+}
+
 HullPrism placed_hull_prism(const PartSet& set, const BedLayout& L, const BedPlacement& pp) {
   const std::vector<Vec3> pts = body_corners(set, L.bodies.at(pp.body));
   HullPrism h;

@@ -1,4 +1,4 @@
-// Writing an SLS bed layout: bedNN.stl + bedNN.svg per bed and bed.json (issue #7).
+// Writing an SLS bed layout: bedNN.stl, bedNN.3mf and bedNN.svg per bed, and bed.json (issue #7).
 #include <cstdio>
 #include <filesystem>
 #include <nlohmann/json.hpp>
@@ -9,6 +9,7 @@
 #include "umbrella/fab/exporter.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/stl_io.hpp"
+#include "umbrella/io/threemf.hpp"
 
 namespace umbrella::fab {
 
@@ -73,6 +74,7 @@ json bed_layout_to_json(const BedLayout& L) {
     const BedInfo& B = L.beds[i];
     beds.push_back({{"index", i},
                     {"stl", std::filesystem::path(B.stl).filename().string()},
+                    {"3mf", std::filesystem::path(B.threemf).filename().string()},
                     {"svg", std::filesystem::path(B.svg).filename().string()},
                     {"bands", B.bands},
                     {"used_height", B.used_height_mm},
@@ -91,7 +93,8 @@ json bed_layout_to_json(const BedLayout& L) {
   j["bands"] = bands;
   json placed = json::array();
   for (const auto& p : L.placed)
-    placed.push_back({{"body", L.bodies[p.body].name},
+    placed.push_back({{"object", placement_object_name(L, p)},
+                      {"body", L.bodies[p.body].name},
                       {"body_index", p.body},
                       {"copy", p.copy},
                       {"bed", p.bed},
@@ -135,6 +138,7 @@ BedLayout bed_layout_from_json(const json& j) {
     for (const auto& b : j.at("beds")) {
       BedInfo B;
       B.stl = b.at("stl").get<std::string>();
+      B.threemf = b.value("3mf", std::string());  // absent in layouts written before the 3MF
       B.svg = b.at("svg").get<std::string>();
       B.bands = b.at("bands").get<std::vector<int>>();
       B.used_height_mm = b.at("used_height").get<double>();
@@ -193,21 +197,27 @@ void write_bed_layout(const PartSet& set, const ProcessProfile& prof, BedLayout&
     }
   L.triangles = 0;
   for (std::size_t bed = 0; bed < L.beds.size(); ++bed) {
+    // One mesh per placement: merged for the STL, kept apart (named) for the 3MF so a slicer
+    // sees every body as its own object.
     core::TriangleMesh mesh;
+    std::vector<io::NamedMesh> objects;
     for (const auto& pp : L.placed) {
       if (pp.bed != static_cast<int>(bed)) continue;
       core::TriangleMesh m = body_mesh[pp.body];
       for (auto& v : m.vertices) v = pp.matrix * v + pp.translation;
       io::append_mesh(mesh, m);
+      objects.push_back({placement_object_name(L, pp), std::move(m)});
     }
     BedInfo& B = L.beds[bed];
     const std::string stem = (fs::path(dir) / bed_stem(static_cast<int>(bed))).string();
     B.stl = stem + ".stl";
+    B.threemf = stem + ".3mf";
     B.svg = stem + ".svg";
     char name[128];
     std::snprintf(name, sizeof name, "%s bed %d/%d %gx%gx%g mm", L.profile.c_str(), static_cast<int>(bed) + 1,
                   static_cast<int>(L.beds.size()), L.width_mm, L.depth_mm, L.height_mm);
     io::write_stl_binary(B.stl, mesh, name);
+    io::write_3mf(B.threemf, objects);
     L.triangles += static_cast<int>(mesh.faces.size());
     const std::string svg = bed_svg(L, set, static_cast<int>(bed));
     core::write_file_atomically(B.svg, [&](std::ostream& os) { os << svg; });
@@ -218,7 +228,7 @@ void write_bed_layout(const PartSet& set, const ProcessProfile& prof, BedLayout&
   for (int bed = static_cast<int>(L.beds.size());; ++bed) {
     const fs::path stem = fs::path(dir) / bed_stem(bed);
     bool any = false;
-    for (const char* ext : {".stl", ".svg"}) any = fs::remove(stem.string() + ext, ec) || any;
+    for (const char* ext : {".stl", ".3mf", ".svg"}) any = fs::remove(stem.string() + ext, ec) || any;
     if (!any) break;
   }
 }

@@ -17,13 +17,17 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 }
 }  // namespace
 
-core::TriangleMesh checked_mesh(const io::Solid& s, const Part& p, const io::MeshOptions& mo) {
-  core::TriangleMesh m = io::triangulate(s, mo, p.name);
+core::TriangleMesh checked_mesh(const io::Solid& s, const std::string& name, const io::MeshOptions& mo) {
+  core::TriangleMesh m = io::triangulate(s, mo, name);
   const io::MeshCheck c = io::check_mesh(m);
-  UMBRELLA_REQUIRE_AS(GeometryError, c.ok(), p.name, ": mesh not watertight/oriented (", c.boundary_edges,
+  UMBRELLA_REQUIRE_AS(GeometryError, c.ok(), name, ": mesh not watertight/oriented (", c.boundary_edges,
                       " boundary, ", c.non_manifold_edges, " non-manifold, ", c.misoriented_edges,
                       " misoriented edges, volume ", c.volume_mm3, " mm3)");
   return m;
+}
+
+core::TriangleMesh checked_mesh(const io::Solid& s, const Part& p, const io::MeshOptions& mo) {
+  return checked_mesh(s, p.name, mo);
 }
 
 void ExportOptions::validate() const {
@@ -32,7 +36,11 @@ void ExportOptions::validate() const {
           !dxf_dir.empty() || !gcode_dir.empty() || !bom_csv_path.empty(),
       "export: nothing to write (give --step, --stl, --3mf, --spacers, --dxf-dir, --gcode or --bom)");
   UMBRELLA_REQUIRE(!split_stl || !stl_path.empty() || !threemf_path.empty(), "--split needs --stl or --3mf");
+  UMBRELLA_REQUIRE(!fuse || !split_stl, "--fuse writes the printed piece as one solid: it excludes --split");
+  UMBRELLA_REQUIRE(!fuse || !stl_path.empty() || !threemf_path.empty() || !step_path.empty(),
+                   "--fuse needs --stl, --3mf or --step");
   step.validate();
+  one_piece.fuse.validate();
 }
 
 std::string split_stl_path(const std::string& stl_path, const std::string& part) {
@@ -46,6 +54,8 @@ std::string split_stl_path(const std::string& stl_path, const std::string& part)
 
 ExportReport export_design(const core::Design& d, const ProcessProfile& prof, const ExportOptions& o) {
   o.validate();
+  UMBRELLA_REQUIRE(!o.fuse || prof.process == Process::Sls, "--fuse: profile ", prof.name,
+                   " is not an SLS profile; only the one-piece print (process \"sls\") is fused");
   ExportReport rep;
   auto t0 = std::chrono::steady_clock::now();
   PartOptions po;
@@ -63,12 +73,23 @@ ExportReport export_design(const core::Design& d, const ProcessProfile& prof, co
     solids = build_solids(set);
     rep.seconds_solids = seconds_since(t0);
   }
+  if (o.fuse) {
+    t0 = std::chrono::steady_clock::now();
+    rep.one_piece = fuse_one_piece(set, solids, o.one_piece);
+    rep.fused = true;
+    rep.seconds_fuse = seconds_since(t0);
+  }
   if (!o.step_path.empty()) {
     t0 = std::chrono::steady_clock::now();
     std::vector<io::StepPart> sp;
-    for (std::size_t i = 0; i < set.parts.size(); ++i) {
-      const MaterialSpec& m = material_of(prof, set.parts[i]);
-      sp.push_back({set.parts[i].name, solids[i], m.name, m.color});
+    if (o.fuse) {
+      // One product: the print is one object for the service; the spacers are in --spacers.
+      sp.push_back({"one-piece", rep.one_piece.solid, prof.arm_material.name, prof.arm_material.color});
+    } else {
+      for (std::size_t i = 0; i < set.parts.size(); ++i) {
+        const MaterialSpec& m = material_of(prof, set.parts[i]);
+        sp.push_back({set.parts[i].name, solids[i], m.name, m.color});
+      }
     }
     io::StepOptions so = o.step;
     if (so.assembly_name == io::StepOptions{}.assembly_name)
@@ -84,11 +105,15 @@ ExportReport export_design(const core::Design& d, const ProcessProfile& prof, co
     const std::string piece_name = d.name.empty() ? "umbrella-mesh" : d.name;
     core::TriangleMesh piece, spacers;
     std::vector<io::NamedMesh> objects;  // 3MF: one per part with --split, else the piece
+    if (o.fuse && printed) {
+      piece = checked_mesh(rep.one_piece.solid, "one-piece", prof.mesh);
+      rep.stl_triangles = static_cast<int>(piece.faces.size());
+    }
     for (std::size_t i = 0; i < set.parts.size(); ++i) {
       const Part& p = set.parts[i];
       const bool is_spacer = p.kind == PartKind::Spacer;
       if (is_spacer && o.spacers_stl_path.empty()) continue;
-      if (!is_spacer && !printed) continue;
+      if (!is_spacer && (!printed || o.fuse)) continue;
       core::TriangleMesh m = checked_mesh(solids[i], p, prof.mesh);
       if (is_spacer) {
         io::append_mesh(spacers, m);
@@ -107,7 +132,7 @@ ExportReport export_design(const core::Design& d, const ProcessProfile& prof, co
       }
     }
     if (!o.stl_path.empty() && !o.split_stl) {
-      io::write_stl_binary(o.stl_path, piece, d.name + " " + prof.name);
+      io::write_stl_binary(o.stl_path, piece, d.name + " " + prof.name + (o.fuse ? " fused" : ""));
       rep.files.push_back(o.stl_path);
     }
     if (!o.threemf_path.empty()) {
@@ -158,10 +183,12 @@ nlohmann::json ExportReport::to_json() const {
                       {"seconds",
                        {{"parts", seconds_parts},
                         {"solids", seconds_solids},
+                        {"fuse", seconds_fuse},
                         {"step", seconds_step},
                         {"stl", seconds_stl},
                         {"dxf", seconds_dxf}}}};
   if (!rules.checks.empty()) j["design_rules"] = rules.to_json();
+  if (fused) j["one_piece"] = one_piece.to_json();
   return j;
 }
 

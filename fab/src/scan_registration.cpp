@@ -3,6 +3,7 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <numeric>
 #include <unordered_map>
@@ -303,7 +304,9 @@ PoseFit run_icp(const WeightedPoints& scan, const TargetSurface& target, const S
 
 RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface& target,
                                  const ScanValidationOptions& o, std::optional<double> fixed_scale,
-                                 double scale_min, double scale_max) {
+                                 double scale_min, double scale_max, ScanValidationTimings* timings) {
+  using Clock = std::chrono::steady_clock;
+  const auto t_start = Clock::now();
   const std::vector<Vec3> target_samples = target.sample(4000, o.seed + 17);
   const Principal pt = principal_axes(target_samples, std::vector<double>(target_samples.size(), 1.0));
   const Principal ps = principal_axes(scan.points, scan.weights);
@@ -332,6 +335,7 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
     }
   std::sort(cands.begin(), cands.end(),
             [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+  if (timings) timings->global += std::chrono::duration<double>(Clock::now() - t_start).count();
 
   // Refine the best distinct poses on the full registration sample.
   const double diag = target.diagonal();

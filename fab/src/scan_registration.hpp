@@ -34,8 +34,11 @@ PoseFit run_icp(const WeightedPoints& scan, const TargetSurface& target, const S
 
 /// Full registration: PCA candidates, coarse ICP on each, refinement of the best, ambiguity and
 /// failure checks (SolverError). `fixed_scale` set: rigid registration at that scale.
+/// `timings`, when given: the seconds of the global stage (PCA candidates and their coarse ICP)
+/// are added to `timings->global`.
 RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface& target,
                                  const ScanValidationOptions& o, std::optional<double> fixed_scale,
-                                 double scale_min, double scale_max);
+                                 double scale_min, double scale_max,
+                                 ScanValidationTimings* timings = nullptr);
 
 }  // namespace umbrella::fab::detail

@@ -1,8 +1,10 @@
 #include "umbrella/fab/scan_validation.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <iomanip>
+#include <limits>
 #include <sstream>
 
 #include "scan_registration.hpp"
@@ -14,6 +16,14 @@
 namespace umbrella::fab {
 namespace {
 using core::Vec3;
+
+// Seconds since t0; t0 moves to now (consecutive stages).
+double lap_seconds(std::chrono::steady_clock::time_point& t0) {
+  const auto now = std::chrono::steady_clock::now();
+  const double s = std::chrono::duration<double>(now - t0).count();
+  t0 = now;
+  return s;
+}
 
 double scan_extent(const std::vector<Vec3>& pts) {
   return core::bounding_box(pts).diagonal();
@@ -57,8 +67,16 @@ DeviationStats statistics(const std::vector<double>& signed_d, const std::vector
   return s;
 }
 
-/// Share of target samples that have a scan point within `tol` (hash grid of cell size tol).
-double coverage_share(const std::vector<Vec3>& scan, const std::vector<Vec3>& samples, double tol) {
+/// Share of target samples that have a scan point within `tol` in a part of the scan that is dense
+/// enough (hash grid of cell size tol). Local density = scan points in the 3 × 3 × 3 cells around the
+/// sample; a sample counts when that is at least `min_density` × the 90th percentile over the samples
+/// (floor: 1 point). Without it, stray points near an unscanned part of the target (outliers within
+/// the outlier threshold) cover it as soon as the scan is dense enough: their number grows with the
+/// scan's size, and a 5 M point scan with 5 % outliers read 99 % coverage for 60 % seen. Scan and
+/// stray densities differ by a factor independent of the size (about the inlier/outlier ratio × the
+/// outlier box's height / 3 tol), so the figure no longer depends on the number of points.
+double coverage_share(const std::vector<Vec3>& scan, const std::vector<Vec3>& samples, double tol,
+                      double min_density) {
   if (samples.empty() || tol <= 0) return 0;
   core::BoundingBox box = core::bounding_box(samples);
   box.lo -= Vec3::Constant(2 * tol);
@@ -77,20 +95,34 @@ double coverage_share(const std::vector<Vec3>& scan, const std::vector<Vec3>& sa
     cells.emplace_back(key(cell(p, 0), cell(p, 1), cell(p, 2)), static_cast<std::uint32_t>(i));
   }
   std::sort(cells.begin(), cells.end());
-  std::size_t covered = 0;
-  for (const Vec3& x : samples) {
+  std::vector<std::size_t> density(samples.size(), 0);
+  std::vector<std::uint8_t> near(samples.size(), 0);
+  for (std::size_t s = 0; s < samples.size(); ++s) {
+    const Vec3& x = samples[s];
     bool found = false;
     const std::int64_t ci = cell(x, 0), cj = cell(x, 1), ck = cell(x, 2);
-    for (int di = -1; di <= 1 && !found; ++di)
-      for (int dj = -1; dj <= 1 && !found; ++dj)
-        for (int dk = -1; dk <= 1 && !found; ++dk) {
+    for (int di = -1; di <= 1; ++di)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int dk = -1; dk <= 1; ++dk) {
           const std::uint64_t kk = key(ci + di, cj + dj, ck + dk);
           auto it = std::lower_bound(cells.begin(), cells.end(), std::make_pair(kk, std::uint32_t{0}));
+          const auto first = it;
           for (; it != cells.end() && it->first == kk && !found; ++it)
             found = (scan[it->second] - x).norm() <= tol;
+          // The rest of the cell only counts (upper_bound instead of walking it).
+          it = std::upper_bound(first, cells.end(),
+                                std::make_pair(kk, std::numeric_limits<std::uint32_t>::max()));
+          density[s] += static_cast<std::size_t>(it - first);
         }
-    if (found) ++covered;
+    near[s] = found ? 1 : 0;
   }
+  std::vector<std::size_t> sorted = density;
+  const auto k90 = static_cast<std::size_t>(0.9 * static_cast<double>(sorted.size() - 1));
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<std::ptrdiff_t>(k90), sorted.end());
+  const double threshold = std::max(1.0, min_density * static_cast<double>(sorted[k90]));
+  std::size_t covered = 0;
+  for (std::size_t s = 0; s < samples.size(); ++s)
+    if (near[s] && static_cast<double>(density[s]) >= threshold) ++covered;
   return static_cast<double>(covered) / static_cast<double>(samples.size());
 }
 
@@ -191,21 +223,27 @@ void ScanValidationOptions::validate() const {
   UMBRELLA_REQUIRE(outlier_sigma > 0, "outlier_sigma must be > 0");
   UMBRELLA_REQUIRE(tolerance_rel > 0 && coverage_tolerance_rel > 0, "tolerances must be > 0");
   UMBRELLA_REQUIRE(coverage_samples >= 100, "coverage_samples must be >= 100");
+  UMBRELLA_REQUIRE(
+      std::isfinite(coverage_min_density) && coverage_min_density >= 0 && coverage_min_density < 1,
+      "coverage_min_density must be in [0, 1)");
   if (scale.mode != ScaleMode::Automatic) (void)scale.scale();  // checks its inputs
 }
 
 ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::TriangleMesh& target,
                                    const ScanValidationOptions& o) {
   o.validate();
+  auto t0 = std::chrono::steady_clock::now();
   UMBRELLA_REQUIRE(scan.size() >= 10, "scan: needs at least 10 points (has ", scan.size(), ")");
   for (std::size_t i = 0; i < scan.size(); ++i)
     UMBRELLA_REQUIRE(scan[i].allFinite(), "scan: point ", i, " has a non-finite coordinate");
   const double scan_size = scan_extent(scan);
   UMBRELLA_REQUIRE(scan_size > 0, "scan: all points coincide");
+  ScanValidationReport r;
+  r.timings.input = lap_seconds(t0);
   const detail::TargetSurface surface(target);
   const double diag = surface.diagonal();
+  r.timings.target = lap_seconds(t0);
 
-  ScanValidationReport r;
   r.scale_source = o.scale.name();
   r.bbox_diagonal = diag;
   r.points_total = scan.size();
@@ -213,15 +251,16 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
 
   const detail::WeightedPoints sample = detail::voxel_downsample(scan, o.registration_points);
   r.registration_points = sample.points.size();
+  r.timings.downsample = lap_seconds(t0);
   if (o.scale.mode == ScaleMode::Automatic) {
-    r.registration = detail::register_scan(sample, surface, o, std::nullopt, s_min, s_max);
+    r.registration = detail::register_scan(sample, surface, o, std::nullopt, s_min, s_max, &r.timings);
     r.similarity = r.registration;
   } else {
     const double s = o.scale.scale();
     UMBRELLA_REQUIRE(s >= s_min && s <= s_max, "scale ", s, " from ", r.scale_source, " makes the scan ",
                      s * scan_size / diag, " times the target's size (allowed ", o.min_extent_ratio, "..",
                      o.max_extent_ratio, "): check the scan units or the known length");
-    r.registration = detail::register_scan(sample, surface, o, s, s_min, s_max);
+    r.registration = detail::register_scan(sample, surface, o, s, s_min, s_max, &r.timings);
     // Free similarity fit from the rigid pose: shows whether the structure is uniformly smaller
     // or larger than the target (a free scale alone would hide an under-deployed model).
     Similarity free = r.registration.transform;
@@ -235,6 +274,8 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
     r.similarity.iterations = fit.iterations;
     r.similarity.converged = fit.converged;
   }
+  // register_scan timed its global stage; the rest of the registration is the ICP refinement.
+  r.timings.icp = lap_seconds(t0) - r.timings.global;
 
   // Distances of every scan point (not only the registration sample).
   const Similarity& T = r.registration.transform;
@@ -244,6 +285,7 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
     r.aligned_points[i] = T.apply(scan[i]);
     r.signed_distance[i] = surface.closest(r.aligned_points[i]).signed_distance;
   }
+  r.timings.distances = lap_seconds(t0);
   // Outliers: beyond outlier_sigma robust standard deviations (σ ≈ 1.4826·median|d| for Gaussian
   // noise). They are flagged and counted, and the statistics of all points are reported beside
   // those of the used points (never silently dropped).
@@ -262,13 +304,17 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
   r.deviation = statistics(r.signed_distance, &r.trimmed, r.tolerance_mm);
   r.deviation_all = statistics(r.signed_distance, nullptr, r.tolerance_mm);
   r.color_range_mm = std::max(r.deviation.p99, 1e-9 * diag);
+  r.timings.statistics = lap_seconds(t0);
 
   r.coverage_tolerance_mm = o.coverage_tolerance_rel * diag;
+  r.coverage_min_density = o.coverage_min_density;
   std::vector<Vec3> used;
   used.reserve(r.points_used);
   for (std::size_t i = 0; i < scan.size(); ++i)
     if (!r.trimmed[i]) used.push_back(r.aligned_points[i]);
-  r.coverage = coverage_share(used, surface.sample(o.coverage_samples, o.seed), r.coverage_tolerance_mm);
+  r.coverage = coverage_share(used, surface.sample(o.coverage_samples, o.seed), r.coverage_tolerance_mm,
+                              o.coverage_min_density);
+  r.timings.coverage = lap_seconds(t0);
   return r;
 }
 
@@ -284,7 +330,9 @@ nlohmann::json to_json(const ScanValidationReport& r) {
   j["deviation_all_points"] = deviation_json(r.deviation_all, diag);
   j["tolerance"] = r.tolerance_mm;
   j["outlier_threshold"] = r.outlier_threshold_mm;
-  j["coverage"] = {{"share_of_target_area", r.coverage}, {"tolerance", r.coverage_tolerance_mm}};
+  j["coverage"] = {{"share_of_target_area", r.coverage},
+                   {"tolerance", r.coverage_tolerance_mm},
+                   {"min_density", r.coverage_min_density}};
   j["points_total"] = r.points_total;
   j["points_used"] = r.points_used;
   j["points_trimmed"] = r.points_trimmed;

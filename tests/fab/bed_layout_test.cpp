@@ -1,6 +1,7 @@
 // SLS build-volume layouts (issue #7): gap, containment and once-each checked here independently
 // of the library's validator (own prism distances), a shelf-packing baseline, spill-over into
-// bands and beds, error naming, injected overlaps, STL/JSON/SVG parse-back with a mesh-level check.
+// bands and beds, error naming, injected overlaps, STL/3MF/JSON/SVG parse-back with a mesh-level
+// check.
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
@@ -24,6 +25,7 @@
 #include "umbrella/fab/bed_layout.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/stl_io.hpp"
+#include "umbrella/io/threemf.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella {
@@ -334,6 +336,7 @@ TEST(FabBedLayout, WrittenFilesParseBack) {
   ASSERT_EQ(L.beds.size(), 1u);
   EXPECT_FALSE(std::filesystem::exists(tmp.file("bed/bed02.stl")));
   EXPECT_FALSE(std::filesystem::exists(tmp.file("bed/bed02.svg")));
+  EXPECT_FALSE(std::filesystem::exists(tmp.file("bed/bed02.3mf")));
   // STL: units in the header, every triangle inside the bed and inside exactly one placed hull
   // prism; each placement's triangles form a closed, consistently oriented mesh of its volume.
   std::string header;
@@ -399,6 +402,7 @@ TEST(FabBedLayout, WrittenFilesParseBack) {
   EXPECT_DOUBLE_EQ(R.density_used, L.density_used);
   EXPECT_DOUBLE_EQ(R.density_full, L.density_full);
   EXPECT_EQ(R.triangles, L.triangles);
+  EXPECT_EQ(R.beds[0].threemf, "bed01.3mf");
   for (std::size_t i = 0; i < L.placed.size(); ++i) {
     EXPECT_EQ(R.placed[i].body, L.placed[i].body);
     EXPECT_EQ(R.placed[i].copy, L.placed[i].copy);
@@ -408,6 +412,67 @@ TEST(FabBedLayout, WrittenFilesParseBack) {
     EXPECT_EQ(R.placed[i].rotation_deg, L.placed[i].rotation_deg);
   }
   EXPECT_NO_THROW(fab::validate_bed(set, R));
+
+  // 3MF, read back by lib3mf: unit millimetre, one object per placement named as bed.json names
+  // it, the STL's triangles, each object's bounds the placement's bounds in bed.json (lib3mf
+  // stores floats: 2^-23 |x| on top of 1e-4 mm). Objects do not overlap: their axis-aligned
+  // boxes may (a rotated piece's box reaches past its hexagonal footprint, spacers stand in the
+  // corners), so each object's own hull prism (convex hull of its 3MF vertices in xy × its z
+  // range, which contains it) is checked to be the gap away from every other one.
+  ASSERT_EQ(j.at("beds")[0].at("3mf"), "bed01.3mf");
+  const io::ThreeMfModel tm = io::read_3mf(tmp.file("bed/bed01.3mf"));
+  EXPECT_EQ(tm.unit, "millimeter");
+  const nlohmann::json& pj = j.at("placements");
+  ASSERT_EQ(tm.objects.size(), pj.size());
+  EXPECT_EQ(tm.build_items, static_cast<int>(pj.size()));
+  std::map<std::string, std::size_t> by_name;
+  for (std::size_t k = 0; k < pj.size(); ++k) {
+    const std::string name = pj[k].at("object").get<std::string>();
+    EXPECT_EQ(name, "copy" + std::to_string(pj[k].at("copy").get<int>()) + "/" +
+                        pj[k].at("body").get<std::string>());
+    EXPECT_TRUE(by_name.emplace(name, k).second) << "object name used twice: " << name;
+  }
+  EXPECT_EQ(pj[L.bodies.size()].at("object"), "copy2/piece");
+  std::size_t triangles = 0;
+  std::vector<fab::HullPrism> hulls;
+  for (const auto& ob : tm.objects) {
+    const auto it = by_name.find(ob.name);
+    ASSERT_NE(it, by_name.end()) << "3MF object not in bed.json (or twice): " << ob.name;
+    const nlohmann::json& p = pj[it->second];
+    by_name.erase(it);
+    triangles += ob.mesh.faces.size();
+    ASSERT_FALSE(ob.mesh.vertices.empty()) << ob.name;
+    Vec3 lo = Vec3::Constant(1e300), hi = Vec3::Constant(-1e300);
+    std::vector<Vec2> xy;
+    for (const auto& v : ob.mesh.vertices) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+      xy.push_back(v.head<2>());
+    }
+    for (int c = 0; c < 3; ++c) {
+      const double want_lo = p.at("min")[c].get<double>(), want_hi = p.at("max")[c].get<double>();
+      EXPECT_NEAR(lo[c], want_lo, 1e-4 + std::ldexp(std::abs(want_lo), -23)) << ob.name << " axis " << c;
+      EXPECT_NEAR(hi[c], want_hi, 1e-4 + std::ldexp(std::abs(want_hi), -23)) << ob.name << " axis " << c;
+    }
+    hulls.push_back({test::convex_hull(xy), lo.z(), hi.z()});
+  }
+  EXPECT_TRUE(by_name.empty());
+  EXPECT_EQ(triangles, m.faces.size());
+  int box_overlaps = 0;
+  for (std::size_t a = 0; a < hulls.size(); ++a)
+    for (std::size_t b = a + 1; b < hulls.size(); ++b) {
+      const test::Box2 A = test::box_of(hulls[a].hull), B = test::box_of(hulls[b].hull);
+      const double bx = std::max({0.0, A.x0 - B.x1, B.x0 - A.x1}),
+                   by = std::max({0.0, A.y0 - B.y1, B.y0 - A.y1});
+      const double dz = std::max({0.0, hulls[a].z0 - hulls[b].z1, hulls[b].z0 - hulls[a].z1});
+      if (bx == 0 && by == 0 && dz == 0) ++box_overlaps;
+      if (std::sqrt(bx * bx + by * by + dz * dz) > L.gap_mm + 5) continue;
+      const double d = std::hypot(test::polygon_distance(hulls[a].hull, hulls[b].hull), dz);
+      EXPECT_GE(d, L.gap_mm - 2e-3) << tm.objects[a].name << " / " << tm.objects[b].name;
+    }
+  // The reason for the hull check: this layout has boxes that overlap (13 pairs of 210).
+  EXPECT_GT(box_overlaps, 0);
+
   R.placed[1].translation = R.placed[0].translation;
   R.placed[1].matrix = R.placed[0].matrix;
   EXPECT_THROW(fab::validate_bed(set, R), Error);
@@ -459,6 +524,7 @@ TEST(FabBedLayoutCli, TooSmallBedExits2NamingPieceThenWritesCopies) {
   for (const auto& b : j.at("beds")) {
     EXPECT_TRUE(std::filesystem::exists(tmp.file("out/" + b.at("stl").get<std::string>())));
     EXPECT_TRUE(std::filesystem::exists(tmp.file("out/" + b.at("svg").get<std::string>())));
+    EXPECT_TRUE(std::filesystem::exists(tmp.file("out/" + b.at("3mf").get<std::string>())));
   }
 }
 

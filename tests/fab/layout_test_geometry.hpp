@@ -1,7 +1,8 @@
 #pragma once
 // Independent 2-D geometry for the layout tests (no Clipper, no library code): segment distances,
-// point-in-polygon, polygon distance and boxes.
+// point-in-polygon, polygon distance, boxes and convex hulls.
 #include <algorithm>
+#include <vector>
 
 #include "umbrella/io/step_solid.hpp"
 
@@ -58,6 +59,29 @@ inline Box2 box_of(const io::Polygon2& p) {
     b.y1 = std::max(b.y1, q.y());
   }
   return b;
+}
+
+// Convex hull (Andrew's monotone chain), counter-clockwise, collinear points dropped.
+inline io::Polygon2 convex_hull(std::vector<Vec2> pts) {
+  std::sort(pts.begin(), pts.end(),
+            [](const Vec2& a, const Vec2& b) { return a.x() != b.x() ? a.x() < b.x() : a.y() < b.y(); });
+  auto cross = [](const Vec2& o, const Vec2& a, const Vec2& b) {
+    return (a.x() - o.x()) * (b.y() - o.y()) - (a.y() - o.y()) * (b.x() - o.x());
+  };
+  std::vector<Vec2> h(2 * pts.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < pts.size(); ++i) {  // lower chain
+    while (k >= 2 && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  for (std::size_t i = pts.size() - 1, t = k + 1; i-- > 0;) {  // upper chain
+    while (k >= t && cross(h[k - 2], h[k - 1], pts[i]) <= 0) --k;
+    h[k++] = pts[i];
+  }
+  h.resize(k > 1 ? k - 1 : k);
+  io::Polygon2 out;
+  out.points = std::move(h);
+  return out;
 }
 
 }  // namespace umbrella::test

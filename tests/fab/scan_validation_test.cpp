@@ -81,6 +81,29 @@ TEST(ScanValidation, FixedScaleShowsUniformUnderDeployment) {
   EXPECT_LT(r.similarity.rmse_mm, r.registration.rmse_mm);
 }
 
+TEST(ScanValidation, CoverageCountsTheScanNotStrayPoints) {
+  // 60 % of the saddle seen, 15 % outliers: the outliers that fall within the outlier threshold of
+  // the unseen part are not trimmed. Counting any point within tolerance, they "cover" most of it
+  // (and more as the scan gets denser: 99 % at 5 M points with 5 % outliers, bench validate); the
+  // density floor counts the scan alone.
+  ScanRecipe rc;
+  rc.inliers = 50000;
+  rc.outlier_share = 0.15;
+  rc.random_pose = false;
+  const auto s = make_scan(saddle(), rc, 61);
+  fab::ScanValidationOptions o;
+  o.scale.mode = fab::ScaleMode::Fixed;
+  o.trim_fraction = 0.2;
+  o.coverage_tolerance_rel = 0.02;  // a wider tolerance: stray points cover more of the unseen part
+  o.registration_points = 800;      // the pose is not what this test is about
+  const auto r = fab::validate_scan(s.points, saddle(), o);
+  EXPECT_GT(r.coverage, 0.58);
+  EXPECT_LT(r.coverage, 0.70);  // 60 % seen + the tolerance band along the cut
+  o.coverage_min_density = 0;
+  const auto any = fab::validate_scan(s.points, saddle(), o);
+  EXPECT_GT(any.coverage, r.coverage + 0.1) << "stray points no longer cover the unseen part?";
+}
+
 TEST(ScanValidation, KnownDistanceFixesTheScale) {
   ScanRecipe rc;
   auto s = make_scan(saddle(), rc, 41);

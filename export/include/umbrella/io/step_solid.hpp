@@ -51,6 +51,8 @@ class Solid {
   bool valid() const;
   /// Number of TopoDS_Solid pieces in the shape.
   int solid_count() const;
+  /// Number of TopoDS_Shell pieces (a solid with an internal void has two).
+  int shell_count() const;
   core::BoundingBox bounds() const;
   const Impl& impl() const;
 
@@ -66,6 +68,49 @@ Solid extrude(const Region2& region, const Placement& placement, double z0, doub
 Solid subtract(const Solid& a, const std::vector<Solid>& tools, const std::string& what);
 /// All solids in one compound (no Boolean union): used for one-file exports.
 Solid compound(const std::vector<Solid>& solids);
+
+/// Settings of a Boolean union (fuse).
+struct FuseOptions {
+  /// BOPAlgo fuzzy value, mm (default 1e-4): boundaries closer than this are treated as
+  /// coincident, so faces that touch up to round-off merge instead of leaving slivers. > 0.
+  double fuzzy_mm = 1e-4;
+  /// BOPAlgo_GlueShift (default off): a faster intersection phase, valid only when the arguments
+  /// touch or overlap with coinciding faces but have no real face/face intersections.
+  bool glue = false;
+  /// Merge coplanar faces and collinear edges afterwards (ShapeUpgrade_UnifySameDomain; default on).
+  bool unify = true;
+  void validate() const;  ///< throws InvalidInput naming the field
+};
+
+/// One solid of a fused result.
+struct FusedBody {
+  Solid solid;
+  int shells = 0;           ///< 1 unless the body encloses a void
+  std::vector<int> inputs;  ///< indices of the input solids it contains
+};
+
+struct FuseResult {
+  Solid shape;                    ///< the solid, or a compound of the bodies when there are several
+  std::vector<FusedBody> bodies;  ///< one per TopoDS_Solid of the result
+  int warnings = 0;               ///< warnings the Boolean algorithm reported
+  double seconds_fuse = 0, seconds_unify = 0, seconds_check = 0;
+};
+
+/// Boolean union of `solids` (BRepAlgoAPI_Fuse, sequential, fuzzy), then
+/// ShapeUpgrade_UnifySameDomain, then BRepCheck_Analyzer. Each input is assigned to the body that
+/// contains one of its vertices. Throws GeometryError naming `what` and the failed step (fuse,
+/// unify, validity check, an input not found in any body): never returns an unfused shape.
+FuseResult fuse(const std::vector<Solid>& solids, const FuseOptions& options, const std::string& what);
+
+/// How two solids meet.
+struct SolidContact {
+  double overlap_mm3 = 0;      ///< volume of a ∩ b (BRepAlgoAPI_Common)
+  double shared_area_mm2 = 0;  ///< area of boundary faces the two have in common (touching faces)
+  double distance_mm = 0;      ///< smallest distance between them (0 when they touch or overlap)
+};
+/// Overlap volume, touching area and distance of `a` and `b`, with the Boolean fuzzy value
+/// `fuzzy_mm`. Throws GeometryError naming `what` when a Boolean step fails.
+SolidContact contact(const Solid& a, const Solid& b, double fuzzy_mm, const std::string& what);
 
 /// Removes OpenCASCADE's default console printer so that data-exchange statistics never reach
 /// stdout (architecture.md, known quirks). Idempotent.

@@ -82,6 +82,7 @@ struct BedInfo {
   double density_used = 0;  ///< parts volume / (width · depth · used height)
   double density_full = 0;  ///< parts volume / (width · depth · height)
   std::string stl, svg;     ///< files written (empty until write_bed_layout)
+  std::string threemf;      ///< bedNN.3mf, one object per placement (empty until write_bed_layout)
 };
 
 struct BedLayout {
@@ -127,11 +128,17 @@ HullPrism placed_hull_prism(const PartSet& parts, const BedLayout& layout, const
 /// "piece #2", "U012/spacer #1".
 std::string placement_label(const BedLayout& layout, const BedPlacement& placement);
 
+/// The placement's object name in bedNN.3mf and bed.json: "copy2/piece", "copy1/U012/spacer"
+/// (unique in a layout: one body of each copy).
+std::string placement_object_name(const BedLayout& layout, const BedPlacement& placement);
+
 /// SVG top view of one bed (bodies' footprints coloured by band, with their names).
 std::string bed_svg(const BedLayout& layout, const PartSet& parts, int bed);
 
 /// Writes bedNN.stl (binary, mm: every part meshed with the profile's deflections and checked
-/// watertight, then placed) and bedNN.svg per bed and bed.json into `dir`, atomically.
+/// watertight, then placed), bedNN.3mf (the same triangles, unit millimetre, one object per
+/// placement named by placement_object_name) and bedNN.svg per bed and bed.json into `dir`,
+/// atomically.
 void write_bed_layout(const PartSet& parts, const ProcessProfile& profile, BedLayout& layout,
                       const std::string& dir);
 

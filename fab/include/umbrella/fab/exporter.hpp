@@ -7,6 +7,7 @@
 #include <nlohmann/json_fwd.hpp>
 
 #include "umbrella/fab/design_rules.hpp"
+#include "umbrella/fab/one_piece.hpp"
 #include "umbrella/fab/parts.hpp"
 #include "umbrella/fab/toolpaths.hpp"
 #include "umbrella/io/step_writer.hpp"
@@ -25,7 +26,12 @@ struct ExportOptions {
   GcodeDialect gcode_dialect = GcodeDialect::Grbl;
   std::string bom_csv_path;  ///< BOM (+ -assembly.csv and .json beside it)
   io::StepOptions step;
-  /// Throws InvalidInput when nothing is requested or --split lacks --stl / --3mf.
+  /// SLS only: the printed piece as one Boolean union (fuse_one_piece) instead of the parts' shells.
+  /// STL and 3MF then hold the fused solid, STEP one product "one-piece" (spacers: --spacers).
+  bool fuse = false;
+  OnePieceOptions one_piece;
+  /// Throws InvalidInput when nothing is requested, --split lacks --stl / --3mf, or --fuse is given
+  /// with --split or without --stl, --3mf or --step.
   void validate() const;
 };
 
@@ -36,7 +42,10 @@ struct ExportReport {
   DesignRuleReport rules;  ///< SLS profiles only (empty otherwise)
   ToolpathReport toolpaths;
   int stl_triangles = 0;  ///< triangles of the printed piece (STL and 3MF alike)
-  double seconds_parts = 0, seconds_solids = 0, seconds_step = 0, seconds_stl = 0, seconds_dxf = 0;
+  bool fused = false;
+  OnePiece one_piece;  ///< with --fuse only (its solid included)
+  double seconds_parts = 0, seconds_solids = 0, seconds_fuse = 0, seconds_step = 0, seconds_stl = 0,
+         seconds_dxf = 0;
   nlohmann::json to_json() const;
 };
 
@@ -46,6 +55,9 @@ ExportReport export_design(const core::Design& d, const ProcessProfile& profile,
 /// Meshes one part's solid; throws GeometryError naming the part when the mesh is not closed and
 /// consistently oriented (used by every STL writer: export and the SLS bed layout).
 core::TriangleMesh checked_mesh(const io::Solid& solid, const Part& part, const io::MeshOptions& options);
+/// The same for any named solid (the fused one-piece print).
+core::TriangleMesh checked_mesh(const io::Solid& solid, const std::string& name,
+                                const io::MeshOptions& options);
 
 /// The STL file name of one part for --split: "<stem>-U012_plate-top.stl".
 std::string split_stl_path(const std::string& stl_path, const std::string& part);

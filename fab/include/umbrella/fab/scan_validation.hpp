@@ -89,6 +89,12 @@ struct ScanValidationOptions {
   /// estimated with `coverage_samples` area-uniform samples. Defaults 0.01, 20000.
   double coverage_tolerance_rel = 0.01;
   int coverage_samples = 20000;
+  /// A sample only counts as covered where the scan is dense: at least this × the 90th percentile
+  /// of the local scan density over the samples (points within 3 × 3 × 3 cells of the coverage
+  /// tolerance; floor 1 point). Stray outliers near an unscanned part are far sparser; without the
+  /// floor their number, growing with the scan's size, made the coverage depend on the size.
+  /// 0: any point counts. Default 0.05.
+  double coverage_min_density = 0.05;
   unsigned seed = 1;  ///< for the coverage samples; default 1
   void validate() const;
 };
@@ -115,6 +121,22 @@ struct DeviationStats {
   double share_beyond_tolerance = 0;
 };
 
+/// Wall-clock seconds of the stages of validate_scan (what `bench validate` reports; not written to
+/// the report file, which stays reproducible).
+struct ScanValidationTimings {
+  double input = 0;       ///< checks of the scan (finite coordinates, extent)
+  double target = 0;      ///< AABB tree and pseudo-normals of the target
+  double downsample = 0;  ///< voxel grid of the scan for registration
+  double global = 0;      ///< initial poses: PCA candidates and their coarse ICP
+  double icp = 0;         ///< ICP refinement of the best candidates, ambiguity checks (and the free fit)
+  double distances = 0;   ///< transform and signed distance of every scan point
+  double statistics = 0;  ///< outlier threshold and deviation statistics
+  double coverage = 0;    ///< target→scan coverage
+  double total() const {
+    return input + target + downsample + global + icp + distances + statistics + coverage;
+  }
+};
+
 struct ScanValidationReport {
   std::string scale_source;         ///< ScaleSource::name()
   RegistrationReport registration;  ///< at the chosen scale: the pose the deviations are measured in
@@ -126,11 +148,13 @@ struct ScanValidationReport {
   DeviationStats deviation_all;  ///< scan→target, every point including the trimmed ones
   double coverage = 0;           ///< target→scan: share of target area within coverage tolerance
   double coverage_tolerance_mm = 0;
+  double coverage_min_density = 0;  ///< ScanValidationOptions::coverage_min_density used
   std::size_t points_total = 0, points_used = 0, points_trimmed = 0, registration_points = 0;
   std::vector<core::Vec3> aligned_points;  ///< scan in the target frame, mm
   std::vector<double> signed_distance;     ///< per scan point, mm (positive on the normal side)
   std::vector<std::uint8_t> trimmed;       ///< per scan point: 1 when counted as an outlier
   double color_range_mm = 0;               ///< heatmap colours saturate at ±color_range_mm
+  ScanValidationTimings timings;
 };
 
 /// Registers `scan` (scan units) onto `target` (mm) and measures the deviations.
