@@ -69,12 +69,6 @@ std::string fmt(double v, int precision, bool scientific = false) {
   return os.str();
 }
 
-std::string md_escape(std::string s) {
-  std::string out;
-  for (char c : s) out += c == '|' ? std::string("\\|") : std::string(1, c);
-  return out;
-}
-
 nlohmann::json result_json(const design::ExtremeResult& r, const design::ExtremeCase& c) {
   return {{"case", r.name},
           {"description", r.description},

@@ -3,12 +3,27 @@
 // programs; those live in bench/). Each study is a sub-subcommand in its own cli/bench_*.cpp or
 // in bench.cpp, registered with UMBRELLA_BENCH_COMMAND(order, fn) the way subcommands register
 // with UMBRELLA_CLI_COMMAND; `fn(bench, action)` adds it to the `bench` subcommand.
+#include <string>
+
 #include "commands.hpp"
 
 namespace umbrella::cli {
 
 using BenchRegistrar = void (*)(CLI::App& bench, Action& action);
 bool register_bench_command(int order, BenchRegistrar r);
+
+/// Text for a Markdown table cell: '|' escaped, newlines as spaces.
+inline std::string md_escape(const std::string& s) {
+  std::string out;
+  for (char c : s) out += c == '|' ? std::string("\\|") : c == '\n' ? std::string(" ") : std::string(1, c);
+  return out;
+}
+/// A quoted CSV field ("" for a quote, newlines as spaces).
+inline std::string csv_quote(const std::string& s) {
+  std::string out = "\"";
+  for (char c : s) out += c == '"' ? std::string("\"\"") : c == '\n' ? std::string(" ") : std::string(1, c);
+  return out + "\"";
+}
 
 }  // namespace umbrella::cli
 

@@ -43,16 +43,6 @@ std::string pct(double v) {
   os << std::fixed << std::setprecision(1) << 100 * v << " %";
   return os.str();
 }
-std::string md_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) out += c == '|' ? std::string("\\|") : c == '\n' ? std::string(" ") : std::string(1, c);
-  return out;
-}
-std::string csv_quote(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : c == '\n' ? std::string(" ") : std::string(1, c);
-  return out + "\"";
-}
 
 // "hemisphere_5t" for data/reference/hemisphere_5t.json.gz.
 std::string design_label(const std::string& path) {

@@ -180,14 +180,14 @@ void register_bench_optimize(CLI::App& bench, Action& action) {
         const auto& c = r.config;
         const auto& rep = r.report;
         const bool ok = r.error.empty();
-        csv << '"' << c.name << "\"," << design::to_string(c.algorithm) << ',' << (c.force ? 1 : 0) << ','
+        csv << csv_quote(c.name) << ',' << design::to_string(c.algorithm) << ',' << (c.force ? 1 : 0) << ','
             << (c.single_height ? 1 : 0) << ',' << rep.status << ',' << rep.iterations << ','
             << rep.evaluations << ',' << rep.rejected_evaluations << ',' << rep.newton_iterations << ','
             << rep.wall_time_s << ',' << rep.wall_time_s / t0 << ',' << rep.before.total << ','
             << rep.after.total << ',' << rep.deviation_after.max_rel << ',' << r.validated_max_rel << ','
             << r.validated_mean_rel << ',' << r.plates.tensile_count << ',' << r.plates.min_compressive_force
-            << ',' << r.released_max_rel << ',' << r.released_plates.tensile_count << ",\"" << r.error
-            << "\"\n";
+            << ',' << r.released_max_rel << ',' << r.released_plates.tensile_count << ','
+            << csv_quote(r.error) << '\n';
         if (ok)
           md << "| " << c.name << " | " << rep.status << " | " << rep.iterations << " | " << rep.evaluations
              << " | " << rep.newton_iterations << " | " << num(rep.wall_time_s) << " | "
@@ -197,7 +197,8 @@ void register_bench_optimize(CLI::App& bench, Action& action) {
              << r.released_plates.tensile_count << " / " << r.plates.tensile_count << " | " << c.authors
              << " |\n";
         else
-          md << "| " << c.name << " | error: " << r.error << " | | | | | | | | | | " << c.authors << " |\n";
+          md << "| " << c.name << " | error: " << md_escape(r.error) << " | | | | | | | | | | " << c.authors
+             << " |\n";
         list.push_back({{"config", c.name},
                         {"algorithm", design::to_string(c.algorithm)},
                         {"force_term", c.force},

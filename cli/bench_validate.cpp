@@ -49,16 +49,6 @@ std::string sci(double v) {
   os << std::scientific << std::setprecision(1) << v;
   return os.str();
 }
-std::string md_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) out += c == '|' ? std::string("\\|") : c == '\n' ? std::string(" ") : std::string(1, c);
-  return out;
-}
-std::string csv_quote(const std::string& s) {
-  std::string out = "\"";
-  for (char c : s) out += c == '"' ? std::string("\"\"") : c == '\n' ? std::string(" ") : std::string(1, c);
-  return out + "\"";
-}
 // "1 M", "100 k", "5 M" for the table's first column.
 std::string size_label(std::size_t n) {
   if (n >= 1000000 && n % 100000 == 0) return num(static_cast<double>(n) / 1e6, 4) + " M";

@@ -101,7 +101,9 @@ void register_optimize(CLI::App& app, Action& action) {
                   "authors' min(30th percentile at the start, 0)")
       ->capture_default_str();
   sub->add_flag("--single-height", o->single_height, "one height per umbrella (H_t = H_b)");
-  sub->add_option("--algorithm", o->algorithm, "lbfgs, mma, slsqp, tnewton (NLopt) or newton-cg (trust-region Newton-CG, exact Hessian-vector products)")
+  sub->add_option("--algorithm", o->algorithm,
+                  "lbfgs, mma, slsqp, tnewton (NLopt) or newton-cg (trust-region Newton-CG, exact "
+                  "Hessian-vector products)")
       ->check(CLI::IsMember({"lbfgs", "mma", "slsqp", "tnewton", "newton-cg"}))
       ->capture_default_str();
   sub->add_option("--max-iters", o->max_iterations, "accepted optimisation iterations")

@@ -832,7 +832,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   const int nv = hopt.num_variables();
   const VectorXd lower = hopt.lower_bounds();
   VectorXd p = hopt.initial_parameters();
-  const int solves0 = hopt.equilibrium_solves(), newton0 = hopt.newton_iterations();
+  const int newton0 = hopt.newton_iterations();
 
   std::string why;
   rep.before = hopt.evaluate(p, &why);
@@ -848,10 +848,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     if (options.on_iteration) options.on_iteration(rec);
   }
 
-  if (options.algorithm == OptimizationAlgorithm::NewtonCg) {
-    double J = best_J;
-    run_newton_cg(hopt, options, rep, best_p, J, g);
-    best_J = J;
+  // Leave the optimizer at the best equilibrium (warm start from it: zero or one Newton step) and
+  // complete the report.
+  auto finish = [&]() {
     hopt.restore_best();
     rep.after = hopt.evaluate(best_p, &why);
     if (!std::isfinite(rep.after.total))
@@ -860,9 +859,14 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     rep.deviation_after = hopt.deviation();
     std::tie(rep.top_mm, rep.bottom_mm) = hopt.heights_mm(best_p);
     rep.newton_iterations = hopt.newton_iterations() - newton0;
-    (void)solves0;
     rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;
+  };
+  if (options.algorithm == OptimizationAlgorithm::NewtonCg) {
+    double J = best_J;
+    run_newton_cg(hopt, options, rep, best_p, J, g);
+    best_J = J;
+    return finish();
   }
   const int max_evaluations =
       options.max_evaluations > 0 ? options.max_evaluations : 5 * options.max_iterations;
@@ -959,18 +963,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   }
   rep.evaluations = ctx.evaluations;
 
-  // Leave the optimizer at the best equilibrium (warm start from it: zero or one Newton step).
-  hopt.restore_best();
-  rep.after = hopt.evaluate(best_p, &why);
-  if (!std::isfinite(rep.after.total))
-    throw SolverError("optimize: re-solving the best heights failed: " + why);
-  rep.gradient_norm_after = hopt.gradient().norm();
-  rep.deviation_after = hopt.deviation();
-  std::tie(rep.top_mm, rep.bottom_mm) = hopt.heights_mm(best_p);
-  rep.newton_iterations = hopt.newton_iterations() - newton0;
-  (void)solves0;
-  rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-  return rep;
+  return finish();
 }
 
 simulate::DeploymentReport release_validation(const HeightOptimizer& opt,

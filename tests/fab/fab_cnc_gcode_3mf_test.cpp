@@ -20,6 +20,7 @@
 #include "umbrella/io/stl_io.hpp"
 #include "umbrella/io/threemf.hpp"
 #include "umbrella_test/dxflib_reader.hpp"
+#include "umbrella_test/run_command.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella {
@@ -409,12 +410,7 @@ TEST(FabExport, ThreeMfWithSplitHasOneNamedClosedObjectPerPart) {
 }
 
 int run(const std::string& cmd, std::string* out) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  char buf[4096];
-  std::string s;
-  while (std::fgets(buf, sizeof buf, p)) s += buf;
-  *out = s;
-  return WEXITSTATUS(pclose(p));
+  return test::run_command(cmd, out);
 }
 
 TEST(FabCli, ExportWritesR2000GcodeAnd3mf) {

@@ -20,6 +20,7 @@
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/step_writer.hpp"
 #include "umbrella/io/stl_io.hpp"
+#include "umbrella_test/run_command.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella {
@@ -311,12 +312,7 @@ TEST(FabDesignRules, ThickHingeAndTightClearanceFailWithTheMeasuredValue) {
 }
 
 int run(const std::string& cmd, std::string* out) {
-  FILE* p = popen((cmd + " 2>&1").c_str(), "r");
-  char buf[4096];
-  std::string s;
-  while (std::fgets(buf, sizeof buf, p)) s += buf;
-  *out = s;
-  return WEXITSTATUS(pclose(p));
+  return test::run_command(cmd, out);
 }
 
 TEST(FabCli, ExportWritesFilesAndKeepsOcctQuiet) {

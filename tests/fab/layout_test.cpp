@@ -21,6 +21,7 @@
 #include "umbrella/fab/layout.hpp"
 #include "umbrella/io/dxf.hpp"
 #include "umbrella/io/json_io.hpp"
+#include "umbrella_test/run_command.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella {
@@ -443,13 +444,8 @@ namespace umbrella {
 namespace {
 
 std::string run_layout_cli(const std::string& args, int& rc) {
-  const std::string cmd = std::string(UMBRELLA_CLI) + " layout " + args + " 2>&1";
-  FILE* p = popen(cmd.c_str(), "r");
   std::string out;
-  char buf[512];
-  while (p && std::fgets(buf, sizeof buf, p)) out += buf;
-  const int status = p ? pclose(p) : -1;
-  rc = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  rc = test::run_command(std::string(UMBRELLA_CLI) + " layout " + args, &out);
   return out;
 }
 
