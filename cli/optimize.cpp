@@ -72,6 +72,7 @@ void register_optimize(CLI::App& app, Action& action) {
     bool single_height = false;
     int max_iterations = 100, subdivisions = 10, equilibrium_iterations = 50;
     double max_height_step = 0.25;
+    std::vector<double> attraction_schedule;
     double ftol = 1e-7, xtol = 1e-7;
     std::string force_threshold = "auto";
   };
@@ -125,6 +126,10 @@ void register_optimize(CLI::App& app, Action& action) {
                   "without a solve (0: no limit)")
       ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
+  sub->add_option("--attraction-schedule", o->attraction_schedule,
+                  "further simulation attraction weights after 1e-3, one stage each from the previous best "
+                  "heights (authors: 1e-4,1e-5,1e-6,1e-7)")
+      ->delimiter(',');
   sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")
       ->check(CLI::Range(5, 200))
       ->capture_default_str();
@@ -158,6 +163,7 @@ void register_optimize(CLI::App& app, Action& action) {
       opt.relative_parameter_tolerance = o->xtol;
       opt.equilibrium.max_iterations = o->equilibrium_iterations;
       opt.max_height_step = o->max_height_step;
+      opt.attraction_schedule = o->attraction_schedule;
       opt.on_iteration = [](const design::IterationRecord& r) {
         spdlog::info(
             "  iter {:3d} (eval {:3d}): J {:.6e} = energy {:.6e} + fit {:.6e} + force {:.6e} ({} plates in "

@@ -69,6 +69,8 @@ void OptimizationOptions::validate() const {
                    "optimize: simulation attraction must be > 0 (it fixes the rigid motion), got ",
                    simulation_attraction);
   UMBRELLA_REQUIRE(std::isfinite(max_height_step), "optimize: max_height_step must be finite");
+  for (double w : attraction_schedule)
+    UMBRELLA_REQUIRE(std::isfinite(w) && w > 0, "optimize: attraction schedule weights must be > 0, got ", w);
   UMBRELLA_REQUIRE(std::isfinite(trust_radius) && trust_radius > 0, "optimize: trust_radius must be > 0");
   UMBRELLA_REQUIRE(std::isfinite(gradient_tolerance) && gradient_tolerance >= 0,
                    "optimize: gradient_tolerance must be >= 0");
@@ -459,6 +461,33 @@ void HeightOptimizer::remember_best() {
   impl_->best = impl_->accepted;
   impl_->best_rest = impl_->accepted_rest;
   impl_->best_p = impl_->accepted_p;
+}
+
+void HeightOptimizer::set_simulation_attraction(double weight) {
+  Impl& I = *impl_;
+  UMBRELLA_REQUIRE(std::isfinite(weight) && weight > 0, "optimize: attraction weight must be > 0, got ",
+                   weight);
+  auto* attraction = I.problem->find<simulate::AttractionTerm>();
+  UMBRELLA_REQUIRE(attraction != nullptr, "optimize: the simulation scene has no attraction term");
+  attraction->set_weight(weight);
+  I.model.set_state(I.accepted);
+  I.apply_rest_lengths(I.accepted_rest);
+  simulate::NewtonOptions newton = I.opt.equilibrium;
+  newton.max_iterations = std::max(newton.max_iterations, 600);
+  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, newton);
+  ++I.solves;
+  I.newton_iterations += r.iterations;
+  if (!r.converged)
+    throw SolverError(str_cat("optimize: re-solving with attraction ", weight, " failed: ", r.reason));
+  I.model.reset_parametrization();
+  I.accepted = I.model.state();
+  ++I.accepted_version;
+  remember_best();
+}
+
+double HeightOptimizer::simulation_attraction() const {
+  const auto* attraction = impl_->problem->find<simulate::AttractionTerm>();
+  return attraction ? attraction->weight() : 0.0;
 }
 
 void HeightOptimizer::restore_best() {
@@ -881,6 +910,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     double* best_J;
     bool* hit_max;
     int evaluations = 1;
+    int stage_iterations0 = 0;  // budgets apply per attraction stage
   } ctx{&hopt, nullptr, &options, &rep, &best_p, &best_J, &hit_max_iterations};
   auto objective = [](const std::vector<double>& xv, std::vector<double>& grad, void* data) -> double {
     auto& c = *static_cast<Ctx*>(data);
@@ -910,7 +940,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       IterationRecord rec{c.rep->iterations, c.evaluations, t, gnorm, c.h->deviation().max_rel};
       c.rep->history.push_back(rec);
       if (c.options->on_iteration) c.options->on_iteration(rec);
-      if (c.rep->iterations >= c.options->max_iterations) {
+      if (c.rep->iterations - c.stage_iterations0 >= c.options->max_iterations) {
         *c.hit_max = true;
         c.o->force_stop();
       }
@@ -920,46 +950,63 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   // NLopt's L-BFGS ends with FAILURE when a line search cannot decrease J (a gradient that is
   // off where the equilibrium is soft, as on saddles). After progress, restart it from the best
   // point with a fresh memory, at most max_restarts times, within the same budgets.
-  for (int run = 0;; ++run) {
-    const int iterations_before = rep.iterations;
-    const double best_before = best_J;
-    nlopt::opt o(nlopt_algorithm(options.algorithm), static_cast<unsigned>(nv));
-    o.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + nv));
-    // No upper bound in the authors' problem; MMA/SLSQP need a finite box, so 10× the largest start.
-    o.set_upper_bounds(std::vector<double>(nv, upper));
-    o.set_ftol_rel(options.relative_objective_tolerance);
-    o.set_xtol_rel(options.relative_parameter_tolerance);
-    o.set_maxeval(std::max(1, max_evaluations - ctx.evaluations));
-    ctx.o = &o;
-    o.set_min_objective(objective, &ctx);
-    hopt.restore_best();
-    std::vector<double> xv(best_p.data(), best_p.data() + nv);
-    double fmin = 0;
-    try {
-      const nlopt::result r = o.optimize(xv, fmin);
-      rep.status = nlopt_status(r);
-      rep.success = r > 0;
-    } catch (const nlopt::forced_stop&) {
-      rep.status = hit_max_iterations ? "MAX_ITERATIONS" : "FORCED_STOP";
-      rep.success = hit_max_iterations;  // our own stopping rule on accepted iterations
-    } catch (const nlopt::roundoff_limited&) {
-      rep.status = "ROUNDOFF_LIMITED";  // a failure code of NLopt, reported as such
-      rep.success = false;
-    } catch (const std::invalid_argument& e) {
-      rep.status = std::string("INVALID_ARGS: ") + e.what();
-    } catch (const std::bad_alloc&) {
-      rep.status = "OUT_OF_MEMORY";
-    } catch (const std::runtime_error& e) {
-      rep.status = std::string("FAILURE: ") + e.what();
+  for (std::size_t stage = 0; stage <= options.attraction_schedule.size(); ++stage) {
+    hit_max_iterations = false;
+    ctx.stage_iterations0 = rep.iterations;
+    const int stage_evaluations0 = ctx.evaluations;
+    if (stage > 0) {
+      // Next attraction weight (method-notes §3.6): the best equilibrium re-solved in the new scene.
+      hopt.restore_best();
+      hopt.set_simulation_attraction(options.attraction_schedule[stage - 1]);
+      const ObjectiveTerms t = hopt.evaluate(best_p, &why);
+      if (!std::isfinite(t.total)) throw SolverError("optimize: the next attraction stage failed: " + why);
+      hopt.remember_best();
+      best_J = t.total;
+      spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %",
+                   hopt.simulation_attraction(), t.total, 100 * hopt.deviation().max_rel);
     }
-    const bool line_search_failure = rep.status == "ROUNDOFF_LIMITED" || rep.status.rfind("FAILURE", 0) == 0;
-    const bool progressed = rep.iterations > iterations_before && best_J < best_before;
-    if (!line_search_failure || !progressed || run >= options.max_restarts ||
-        ctx.evaluations >= max_evaluations)
-      break;
-    ++rep.restarts;
-    spdlog::info("optimize: NLopt stopped with {} after {} iterations; restart {} from the best point",
-                 rep.status, rep.iterations, rep.restarts);
+    for (int run = 0;; ++run) {
+      const int iterations_before = rep.iterations;
+      const double best_before = best_J;
+      nlopt::opt o(nlopt_algorithm(options.algorithm), static_cast<unsigned>(nv));
+      o.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + nv));
+      // No upper bound in the authors' problem; MMA/SLSQP need a finite box, so 10× the largest start.
+      o.set_upper_bounds(std::vector<double>(nv, upper));
+      o.set_ftol_rel(options.relative_objective_tolerance);
+      o.set_xtol_rel(options.relative_parameter_tolerance);
+      o.set_maxeval(std::max(1, max_evaluations - (ctx.evaluations - stage_evaluations0)));
+      ctx.o = &o;
+      o.set_min_objective(objective, &ctx);
+      hopt.restore_best();
+      std::vector<double> xv(best_p.data(), best_p.data() + nv);
+      double fmin = 0;
+      try {
+        const nlopt::result r = o.optimize(xv, fmin);
+        rep.status = nlopt_status(r);
+        rep.success = r > 0;
+      } catch (const nlopt::forced_stop&) {
+        rep.status = hit_max_iterations ? "MAX_ITERATIONS" : "FORCED_STOP";
+        rep.success = hit_max_iterations;  // our own stopping rule on accepted iterations
+      } catch (const nlopt::roundoff_limited&) {
+        rep.status = "ROUNDOFF_LIMITED";  // a failure code of NLopt, reported as such
+        rep.success = false;
+      } catch (const std::invalid_argument& e) {
+        rep.status = std::string("INVALID_ARGS: ") + e.what();
+      } catch (const std::bad_alloc&) {
+        rep.status = "OUT_OF_MEMORY";
+      } catch (const std::runtime_error& e) {
+        rep.status = std::string("FAILURE: ") + e.what();
+      }
+      const bool line_search_failure =
+          rep.status == "ROUNDOFF_LIMITED" || rep.status.rfind("FAILURE", 0) == 0;
+      const bool progressed = rep.iterations > iterations_before && best_J < best_before;
+      if (!line_search_failure || !progressed || run >= options.max_restarts ||
+          ctx.evaluations - stage_evaluations0 >= max_evaluations)
+        break;
+      ++rep.restarts;
+      spdlog::info("optimize: NLopt stopped with {} after {} iterations; restart {} from the best point",
+                   rep.status, rep.iterations, rep.restarts);
+    }
   }
   rep.evaluations = ctx.evaluations;
 
@@ -973,7 +1020,7 @@ simulate::DeploymentReport release_validation(const HeightOptimizer& opt,
   simulate::DeploymentOptions o = deployment;
   o.mode = simulate::DeploymentMode::Direct;
   o.weights = {1.0};
-  o.attraction = opt.options().simulation_attraction;
+  o.attraction = opt.simulation_attraction();
   o.attraction_rest_share = opt.options().simulation_rest_share;
   o.from_current_state = true;
   o.final_check = true;

@@ -354,6 +354,28 @@ TEST(HeightOptimizer, NewtonCgDecreasesJWithinTheBounds) {
   }
 }
 
+// The authors' attraction continuation: a second stage at 1e-5 starts from the first stage's best
+// heights in the new scene, gets its own iteration budget, and leaves the optimiser in that scene.
+TEST(HeightOptimizer, AttractionScheduleRunsOneStagePerWeight) {
+  OptimizationOptions o;
+  o.max_iterations = 2;
+  o.attraction_schedule = {1e-5};
+  HeightOptimizer opt(deployed_dome(), o);
+  EXPECT_DOUBLE_EQ(opt.simulation_attraction(), 1e-3);
+  const OptimizationReport r = run_height_optimization(opt, o);
+  EXPECT_EQ(r.iterations, 4) << r.status;
+  EXPECT_DOUBLE_EQ(opt.simulation_attraction(), 1e-5);
+  EXPECT_LT(r.after.total, r.before.total);
+  // With the weaker pull the optimised equilibrium is nearly the structure's own: releasing it
+  // moves the midsurface by less than with 1e-3.
+  const simulate::DeploymentReport rel = release_validation(opt, simulate::DeploymentOptions{});
+  ASSERT_TRUE(rel.converged) << rel.reason;
+  EXPECT_NEAR(rel.deviation.max_rel, r.deviation_after.max_rel, 2e-4);
+  OptimizationOptions bad;
+  bad.attraction_schedule = {0.0};
+  EXPECT_THROW(bad.validate(), InvalidInput);
+}
+
 TEST(HeightOptimizer, SingleHeightKeepsTopEqualToBottom) {
   OptimizationOptions o;
   o.single_height = true;

@@ -69,10 +69,14 @@ struct OptimizationOptions {
   /// Attraction weight and jp of the simulation scene during optimisation (authors: 1e-3, 0.1).
   double simulation_attraction = 1e-3;
   double simulation_rest_share = 0.1;
+  /// Further simulation attraction weights after `simulation_attraction`, one optimisation stage
+  /// each from the previous stage's best heights (the authors' ablation loop 1e-3 → 1e-7,
+  /// method-notes §3.6): a smaller pull makes the optimised equilibrium the structure's own.
+  std::vector<double> attraction_schedule;
   /// One height per umbrella (H_t = H_b), the comparison of paper Fig. 7.
   bool single_height = false;
   OptimizationAlgorithm algorithm = OptimizationAlgorithm::Lbfgs;
-  /// Stop after this many accepted (objective-decreasing) iterations. Default 100.
+  /// Stop after this many accepted (objective-decreasing) iterations, per attraction stage. Default 100.
   int max_iterations = 100;
   /// newton-cg: initial trust radius as a fraction of min_height, and the stop on the projected
   /// gradient norm relative to max(1, |J|).
@@ -130,6 +134,10 @@ class HeightOptimizer {
   /// from a distant state that may hit the iteration limit.
   void remember_best();
   void restore_best();
+  /// Changes the simulation scene's attraction weight and re-solves the accepted equilibrium in
+  /// it (throws SolverError when that fails); the result becomes the accepted and best state.
+  void set_simulation_attraction(double weight);
+  double simulation_attraction() const;
   /// dJ/dp by the adjoint method at the equilibrium of the last successful evaluate().
   Eigen::VectorXd gradient();
   /// H_J·δp, the design Hessian of J(p) = J(x*(p), p) times a direction, at the equilibrium of the
