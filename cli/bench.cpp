@@ -53,10 +53,6 @@ void register_bench(CLI::App& app, Action& action) {
 UMBRELLA_CLI_COMMAND(90, register_bench);
 
 // ---- bench extremes ----------------------------------------------------------------------------
-// A number for a report: non-finite values (a broken case) are written as null, never as NaN.
-nlohmann::json number(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
 
 std::string fmt(double v, int precision, bool scientific = false) {
   if (!std::isfinite(v)) return "non-finite";
@@ -81,22 +77,22 @@ nlohmann::json result_json(const design::ExtremeResult& r, const design::Extreme
           {"newton_iterations", r.iterations},
           {"iteration_cap_per_round", c.options.newton.max_iterations},
           {"edges_per_segment", c.options.model.edges_per_segment},
-          {"wall_time_s", number(r.wall_time_s)},
-          {"energy", number(r.energy)},
-          {"gradient_norm", number(r.gradient_norm)},
+          {"wall_time_s", bench_json_number(r.wall_time_s)},
+          {"energy", bench_json_number(r.energy)},
+          {"gradient_norm", bench_json_number(r.gradient_norm)},
           {"gradient_tolerance", c.options.newton.gradient_tolerance},
-          {"deviation_max_rel", number(r.deviation_max_rel)},
-          {"sigma", {number(r.sigma_min), number(r.sigma_max)}},
-          {"full_height_mm", {number(r.height_min_mm), number(r.height_max_mm)}},
+          {"deviation_max_rel", bench_json_number(r.deviation_max_rel)},
+          {"sigma", {bench_json_number(r.sigma_min), bench_json_number(r.sigma_max)}},
+          {"full_height_mm", {bench_json_number(r.height_min_mm), bench_json_number(r.height_max_mm)}},
           {"checks",
            {{"ok", r.checks.ok},
             {"finite", r.checks.finite},
-            {"min_edge_ratio", number(r.checks.min_edge_ratio)},
-            {"max_edge_ratio", number(r.checks.max_edge_ratio)},
-            {"max_turning_angle_rad", number(r.checks.max_turning_angle)},
-            {"max_bound_violation_rad", number(r.checks.max_bound_violation)},
+            {"min_edge_ratio", bench_json_number(r.checks.min_edge_ratio)},
+            {"max_edge_ratio", bench_json_number(r.checks.max_edge_ratio)},
+            {"max_turning_angle_rad", bench_json_number(r.checks.max_turning_angle)},
+            {"max_bound_violation_rad", bench_json_number(r.checks.max_bound_violation)},
             {"inverted_umbrellas", r.checks.inverted_umbrellas},
-            {"min_plate_separation_mm", number(r.checks.min_plate_separation_mm)},
+            {"min_plate_separation_mm", bench_json_number(r.checks.min_plate_separation_mm)},
             {"failures", r.checks.failures}}}};
 }
 

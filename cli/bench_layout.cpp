@@ -27,16 +27,6 @@ namespace fs = std::filesystem;
 
 constexpr const char* kLargeCase = "hemisphere-350";  // design::extreme_cases' 300+ umbrella design
 
-nlohmann::json num_json(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
-
-std::string num(double v, int precision = 3) {
-  if (!std::isfinite(v)) return "-";
-  std::ostringstream os;
-  os << std::setprecision(precision) << v;
-  return os.str();
-}
 std::string pct(double v) {
   if (!std::isfinite(v)) return "-";
   std::ostringstream os;
@@ -57,20 +47,20 @@ nlohmann::json run_json(const fab::LayoutBenchRun& r) {
   for (const auto& c : r.per_container)
     per.push_back({{"label", c.label},
                    {"parts", c.parts},
-                   {"utilisation", num_json(c.utilisation)},
-                   {"pile_utilisation", num_json(c.pile_utilisation)},
-                   {"full_density", num_json(c.full_density)},
-                   {"used_height_mm", num_json(c.used_height_mm)}});
+                   {"utilisation", bench_json_number(c.utilisation)},
+                   {"pile_utilisation", bench_json_number(c.pile_utilisation)},
+                   {"full_density", bench_json_number(c.full_density)},
+                   {"used_height_mm", bench_json_number(c.used_height_mm)}});
   return {{"method", r.method},
           {"ok", r.ok()},
           {"error", r.error},
           {"error_is_input", r.ok() ? nlohmann::json(nullptr) : nlohmann::json(r.input_error)},
-          {"seconds", num_json(r.seconds)},
-          {"arrange_seconds", num_json(r.arrange_seconds)},
+          {"seconds", bench_json_number(r.seconds)},
+          {"arrange_seconds", bench_json_number(r.arrange_seconds)},
           {"parts", r.parts},
           {"containers", r.containers},
-          {"utilisation", num_json(r.utilisation)},
-          {"pile_utilisation", num_json(r.pile_utilisation)},
+          {"utilisation", bench_json_number(r.utilisation)},
+          {"pile_utilisation", bench_json_number(r.pile_utilisation)},
           {"per_container", per}};
 }
 
@@ -86,7 +76,7 @@ std::string container_text(const fab::LayoutBenchRow& row) {
 
 std::string per_container_text(const fab::LayoutBenchRun& r) {
   std::string s;
-  for (const auto& c : r.per_container) s += (s.empty() ? "" : ";") + num(c.utilisation, 4);
+  for (const auto& c : r.per_container) s += (s.empty() ? "" : ";") + bench_number(c.utilisation, 4);
   return s;
 }
 
@@ -105,12 +95,13 @@ void write_reports(const std::string& out, const std::vector<fab::LayoutBenchRow
       csv << csv_quote(row.design) << ',' << row.umbrellas << ',' << row.process << ',' << row.container
           << ',' << row.width_mm << ',' << row.height_mm << ',' << row.depth_mm << ',' << row.copies << ','
           << r->method << ',' << (r->ok() ? 1 : 0) << ',' << r->parts << ',' << r->containers << ','
-          << num(r->seconds, 6) << ',' << num(r->arrange_seconds, 6) << ',' << num(r->utilisation, 6) << ','
-          << per_container_text(*r) << ',' << num(r->pile_utilisation, 6) << ','
-          << (base ? "1" : num(row.time_ratio, 6)) << ',' << (base ? "1" : num(row.arrange_time_ratio, 6))
-          << ',' << (base ? "1" : num(row.utilisation_ratio, 6)) << ','
+          << bench_number(r->seconds, 6) << ',' << bench_number(r->arrange_seconds, 6) << ','
+          << bench_number(r->utilisation, 6) << ',' << per_container_text(*r) << ','
+          << bench_number(r->pile_utilisation, 6) << ',' << (base ? "1" : bench_number(row.time_ratio, 6))
+          << ',' << (base ? "1" : bench_number(row.arrange_time_ratio, 6)) << ','
+          << (base ? "1" : bench_number(row.utilisation_ratio, 6)) << ','
           << (base ? (std::isfinite(row.pile_utilisation_ratio) ? "1" : "-")
-                   : num(row.pile_utilisation_ratio, 6))
+                   : bench_number(row.pile_utilisation_ratio, 6))
           << ',' << csv_quote(r->error) << '\n';
     }
 
@@ -119,7 +110,7 @@ void write_reports(const std::string& out, const std::vector<fab::LayoutBenchRow
         "sheet nesting for CNC, the height-band bed arrangement for SLS) and the shelf-packing baseline "
         "of the same parts (boxes tallest first in rows, no rotation), both validated, run one after "
         "the other in this process. CNC: "
-     << num(opt.sheet.sheet_width_mm, 6) << " x " << num(opt.sheet.sheet_height_mm, 6)
+     << bench_number(opt.sheet.sheet_width_mm, 6) << " x " << bench_number(opt.sheet.sheet_height_mm, 6)
      << " mm sheets, margin and spacing from the profile; utilisation = part area / sheet area (overall: "
         "/ all sheets used), pile = part area / bounding box of each sheet's footprints (overall: / the sum "
         "of those boxes). SLS: the profile's bed; utilisation = parts volume / used bed volume (floor area "
@@ -136,33 +127,33 @@ void write_reports(const std::string& out, const std::vector<fab::LayoutBenchRow
     auto cells = [](const fab::LayoutBenchRun& r) {
       if (!r.ok()) return std::string("failed | - | - | -");
       return std::to_string(r.containers) + " | " + pct(r.utilisation) + " | " + pct(r.pile_utilisation) +
-             " | " + num(r.seconds);
+             " | " + bench_number(r.seconds);
     };
     md << "| " << md_escape(row.design) << " | " << row.umbrellas << " | " << row.process << " | "
        << container_text(row) << " | "
        << (a.ok()   ? std::to_string(a.parts)
            : b.ok() ? std::to_string(b.parts)
                     : "-")
-       << " | " << cells(a) << " | " << cells(b) << " | " << num(row.utilisation_ratio) << " | "
-       << num(row.pile_utilisation_ratio) << " | " << num(row.time_ratio, 4) << " |\n";
+       << " | " << cells(a) << " | " << cells(b) << " | " << bench_number(row.utilisation_ratio) << " | "
+       << bench_number(row.pile_utilisation_ratio) << " | " << bench_number(row.time_ratio, 4) << " |\n";
   }
   md << "\n## Per sheet / bed\n\n";
   for (const auto& row : rows) {
     md << "- **" << md_escape(row.design) << ", " << row.process << "** (" << container_text(row)
-       << "; parts built in " << num(row.parts_seconds) << " s)\n";
+       << "; parts built in " << bench_number(row.parts_seconds) << " s)\n";
     for (const fab::LayoutBenchRun* r : {&row.layout, &row.baseline}) {
       md << "  - " << r->method << ": ";
       if (!r->ok()) {
         md << "failed: " << md_escape(r->error) << "\n";
         continue;
       }
-      md << "arrangement " << num(r->arrange_seconds) << " s; ";
+      md << "arrangement " << bench_number(r->arrange_seconds) << " s; ";
       for (std::size_t i = 0; i < r->per_container.size(); ++i) {
         const auto& c = r->per_container[i];
         md << (i ? ", " : "") << c.label << " " << c.parts << " parts " << pct(c.utilisation);
         if (std::isfinite(c.pile_utilisation)) md << " (pile " << pct(c.pile_utilisation) << ")";
         if (std::isfinite(c.used_height_mm))
-          md << " (used height " << num(c.used_height_mm, 4) << " mm, " << pct(c.full_density)
+          md << " (used height " << bench_number(c.used_height_mm, 4) << " mm, " << pct(c.full_density)
              << " of the bed)";
       }
       md << "\n";
@@ -178,13 +169,13 @@ void write_reports(const std::string& out, const std::vector<fab::LayoutBenchRow
                     {"height_mm", row.height_mm},
                     {"depth_mm", row.depth_mm},
                     {"copies", row.copies},
-                    {"parts_seconds", num_json(row.parts_seconds)},
+                    {"parts_seconds", bench_json_number(row.parts_seconds)},
                     {"layout", run_json(row.layout)},
                     {"baseline", run_json(row.baseline)},
-                    {"time_ratio", num_json(row.time_ratio)},
-                    {"arrange_time_ratio", num_json(row.arrange_time_ratio)},
-                    {"utilisation_ratio", num_json(row.utilisation_ratio)},
-                    {"pile_utilisation_ratio", num_json(row.pile_utilisation_ratio)}});
+                    {"time_ratio", bench_json_number(row.time_ratio)},
+                    {"arrange_time_ratio", bench_json_number(row.arrange_time_ratio)},
+                    {"utilisation_ratio", bench_json_number(row.utilisation_ratio)},
+                    {"pile_utilisation_ratio", bench_json_number(row.pile_utilisation_ratio)}});
   const std::string base = (fs::path(out) / "layout").string();
   core::write_file_atomically(base + ".csv", [&](std::ostream& os) { os << csv.str(); });
   core::write_file_atomically(base + ".md", [&](std::ostream& os) { os << md.str(); });

@@ -56,13 +56,6 @@ struct OptimizeRow {
   std::string error;
 };
 
-std::string num(double v, int precision = 3) {
-  if (!std::isfinite(v)) return "-";
-  std::ostringstream os;
-  os << std::setprecision(precision) << v;
-  return os.str();
-}
-
 OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const simulate::Model& deployed,
                        const simulate::DeploymentOptions& dep, int max_iterations) {
   OptimizeRow row;
@@ -164,8 +157,9 @@ void register_bench_optimize(CLI::App& bench, Action& action) {
              "rel,"
              "tensile_plates_released,error\n";
       md << "# Design optimisation benchmark: " << fs::path(o->design).filename().string() << "\n\n"
-         << d.umbrellas.size() << " umbrellas; input deviation max " << num(100 * before.deviation.max_rel, 4)
-         << " %, " << plates_before.tensile_count << " of " << 2 * d.umbrellas.size()
+         << d.umbrellas.size() << " umbrellas; input deviation max "
+         << bench_number(100 * before.deviation.max_rel, 4) << " %, " << plates_before.tensile_count << " of "
+         << 2 * d.umbrellas.size()
          << " plates in tension. Force term: ι = 1e10, automatic threshold. Validations: *released* = the "
             "attraction released from the optimised equilibrium, pinned (the authors' procedure); *from "
             "rest* = "
@@ -190,10 +184,10 @@ void register_bench_optimize(CLI::App& bench, Action& action) {
             << csv_quote(r.error) << '\n';
         if (ok)
           md << "| " << c.name << " | " << rep.status << " | " << rep.iterations << " | " << rep.evaluations
-             << " | " << rep.newton_iterations << " | " << num(rep.wall_time_s) << " | "
-             << num(rep.wall_time_s / t0) << " | " << num(rep.after.total, 4) << " | "
-             << (r.released ? num(100 * r.released_max_rel, 4) + " %" : "not converged") << " | "
-             << (r.validated ? num(100 * r.validated_max_rel, 4) + " %" : "not converged") << " | "
+             << " | " << rep.newton_iterations << " | " << bench_number(rep.wall_time_s) << " | "
+             << bench_number(rep.wall_time_s / t0) << " | " << bench_number(rep.after.total, 4) << " | "
+             << (r.released ? bench_number(100 * r.released_max_rel, 4) + " %" : "not converged") << " | "
+             << (r.validated ? bench_number(100 * r.validated_max_rel, 4) + " %" : "not converged") << " | "
              << r.released_plates.tensile_count << " / " << r.plates.tensile_count << " | " << c.authors
              << " |\n";
         else

@@ -27,16 +27,6 @@ namespace fs = std::filesystem;
 
 constexpr double kNaN = fab::ScanBenchRow::kNaN;
 
-nlohmann::json num_json(double v) {
-  return std::isfinite(v) ? nlohmann::json(v) : nlohmann::json(nullptr);
-}
-
-std::string num(double v, int precision = 3) {
-  if (!std::isfinite(v)) return "-";
-  std::ostringstream os;
-  os << std::setprecision(precision) << v;
-  return os.str();
-}
 std::string fixed(double v, int decimals) {
   if (!std::isfinite(v)) return "-";
   std::ostringstream os;
@@ -51,8 +41,8 @@ std::string sci(double v) {
 }
 // "1 M", "100 k", "5 M" for the table's first column.
 std::string size_label(std::size_t n) {
-  if (n >= 1000000 && n % 100000 == 0) return num(static_cast<double>(n) / 1e6, 4) + " M";
-  if (n >= 1000 && n % 100 == 0) return num(static_cast<double>(n) / 1e3, 4) + " k";
+  if (n >= 1000000 && n % 100000 == 0) return bench_number(static_cast<double>(n) / 1e6, 4) + " M";
+  if (n >= 1000 && n % 100 == 0) return bench_number(static_cast<double>(n) / 1e3, 4) + " k";
   return std::to_string(n);
 }
 
@@ -89,60 +79,61 @@ nlohmann::json row_json(const fab::ScanBenchRow& r, const fab::ScanBenchRow& bas
           {"ply_bytes", r.ply_bytes},
           {"heatmap_bytes", r.heatmap_bytes},
           {"setup_seconds",
-           {{"generate", num_json(r.generate_seconds)}, {"write_ply", num_json(r.write_ply_seconds)}}},
+           {{"generate", bench_json_number(r.generate_seconds)},
+            {"write_ply", bench_json_number(r.write_ply_seconds)}}},
           {"seconds",
-           {{"read_scan", num_json(r.read_seconds)},
-            {"read_target", num_json(r.target_read_seconds)},
-            {"input_checks", num_json(r.ok() ? s.input : kNaN)},
-            {"target_tree", num_json(r.ok() ? s.target : kNaN)},
-            {"downsample", num_json(r.ok() ? s.downsample : kNaN)},
-            {"global_registration", num_json(r.ok() ? s.global : kNaN)},
-            {"icp", num_json(r.ok() ? s.icp : kNaN)},
-            {"registration", num_json(r.ok() ? r.registration_seconds() : kNaN)},
-            {"distances", num_json(r.ok() ? s.distances : kNaN)},
-            {"statistics", num_json(r.ok() ? s.statistics : kNaN)},
-            {"coverage", num_json(r.ok() ? s.coverage : kNaN)},
-            {"validate_scan", num_json(r.validate_seconds)},
-            {"report", num_json(r.report_seconds)},
-            {"heatmap", num_json(r.heatmap_seconds)},
-            {"histogram", num_json(r.histogram_seconds)},
-            {"total", num_json(r.total_seconds)},
-            {"total_cpu", num_json(r.total_cpu_seconds)}}},
-          {"points_per_second", num_json(r.points_per_second)},
-          {"distance_points_per_second", num_json(r.distance_points_per_second)},
+           {{"read_scan", bench_json_number(r.read_seconds)},
+            {"read_target", bench_json_number(r.target_read_seconds)},
+            {"input_checks", bench_json_number(r.ok() ? s.input : kNaN)},
+            {"target_tree", bench_json_number(r.ok() ? s.target : kNaN)},
+            {"downsample", bench_json_number(r.ok() ? s.downsample : kNaN)},
+            {"global_registration", bench_json_number(r.ok() ? s.global : kNaN)},
+            {"icp", bench_json_number(r.ok() ? s.icp : kNaN)},
+            {"registration", bench_json_number(r.ok() ? r.registration_seconds() : kNaN)},
+            {"distances", bench_json_number(r.ok() ? s.distances : kNaN)},
+            {"statistics", bench_json_number(r.ok() ? s.statistics : kNaN)},
+            {"coverage", bench_json_number(r.ok() ? s.coverage : kNaN)},
+            {"validate_scan", bench_json_number(r.validate_seconds)},
+            {"report", bench_json_number(r.report_seconds)},
+            {"heatmap", bench_json_number(r.heatmap_seconds)},
+            {"histogram", bench_json_number(r.histogram_seconds)},
+            {"total", bench_json_number(r.total_seconds)},
+            {"total_cpu", bench_json_number(r.total_cpu_seconds)}}},
+          {"points_per_second", bench_json_number(r.points_per_second)},
+          {"distance_points_per_second", bench_json_number(r.distance_points_per_second)},
           {"ratios_to_first",
            {{"points", ratio(static_cast<double>(r.points), static_cast<double>(base.points))},
-            {"total_time", num_json(ratio(g.total, b.total))},
-            {"time_per_point", num_json(ratio(g.per_point, b.per_point))},
-            {"read", num_json(ratio(g.read, b.read))},
-            {"registration", num_json(ratio(g.registration, b.registration))},
-            {"distances", num_json(ratio(g.distances, b.distances))},
-            {"coverage", num_json(ratio(g.coverage, b.coverage))},
-            {"write", num_json(ratio(g.write, b.write))},
-            {"case_peak_rss", num_json(ratio(r.case_peak_rss_mb, base.case_peak_rss_mb))}}},
+            {"total_time", bench_json_number(ratio(g.total, b.total))},
+            {"time_per_point", bench_json_number(ratio(g.per_point, b.per_point))},
+            {"read", bench_json_number(ratio(g.read, b.read))},
+            {"registration", bench_json_number(ratio(g.registration, b.registration))},
+            {"distances", bench_json_number(ratio(g.distances, b.distances))},
+            {"coverage", bench_json_number(ratio(g.coverage, b.coverage))},
+            {"write", bench_json_number(ratio(g.write, b.write))},
+            {"case_peak_rss", bench_json_number(ratio(r.case_peak_rss_mb, base.case_peak_rss_mb))}}},
           {"memory_mib",
-           {{"peak_rss_process", num_json(r.peak_rss_mb)},
-            {"peak_rss_case", num_json(r.case_peak_rss_mb)},
-            {"rss_before", num_json(r.rss_before_mb)}}},
+           {{"peak_rss_process", bench_json_number(r.peak_rss_mb)},
+            {"peak_rss_case", bench_json_number(r.case_peak_rss_mb)},
+            {"rss_before", bench_json_number(r.rss_before_mb)}}},
           {"accuracy",
-           {{"true_scale", num_json(r.true_scale)},
-            {"scale", num_json(r.scale)},
-            {"scale_error", num_json(r.scale_error)},
-            {"rotation_error_deg", num_json(r.rotation_error_deg)},
-            {"pose_error_rel", num_json(r.pose_error_rel)},
-            {"rmse", num_json(r.rmse_mm)},
-            {"rmse_rel", num_json(r.rmse_rel)},
-            {"overlap", num_json(r.overlap)},
+           {{"true_scale", bench_json_number(r.true_scale)},
+            {"scale", bench_json_number(r.scale)},
+            {"scale_error", bench_json_number(r.scale_error)},
+            {"rotation_error_deg", bench_json_number(r.rotation_error_deg)},
+            {"pose_error_rel", bench_json_number(r.pose_error_rel)},
+            {"rmse", bench_json_number(r.rmse_mm)},
+            {"rmse_rel", bench_json_number(r.rmse_rel)},
+            {"overlap", bench_json_number(r.overlap)},
             {"iterations", r.iterations},
             {"converged", r.converged},
-            {"mean_deviation", num_json(r.mean_deviation_mm)},
-            {"true_mean_deviation", num_json(r.true_mean_deviation_mm)},
-            {"mean_deviation_error", num_json(r.mean_deviation_error)},
-            {"max_deviation", num_json(r.max_deviation_mm)},
-            {"p95_deviation", num_json(r.p95_deviation_mm)},
-            {"coverage", num_json(r.coverage)},
+            {"mean_deviation", bench_json_number(r.mean_deviation_mm)},
+            {"true_mean_deviation", bench_json_number(r.true_mean_deviation_mm)},
+            {"mean_deviation_error", bench_json_number(r.mean_deviation_error)},
+            {"max_deviation", bench_json_number(r.max_deviation_mm)},
+            {"p95_deviation", bench_json_number(r.p95_deviation_mm)},
+            {"coverage", bench_json_number(r.coverage)},
             {"points_trimmed", r.points_trimmed},
-            {"bbox_diagonal", num_json(r.bbox_diagonal)}}}};
+            {"bbox_diagonal", bench_json_number(r.bbox_diagonal)}}}};
 }
 
 void write_reports(const std::string& out, const std::vector<fab::ScanBenchRow>& rows,
@@ -163,23 +154,26 @@ void write_reports(const std::string& out, const std::vector<fab::ScanBenchRow>&
   for (const auto& r : rows) {
     const Groups g = groups(r), b = groups(base);
     const auto& s = r.stages;
-    const auto st = [&](double v) { return r.ok() ? num(v, 6) : std::string("-"); };
+    const auto st = [&](double v) { return r.ok() ? bench_number(v, 6) : std::string("-"); };
     csv << csv_quote(r.target) << ',' << r.points << ',' << r.inliers << ',' << r.outliers << ','
-        << (r.ok() ? 1 : 0) << ',' << num(r.read_seconds, 6) << ',' << num(r.target_read_seconds, 6) << ','
-        << st(s.input) << ',' << st(s.target) << ',' << st(s.downsample) << ',' << st(s.global) << ','
-        << st(s.icp) << ',' << st(s.distances) << ',' << st(s.statistics) << ',' << st(s.coverage) << ','
-        << num(r.validate_seconds, 6) << ',' << num(r.report_seconds, 6) << ',' << num(r.heatmap_seconds, 6)
-        << ',' << num(r.histogram_seconds, 6) << ',' << num(r.total_seconds, 6) << ','
-        << num(r.total_cpu_seconds, 6) << ',' << num(r.points_per_second, 6) << ','
-        << num(r.distance_points_per_second, 6) << ',' << num(ratio(g.total, b.total), 6) << ','
-        << num(ratio(g.per_point, b.per_point), 6) << ',' << num(r.peak_rss_mb, 6) << ','
-        << num(r.case_peak_rss_mb, 6) << ',' << num(r.rss_before_mb, 6) << ',' << num(r.true_scale, 9) << ','
-        << num(r.scale_error, 6) << ',' << num(r.rotation_error_deg, 6) << ',' << num(r.pose_error_rel, 6)
-        << ',' << num(r.rmse_mm, 6) << ',' << num(r.rmse_rel, 6) << ',' << num(r.overlap, 6) << ','
-        << r.iterations << ',' << num(r.mean_deviation_mm, 6) << ',' << num(r.true_mean_deviation_mm, 6)
-        << ',' << num(r.mean_deviation_error, 6) << ',' << num(r.coverage, 6) << ',' << r.points_trimmed
-        << ',' << num(r.generate_seconds, 6) << ',' << num(r.write_ply_seconds, 6) << ',' << r.ply_bytes
-        << ',' << r.heatmap_bytes << ',' << csv_quote(r.error) << '\n';
+        << (r.ok() ? 1 : 0) << ',' << bench_number(r.read_seconds, 6) << ','
+        << bench_number(r.target_read_seconds, 6) << ',' << st(s.input) << ',' << st(s.target) << ','
+        << st(s.downsample) << ',' << st(s.global) << ',' << st(s.icp) << ',' << st(s.distances) << ','
+        << st(s.statistics) << ',' << st(s.coverage) << ',' << bench_number(r.validate_seconds, 6) << ','
+        << bench_number(r.report_seconds, 6) << ',' << bench_number(r.heatmap_seconds, 6) << ','
+        << bench_number(r.histogram_seconds, 6) << ',' << bench_number(r.total_seconds, 6) << ','
+        << bench_number(r.total_cpu_seconds, 6) << ',' << bench_number(r.points_per_second, 6) << ','
+        << bench_number(r.distance_points_per_second, 6) << ',' << bench_number(ratio(g.total, b.total), 6)
+        << ',' << bench_number(ratio(g.per_point, b.per_point), 6) << ',' << bench_number(r.peak_rss_mb, 6)
+        << ',' << bench_number(r.case_peak_rss_mb, 6) << ',' << bench_number(r.rss_before_mb, 6) << ','
+        << bench_number(r.true_scale, 9) << ',' << bench_number(r.scale_error, 6) << ','
+        << bench_number(r.rotation_error_deg, 6) << ',' << bench_number(r.pose_error_rel, 6) << ','
+        << bench_number(r.rmse_mm, 6) << ',' << bench_number(r.rmse_rel, 6) << ','
+        << bench_number(r.overlap, 6) << ',' << r.iterations << ',' << bench_number(r.mean_deviation_mm, 6)
+        << ',' << bench_number(r.true_mean_deviation_mm, 6) << ',' << bench_number(r.mean_deviation_error, 6)
+        << ',' << bench_number(r.coverage, 6) << ',' << r.points_trimmed << ','
+        << bench_number(r.generate_seconds, 6) << ',' << bench_number(r.write_ply_seconds, 6) << ','
+        << r.ply_bytes << ',' << r.heatmap_bytes << ',' << csv_quote(r.error) << '\n';
   }
 
   md << "# Scan validation benchmark: " << size_label(rows.front().points_requested) << " to "
@@ -247,8 +241,8 @@ void write_reports(const std::string& out, const std::vector<fab::ScanBenchRow>&
        << r.points_trimmed << " | " << fixed(static_cast<double>(r.ply_bytes) / 1e6, 1) << " | "
        << fixed(static_cast<double>(r.heatmap_bytes) / 1e6, 1) << " | " << fixed(r.generate_seconds, 2)
        << " | " << fixed(r.write_ply_seconds, 2) << " | " << fixed(r.rss_before_mb, 0) << " | "
-       << fixed(r.case_peak_rss_mb, 0) << " | " << fixed(r.peak_rss_mb, 0) << " | " << num(r.true_scale, 4)
-       << " | " << sci(100 * r.pose_error_rel) << " | " << r.iterations
+       << fixed(r.case_peak_rss_mb, 0) << " | " << fixed(r.peak_rss_mb, 0) << " | "
+       << bench_number(r.true_scale, 4) << " | " << sci(100 * r.pose_error_rel) << " | " << r.iterations
        << (r.converged ? "" : " (not converged)") << " | " << fixed(100 * r.overlap, 1) << " % | "
        << fixed(r.mean_deviation_mm, 4) << " | " << fixed(r.true_mean_deviation_mm, 4) << " | "
        << fixed(100 * r.coverage, 1) << " % |\n";

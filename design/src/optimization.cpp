@@ -164,6 +164,22 @@ struct HeightOptimizer::Impl {
     return fixed;
   }
 
+  // (∂²E/∂L∂x)·v at the model's (x, L) = d/dh [∂E/∂L(x + h v)] at h = 0, by a central difference
+  // along v: exact up to O(h²) (h²/6 times the third directional derivative); h moves the largest
+  // variable by 1e-6 model units, far above round-off of ∂E/∂L. U depends on L only through E_el.
+  VectorXd mixed_rest_length_product(const VectorXd& v) {
+    const double vmax = v.lpNorm<Eigen::Infinity>();
+    if (vmax == 0) return VectorXd::Zero(static_cast<int>(model.segments().size()));
+    const double h = 1e-6 / vmax;
+    const VectorXd x = model.x();
+    model.set_x(x + h * v);
+    const VectorXd plus = model.elastic_energy_rest_length_gradient();
+    model.set_x(x - h * v);
+    const VectorXd minus = model.elastic_energy_rest_length_gradient();
+    model.set_x(x);
+    return (plus - minus) / (2 * h);
+  }
+
   // H = ∂²U/∂x² of the simulation scene at the accepted x* (paper §5.2.4), fixed and active-bound
   // variables removed, factorised once per accepted state.
   void factorize_at_accepted() {
@@ -545,19 +561,7 @@ VectorXd HeightOptimizer::hessian_vector_product(const VectorXd& dp) {
     const SpMat lower = H.triangularView<Eigen::Lower>();
     return VectorXd(lower.selfadjointView<Eigen::Lower>() * v);
   };
-  // (∂²E/∂L∂x)·v at the model's (x, L): central difference of ∂E/∂L along v.
-  auto mixed_times = [&](const VectorXd& v) {
-    const double vmax = v.lpNorm<Eigen::Infinity>();
-    if (vmax == 0) return VectorXd(VectorXd::Zero(L0.size()));
-    const double h = 1e-6 / vmax;
-    const VectorXd x = m.x();
-    m.set_x(x + h * v);
-    const VectorXd plus = m.elastic_energy_rest_length_gradient();
-    m.set_x(x - h * v);
-    const VectorXd minus = m.elastic_energy_rest_length_gradient();
-    m.set_x(x);
-    return VectorXd((plus - minus) / (2 * h));
-  };
+  auto mixed_times = [&](const VectorXd& v) { return I.mixed_rest_length_product(v); };
   // ∂J/∂L at fixed w: the gradient formula of gradient() as a function of (x, L).
   auto parameter_gradient_at_fixed_w = [&](const VectorXd& w) {
     VectorXd seed = VectorXd::Zero(n);
@@ -633,22 +637,7 @@ VectorXd HeightOptimizer::gradient() {
   // D̂'s (∂²E/∂L∂x)·s; the adjoint part is −(∂²U/∂L∂x)·w. U depends on p only through E_el, so
   // both are one mixed product (∂²E/∂L∂x)·v with v = ι/l0²·s − w.
   VectorXd dJdL = (I.opt.energy_weight / I.U0) * m.elastic_energy_rest_length_gradient();
-  // (∂²E/∂L∂x)·v = d/dh [∂E/∂L(x + h v)] at h = 0, by a central difference along v. The central
-  // difference is exact up to O(h²) (its truncation error is h²/6 times the third directional
-  // derivative); h is chosen so that the largest variable moves by 1e-6 model units, far above
-  // round-off of ∂E/∂L.
-  const VectorXd v = force_seed - w;
-  const double vmax = v.lpNorm<Eigen::Infinity>();
-  if (vmax > 0) {
-    const double h = 1e-6 / vmax;
-    const VectorXd x = m.x();
-    m.set_x(x + h * v);
-    const VectorXd plus = m.elastic_energy_rest_length_gradient();
-    m.set_x(x - h * v);
-    const VectorXd minus = m.elastic_energy_rest_length_gradient();
-    m.set_x(x);
-    dJdL += (plus - minus) / (2 * h);
-  }
+  dJdL += I.mixed_rest_length_product(force_seed - w);
   return to_parameter_gradient(dJdL);
 }
 

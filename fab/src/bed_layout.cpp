@@ -292,9 +292,13 @@ struct Arranger {
 }  // namespace
 
 namespace {
-// The bed size, gap, margin and copies resolved against the profile, and the bodies: the one-piece
-// print (every non-spacer part, as `export --stl` writes it) and the spacers as loose parts.
+// Checks the profile (SLS) and options, then resolves the bed size, gap, margin and copies against
+// the profile, and the bodies: the one-piece print (every non-spacer part, as `export --stl` writes
+// it) and the spacers as loose parts.
 void init_bed_layout(const PartSet& set, const ProcessProfile& prof, const BedOptions& opt, BedLayout& L) {
+  UMBRELLA_REQUIRE(prof.process == Process::Sls, "--process: build-volume layouts need an sls profile (",
+                   prof.name, " is a ", to_string(prof.process), " profile)");
+  opt.validate();
   L.design = set.design_name;
   L.profile = prof.name;
   L.width_mm = opt.width_mm > 0 ? opt.width_mm : prof.bed_width_mm;
@@ -352,9 +356,6 @@ void bed_statistics(BedLayout& L) {
 }  // namespace
 
 BedLayout arrange_sls_bed(const PartSet& set, const ProcessProfile& prof, const BedOptions& opt) {
-  UMBRELLA_REQUIRE(prof.process == Process::Sls, "--process: build-volume layouts need an sls profile (",
-                   prof.name, " is a ", to_string(prof.process), " profile)");
-  opt.validate();
   const auto t0 = std::chrono::steady_clock::now();
   BedLayout L;
   init_bed_layout(set, prof, opt, L);
@@ -526,9 +527,6 @@ BedLayout arrange_sls_bed(const PartSet& set, const ProcessProfile& prof, const 
 }
 
 BedLayout shelf_pack_bed_baseline(const PartSet& set, const ProcessProfile& prof, const BedOptions& opt) {
-  UMBRELLA_REQUIRE(prof.process == Process::Sls, "--process: build-volume layouts need an sls profile (",
-                   prof.name, " is a ", to_string(prof.process), " profile)");
-  opt.validate();
   const auto t0 = std::chrono::steady_clock::now();
   BedLayout L;
   init_bed_layout(set, prof, opt, L);
