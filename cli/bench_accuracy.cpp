@@ -32,6 +32,7 @@ struct Config {
   int staged_steps = 8;
   std::vector<double> weights{1e-3, 1e-2, 1e-1, 1.0};
   double beta = 1e-6;
+  simulate::HessianMetric metric = simulate::HessianMetric::Full;
   bool escape = true;
 };
 
@@ -54,6 +55,7 @@ std::string config_label(const Config& c) {
   else
     s << (c.weights.size() == 1 ? "one-shot" : "direct " + std::to_string(c.weights.size()) + " rounds");
   if (c.beta != 1e-6) s << " beta=" << c.beta;
+  if (c.metric != simulate::HessianMetric::Full) s << " metric=lumped";
   if (!c.escape) s << " no-escape";
   return s.str();
 }
@@ -83,6 +85,7 @@ std::vector<Config> study_configs(int finest, bool quick) {
       c.staged_steps = s;
     });
   add("hessian", [](Config& c) { c.beta = 1e-3; });
+  add("hessian", [](Config& c) { c.metric = simulate::HessianMetric::Lumped; });
   if (!quick) add("hessian", [](Config& c) { c.escape = false; });
   add("combined", [](Config& c) {
     c.subdivisions = 5;
@@ -101,6 +104,7 @@ Outcome deploy_config(const core::Design& d, const Config& c) {
   opt.newton.gradient_tolerance = c.tolerance;
   opt.newton.beta = c.beta;
   opt.newton.negative_curvature_escape = c.escape;
+  opt.newton.metric = c.metric;
   opt.mode = c.mode;
   opt.staged_steps = c.staged_steps;
   opt.weights = c.weights;
@@ -278,7 +282,8 @@ void register_bench_accuracy(CLI::App& bench, Action& action) {
       std::ostringstream csv, md;
       csv << "# units: seconds; errors relative to the target bbox diagonal (" << diag
           << " mm); time ratio vs the default run in this process\n"
-          << "config,group,subdivisions,tolerance,mode,staged_steps,rounds,beta,escape,converged,dofs,newton_"
+          << "config,group,subdivisions,tolerance,mode,staged_steps,rounds,beta,escape,metric,converged,dofs,"
+             "newton_"
              "iterations,seconds,time_ratio,joint_error_rel,deviation_error_rel,deviation_max_rel,pareto\n";
       md << "# Deployment speed/accuracy study: " << fs::path(o->design).filename().string() << "\n\n"
          << d.umbrellas.size() << " umbrellas. Reference: " << ref.name << " (" << reference.dofs << " DoFs, "
@@ -294,7 +299,8 @@ void register_bench_accuracy(CLI::App& bench, Action& action) {
         const std::string mode = c.mode == simulate::DeploymentMode::Staged ? "staged" : "direct";
         csv << '"' << c.name << "\"," << c.group << ',' << c.subdivisions << ',' << c.tolerance << ',' << mode
             << ',' << c.staged_steps << ',' << c.weights.size() << ',' << c.beta << ',' << (c.escape ? 1 : 0)
-            << ',' << (r.converged ? 1 : 0) << ',' << r.dofs << ',' << r.iterations << ',' << r.seconds << ','
+            << ',' << (c.metric == simulate::HessianMetric::Full ? "full" : "lumped") << ','
+            << (r.converged ? 1 : 0) << ',' << r.dofs << ',' << r.iterations << ',' << r.seconds << ','
             << r.seconds / t_default << ',' << r.joint_error_rel << ',' << r.deviation_error_rel << ','
             << r.deviation_max << ',' << (r.on_front ? 1 : 0) << '\n';
         md << "| " << ++k << " | " << c.name << (c.group == "default" ? " (default)" : "") << " | " << r.dofs
@@ -311,6 +317,7 @@ void register_bench_accuracy(CLI::App& bench, Action& action) {
                         {"rounds", c.weights.size()},
                         {"beta", c.beta},
                         {"negative_curvature_escape", c.escape},
+                        {"hessian_metric", c.metric == simulate::HessianMetric::Full ? "full" : "lumped"},
                         {"converged", r.converged},
                         {"reason", r.reason},
                         {"dofs", r.dofs},

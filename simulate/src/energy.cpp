@@ -135,6 +135,7 @@ AttractionTerm::AttractionTerm(const Model& m, std::shared_ptr<const TargetSurfa
     w_surface_.push_back(p.boundary ? bm * ws : ws);
   }
   l0_ = m.rod_bbox_diagonal();
+  face_hint_.assign(points_.size(), -1);
 }
 
 double AttractionTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const {
@@ -144,7 +145,8 @@ double AttractionTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const 
   for (std::size_t i = 0; i < points_.size(); ++i) {
     const auto& p = points_[i];
     const Vec3 Q = query_position(m, p);
-    const ClosestPoint cp = p.boundary ? target_->closest_on_boundary(Q) : target_->closest(Q);
+    const ClosestPoint cp =
+        p.boundary ? target_->closest_on_boundary(Q) : target_->closest(Q, &face_hint_[i]);
     const Vec3 rs = Q - cp.point;
     double e = 0.5 * w_surface_[i] * rs.squaredNorm();
     Vec3 gq = w_surface_[i] * rs;

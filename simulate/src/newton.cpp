@@ -7,6 +7,8 @@
 #include <cmath>
 #include <limits>
 
+#include <spdlog/spdlog.h>
+
 #include "umbrella/core/error.hpp"
 
 namespace umbrella::simulate {
@@ -153,7 +155,8 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
   SpMat M;
   {
     Triplets mt;
-    m.mass_metric(mt);
+    // The metric at the solve's starting state (its rotational part depends on the frames).
+    m.mass_metric(mt, opt.metric == HessianMetric::Full);
     M.resize(n, n);
     M.setFromTriplets(mt.begin(), mt.end());
   }
@@ -196,8 +199,10 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
       rep.reason = "energy or gradient is not finite at the current iterate";
       break;
     }
+    const double t_terms = seconds(ta);
     // H: lower triangle; its pattern includes the metric's, so H + τM shares it.
     SpMat& H = assembler.assemble(trip, M);
+    const double t_scatter = seconds(ta) - t_terms;
     if (pattern_version != assembler.version()) {
       pattern_version = assembler.version();
       M_in_pattern = assembler.in_pattern(M);
@@ -253,22 +258,15 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
       ++rep.indefinite_iterations;
       tau_floor = std::max(0.5 * tau, 1e-10);  // method-notes §2.8: β ← max(τ/2, β_min)
     }
-    if (gnorm < opt.gradient_tolerance && !indefinite) {
-      rep.converged = true;
-      rep.reason = "gradient norm below tolerance";
-      break;
-    }
-    if (it >= opt.max_iterations) {
-      rep.reason = "iteration limit reached";
-      break;
-    }
-    Eigen::VectorXd dir = chol.solve(-g);
-    for (int i = 0; i < n; ++i)
-      if (fixed[i]) dir[i] = 0;
-    if (indefinite && opt.negative_curvature_escape && gnorm < 100 * opt.gradient_tolerance) {
-      // Near a saddle: push along a negative-curvature direction. Inverse iteration on the
-      // shifted (positive definite) matrix converges to the eigenvector of the most negative
-      // eigenvalue of H relative to M.
+    // Near a stationary point with a failed unshifted factorisation: estimate the most negative
+    // curvature of H relative to M by inverse iteration on the shifted (positive definite)
+    // matrix, which converges to the eigenvector of H's lowest eigenvalue relative to M. A
+    // negative value is a saddle to escape from; a non-negative one means H is positive
+    // semidefinite and singular to round-off (e.g. an unactuated umbrella's free mechanism), so
+    // the point is a minimum and may converge.
+    Eigen::VectorXd escape;
+    bool saddle = indefinite;
+    if (indefinite && gnorm < 100 * opt.gradient_tolerance) {
       const SpMat& Mf = metric();
       Eigen::VectorXd v = Eigen::VectorXd::Random(n);
       for (int i = 0; i < n; ++i)
@@ -280,14 +278,32 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
         v /= std::sqrt(std::max(v.dot(Mf.selfadjointView<Eigen::Lower>() * v), 1e-300));
       }
       const double curvature = v.dot(H.selfadjointView<Eigen::Lower>() * v);
-      if (curvature < 0) {
-        if (v.dot(g) > 0) v = -v;
-        dir += 1e-2 * m.min_rest_edge_length() / std::max(v.lpNorm<Eigen::Infinity>(), 1e-300) * v;
-        ++rep.negative_curvature_steps;
-      }
+      spdlog::trace("newton {}: lowest curvature {:.3e} (relative to the metric scale: {:.3e})", it,
+                    curvature, curvature / scale);
+      saddle = curvature < 0;
+      if (saddle) escape = v.dot(g) > 0 ? Eigen::VectorXd(-v) : v;
+    }
+    if (gnorm < opt.gradient_tolerance && !saddle) {
+      rep.converged = true;
+      rep.reason =
+          indefinite ? "gradient norm below tolerance (Hessian singular to round-off, no negative curvature)"
+                     : "gradient norm below tolerance";
+      break;
+    }
+    if (it >= opt.max_iterations) {
+      rep.reason = "iteration limit reached";
+      break;
+    }
+    Eigen::VectorXd dir = chol.solve(-g);
+    for (int i = 0; i < n; ++i)
+      if (fixed[i]) dir[i] = 0;
+    if (escape.size() > 0 && opt.negative_curvature_escape) {
+      dir += 1e-2 * m.min_rest_edge_length() / std::max(escape.lpNorm<Eigen::Infinity>(), 1e-300) * escape;
+      ++rep.negative_curvature_steps;
     }
 
     // Energy-limited backtracking line search (Armijo).
+    const auto tl = Clock::now();
     const Eigen::VectorXd x0 = m.x();
     const double limit = opt.energy_increase_limit * std::max(E_el0, 1e-300);
     Eigen::VectorXd xt(n);
@@ -327,6 +343,13 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
         step *= 0.5;
       }
     }
+    // Where an iteration's time goes: terms (values, gradients, Hessian triplets), triplets into
+    // the matrix, factorisation + solve + line search, line search alone.
+    spdlog::trace(
+        "newton {}: U {:.6e} E_el {:.3e} |g| {:.3e} step {:.3e} shift {:.2e} accepted {} | ms: terms "
+        "{:.2f} scatter {:.2f} factor+ {:.2f} line search {:.2f}",
+        it, U, E_el0, gnorm, step, tau, accepted, 1e3 * t_terms, 1e3 * t_scatter, 1e3 * seconds(tf),
+        1e3 * seconds(tl));
     if (!accepted) {
       m.set_x(x0);
       // Near the tolerance the energy decrease the Newton step predicts (−g·d) can fall below the

@@ -179,7 +179,7 @@ void parse_separation(const json& j, const std::string& where, DeploymentOptions
 void parse_solver(const json& j, const std::string& where, DeploymentOptions& o) {
   check_keys(j, where,
              {"tolerance", "max_iterations", "energy_limit", "mode", "steps", "weights", "subdivisions",
-              "final_check"});
+              "final_check", "hessian_metric"});
   if (j.contains("tolerance"))
     o.newton.gradient_tolerance = number(j["tolerance"], where + ".tolerance", 0, 1, true);
   if (j.contains("max_iterations"))
@@ -195,6 +195,16 @@ void parse_solver(const json& j, const std::string& where, DeploymentOptions& o)
       o.mode = DeploymentMode::Staged;
     else
       bad(where + ".mode", str_cat("expected \"direct\" or \"staged\", got ", m.dump()));
+  }
+  if (j.contains("hessian_metric")) {
+    const json& m = j["hessian_metric"];
+    const std::string s = m.is_string() ? m.get<std::string>() : "";
+    if (s == "full")
+      o.newton.metric = HessianMetric::Full;
+    else if (s == "lumped")
+      o.newton.metric = HessianMetric::Lumped;
+    else
+      bad(where + ".hessian_metric", str_cat("expected \"full\" or \"lumped\", got ", m.dump()));
   }
   if (j.contains("steps")) o.staged_steps = integer(j["steps"], where + ".steps", 1, 1000);
   if (j.contains("weights")) {
@@ -293,7 +303,8 @@ json scene_to_json(const Scene& s) {
                  {"steps", o.staged_steps},
                  {"weights", o.weights},
                  {"subdivisions", o.model.edges_per_segment},
-                 {"final_check", o.final_check}};
+                 {"final_check", o.final_check},
+                 {"hessian_metric", o.newton.metric == HessianMetric::Full ? "full" : "lumped"}};
   return j;
 }
 

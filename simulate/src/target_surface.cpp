@@ -87,9 +87,19 @@ double TargetSurface::bbox_diagonal() const {
   return impl_->diag;
 }
 
-ClosestPoint TargetSurface::closest(const Vec3& q) const {
-  const auto res = impl_->tree.closest_point_and_primitive(K::Point_3(q.x(), q.y(), q.z()));
+ClosestPoint TargetSurface::closest(const Vec3& q, int* face_hint) const {
+  const K::Point_3 query(q.x(), q.y(), q.z());
+  Tree::Point_and_primitive_id res;
+  const int nf = static_cast<int>(impl_->triangles.size());
+  if (face_hint && *face_hint >= 0 && *face_hint < nf) {
+    const Iterator hinted = impl_->triangles.begin() + *face_hint;
+    const K::Point_3 on_hinted = K().construct_projected_point_3_object()(*hinted, query);
+    res = impl_->tree.closest_point_and_primitive(query, Tree::Point_and_primitive_id(on_hinted, hinted));
+  } else {
+    res = impl_->tree.closest_point_and_primitive(query);
+  }
   const int f = static_cast<int>(res.second - impl_->triangles.begin());
+  if (face_hint) *face_hint = f;
   const auto& tri = impl_->F[f];
   const Vec3 &a = impl_->V[tri[0]], &b = impl_->V[tri[1]], &c = impl_->V[tri[2]];
   ClosestPoint cp;

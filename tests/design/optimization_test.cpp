@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <sys/wait.h>
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -159,7 +160,23 @@ TEST(HeightOptimizer, AdjointGradientMatchesFiniteDifferencesOfJ) {
 TEST(PlateForceObjective, GradientInXMatchesFiniteDifferences) {
   simulate::Model m = deployed_dome();
   m.reset_parametrization();
-  const double eps = PlateForceObjective::automatic_threshold(m);
+  EXPECT_LE(PlateForceObjective::automatic_threshold(m), 0.0);
+  // The term is C¹ where a plate's separation force crosses the threshold: central differences
+  // straddling such a kink lose an order. The automatic threshold (a percentile interpolated
+  // between two plates) can sit next to a plate, so the test takes the midpoint between the two
+  // plates around the 30th percentile, as far from both kinks as the data allow.
+  double eps = 0;
+  {
+    Eigen::VectorXd g = Eigen::VectorXd::Zero(m.num_dofs());
+    m.elastic_energy(&g, nullptr);
+    std::vector<double> sep;
+    for (const auto& u : m.design().umbrellas)
+      for (int j : {u.top_joint, u.bottom_joint})
+        sep.push_back(-m.joint_normal(j).dot(g.segment<3>(m.joint_position_dof(j))));
+    std::sort(sep.begin(), sep.end());
+    const std::size_t i = static_cast<std::size_t>(0.3 * static_cast<double>(sep.size() - 1));
+    eps = 0.5 * (sep[i] + sep[i + 1]);
+  }
   EXPECT_LE(eps, 0.0);
   const Eigen::VectorXd x0 = m.x();
   struct Case {

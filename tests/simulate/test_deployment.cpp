@@ -57,6 +57,11 @@ TEST(Deployment, SaddleMatchesTheAuthors) {
   const double rms =
       aligned_rms(joint_positions_mm(m), ref["deployed_joint_positions"], ref["bbox_diagonal"]);
   EXPECT_LE(rms, 0.005 * d.target_bbox_diagonal());
+  // The final check starts indefinite (the saddle's soft modes): the Hessian modification with
+  // the full mass matrix (the default) is what this run exercises.
+  int indefinite = 0;
+  for (const auto& round : r.rounds) indefinite += round.indefinite_iterations;
+  EXPECT_GT(indefinite, 0);
 }
 
 }  // namespace

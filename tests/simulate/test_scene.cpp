@@ -79,6 +79,8 @@ TEST(SceneParse, ErrorsNameTheField) {
       {scene({{"solver", {{"weights", json::array()}}}}), "scene.solver.weights: expected a non-empty list"},
       {scene({{"solver", {{"weights", {1e-3, 0}}}}}), "scene.solver.weights[1]: must lie in (0, "},
       {scene({{"solver", {{"subdivisions", 3}}}}), "scene.solver.subdivisions: must lie in [5, 200]"},
+      {scene({{"solver", {{"hessian_metric", "diagonal"}}}}),
+       "scene.solver.hessian_metric: expected \"full\" or \"lumped\", got \"diagonal\""},
       {scene({{"name", 5}}), "scene.name: expected a string"},
   };
   for (const auto& [j, expected] : cases) {
@@ -125,7 +127,8 @@ TEST(SceneParse, EveryFieldReachesTheOptionsAndRoundTrips) {
                {"steps", 4},
                {"weights", {0.5, 1}},
                {"subdivisions", 6},
-               {"final_check", false}}}});
+               {"final_check", false},
+               {"hessian_metric", "lumped"}}}});
   const Scene s = scene_from_json(j);
   const DeploymentOptions& o = s.options;
   EXPECT_EQ(s.name, "everything");
@@ -151,6 +154,8 @@ TEST(SceneParse, EveryFieldReachesTheOptionsAndRoundTrips) {
   EXPECT_EQ(o.weights, (std::vector<double>{0.5, 1}));
   EXPECT_EQ(o.model.edges_per_segment, 6);
   EXPECT_FALSE(o.final_check);
+  EXPECT_EQ(o.newton.metric, HessianMetric::Lumped);
+  EXPECT_EQ(DeploymentOptions{}.newton.metric, HessianMetric::Full);  // paper §4: the full mass matrix
   // Writing and reading again gives the same document.
   EXPECT_EQ(scene_to_json(scene_from_json(scene_to_json(s))), scene_to_json(s));
 }

@@ -108,6 +108,10 @@ class AttractionTerm : public EnergyTerm {
   std::vector<QueryPoint> points_;
   std::vector<double> w_rest_, w_surface_;
   double l0_ = 1;
+  /// Per query point, the target face of its last closest point: a search hint only (the
+  /// energy does not depend on it), so evaluate() stays logically const. Not for concurrent
+  /// evaluations of one term object.
+  mutable std::vector<int> face_hint_;
 };
 
 /// Optional gravity on every rod vertex (density in kg/m³ from the materials): E = Σ m g·x.

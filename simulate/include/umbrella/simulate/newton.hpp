@@ -3,8 +3,8 @@
 // total potential energy with
 //  * sparse Cholesky LLᵀ (CHOLMOD, simplicial or supernodal by its own rule), symbolic analysis
 //    reused across iterations;
-//  * Hessian modification H + τ (‖H‖/‖M‖) M with the mass metric M, τ grown ×4 until the
-//    factorisation succeeds;
+//  * Hessian modification H + τ (‖H‖/‖M‖) M with the mass metric M (full by default, see
+//    HessianMetric), τ grown ×4 until the factorisation succeeds;
 //  * escape from saddle points along the most negative curvature direction;
 //  * energy-limited backtracking line search: a trial point whose elastic energy exceeds
 //    `energy_increase_limit` × the current one counts as +∞ (paper §4);
@@ -18,6 +18,11 @@
 
 namespace umbrella::simulate {
 
+/// The metric M of the Hessian modification H + τM. Full: the consistent mass matrix (paper §4,
+/// "full (non-lumped) mass matrix"); Lumped: per-vertex lumped masses through the reduced
+/// coordinates, which is what the authors' code does (method-notes §2.8).
+enum class HessianMetric { Full, Lumped };
+
 struct NewtonOptions {
   int max_iterations = 300;            ///< authors: 300 (600 to start an optimisation)
   double gradient_tolerance = 1e-8;    ///< ‖g_free‖₂ in model units (authors: 1e-8)
@@ -26,6 +31,7 @@ struct NewtonOptions {
   int max_line_search_steps = 25;
   double armijo = 1e-2;
   bool negative_curvature_escape = true;
+  HessianMetric metric = HessianMetric::Full;
   /// Called after every accepted iteration (iteration, energy, gradient norm).
   std::function<void(int, double, double)> on_iteration;
   void validate() const;

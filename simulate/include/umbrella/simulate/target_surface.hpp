@@ -22,7 +22,12 @@ class TargetSurface {
   TargetSurface(TargetSurface&&) noexcept;
   TargetSurface& operator=(TargetSurface&&) noexcept;
 
-  ClosestPoint closest(const core::Vec3& q) const;
+  ClosestPoint closest(const core::Vec3& q) const { return closest(q, nullptr); }
+  /// The same point, with `face_hint` (in/out) the face of a previous answer for a nearby query,
+  /// or -1: the tree search starts from the distance to that face, which prunes most of the tree
+  /// when the query moved little (Newton iterations and line-search trials). The answer does not
+  /// depend on the hint (up to ties between equidistant faces).
+  ClosestPoint closest(const core::Vec3& q, int* face_hint) const;
   /// Closest point on the boundary polyline (edges used by exactly one face).
   ClosestPoint closest_on_boundary(const core::Vec3& q) const;
   bool has_boundary() const;
