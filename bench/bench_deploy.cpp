@@ -56,9 +56,16 @@ Row run(const std::string& path) {
     H.setFromTriplets(t.begin(), t.end());
     M.setFromTriplets(mt.begin(), mt.end());
     const Eigen::SparseMatrix<double> K = H + 1e-3 * M;  // shifted to be positive definite
-    Eigen::CholmodSupernodalLLT<Eigen::SparseMatrix<double>, Eigen::Lower> chol;
+    // As the Newton solver factorises: CHOLMOD choosing simplicial or supernodal by its own rule,
+    // LLᵀ, the symbolic analysis done once; the second numeric factorisation is timed (the first
+    // one pays for allocating the factor).
+    Eigen::CholmodDecomposition<Eigen::SparseMatrix<double>, Eigen::Lower> chol;
+    chol.setMode(Eigen::CholmodAuto);
+    chol.cholmod().final_asis = 0;
+    chol.cholmod().final_ll = 1;
     chol.cholmod().print = 0;
     chol.analyzePattern(K);
+    chol.factorize(K);
     t0 = Clock::now();
     chol.factorize(K);
     r.one_factorization = since(t0);
