@@ -75,7 +75,10 @@ nlohmann::json default_config() {
         {"single_height", false},
         {"fit_weight", 1e6},
         {"energy_weight", 1.0},
-        {"force_weight", 0.0}}},
+        {"force_weight", 0.0},
+        // Attraction continuation (optimize --attraction-schedule): one more optimisation stage
+        // per weight, each from the previous stage's best heights; empty: one stage at 0.1.
+        {"attraction_schedule", json::array()}}},
       {"analysis", {{"modes", 10}, {"path_intervals", 16}, {"quick_modes", 6}, {"quick_path_intervals", 8}}},
       {"fabrication",
        {{"process", "sls-pa12"},
@@ -108,6 +111,13 @@ nlohmann::json merge_config(const json& base, const json& user, const std::strin
       if (b.is_number_integer()) {
         UMBRELLA_REQUIRE(u.is_number_integer(), key, ": expected an integer");
       }
+      out[it.key()] = u;
+    } else if (b.is_array()) {
+      // List settings (optimize.attraction_schedule) hold weights: positive finite numbers.
+      UMBRELLA_REQUIRE(u.is_array(), key, ": expected a list of numbers, got ", u.type_name());
+      for (std::size_t i = 0; i < u.size(); ++i)
+        UMBRELLA_REQUIRE(u[i].is_number() && std::isfinite(u[i].get<double>()) && u[i].get<double>() > 0, key,
+                         "[", i, "]: expected a number > 0, got ", u[i].dump());
       out[it.key()] = u;
     } else {
       UMBRELLA_REQUIRE(u.type() == b.type(), key, ": expected a ", b.type_name(), ", got ", u.type_name());
@@ -354,6 +364,7 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   opt.energy_weight = oc["energy_weight"].get<double>();
   opt.force_weight = oc["force_weight"].get<double>();  // ι of D̂ (1e10: no plate in tension, §5.2.3)
   opt.single_height = oc["single_height"].get<bool>();
+  opt.attraction_schedule = oc["attraction_schedule"].get<std::vector<double>>();
   opt.algorithm = design::optimization_algorithm_from_string(oc["algorithm"]);
   opt.max_iterations = oc[o.quick ? "quick_max_iterations" : "max_iterations"].get<int>();
   Progress bar("optimize");
@@ -383,6 +394,7 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"objective", opt.force_weight > 0 ? "fit,energy,force" : "fit,energy"},
       {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}, {"force", opt.force_weight}}},
       {"single_height", opt.single_height},
+      {"attraction_schedule", opt.attraction_schedule},
       {"max_iterations", opt.max_iterations}};
   j.update(design::optimization_report_to_json(rep));
   core::write_design(out, p.path("optimize/design.json"));

@@ -47,7 +47,7 @@ std::string write_small_config(const test::TempDir& tmp) {
   const std::string cfg = tmp.file("small.json");
   std::ofstream(cfg) << R"({"format": "umbrella-fab/run-config", "version": 1,
     "design": {"cells": 2, "anchor": "cell", "clip": "centroid"},
-    "optimize": {"quick_max_iterations": 6},
+    "optimize": {"quick_max_iterations": 6, "attraction_schedule": [0.01]},
     "analysis": {"quick_modes": 4, "quick_path_intervals": 4}})";
   return cfg;
 }
@@ -174,7 +174,8 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_EQ(opt.umbrellas.size(), d.umbrellas.size());
   const json orep = read_json(f("optimize/report.json"));
   EXPECT_GE(orep["iterations"].get<int>(), 1);
-  EXPECT_LE(orep["iterations"].get<int>(), 6);
+  EXPECT_LE(orep["iterations"].get<int>(), 12);  // two stages (ε = 0.1, then 0.01) of at most 6
+  EXPECT_EQ(orep["attraction_schedule"], json::array({0.01}));
   EXPECT_EQ(orep["top_heights_mm"].size(), 4u);
 
   // The point of the whole run: the optimised design, validated without attraction, fits better.
@@ -271,6 +272,12 @@ TEST(RunCli, BadInputExitsWith2AndNamesTheProblem) {
 
   std::ofstream(cfg, std::ios::trunc) << R"({"deploy": {"tolerance": -1}})";
   EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
+
+  std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"attraction_schedule": [1e-3, 0]}})";
+  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
+  EXPECT_NE(slurp(tmp.file("log")).find("optimize.attraction_schedule[1]: expected a number > 0, got 0"),
+            std::string::npos)
+      << slurp(tmp.file("log"));
 
   // A closed surface is refused by the design stage with the design checks' message.
   const std::string closed = tmp.file("tetra.obj");
