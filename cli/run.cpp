@@ -65,9 +65,10 @@ nlohmann::json default_config() {
         {"width_mm", 5.0},
         {"spacing_factor", 5.0},
         {"min_height_mm", 32.0}}},
-      // Tolerance 1e-5: on the measured front (docs/study): the same joints as 1e-8 to 1e-6 of the
-      // diagonal at 0.79-0.91x the time; the discretisation (subdivisions) is the accuracy knob.
-      {"deploy", {{"subdivisions", 10}, {"tolerance", 1e-5}, {"max_iterations", 300}}},
+      // Tolerance 1e-6: on the measured front (docs/study) for the dome, the saddle and a
+      // 348-umbrella hemisphere: the same joints as 1e-8; 1e-5 was enough on the small designs
+      // but left joints 3e-3 of the diagonal off on the large one (a soft mode's small force).
+      {"deploy", {{"subdivisions", 10}, {"tolerance", 1e-6}, {"max_iterations", 300}}},
       {"optimize",
        {{"max_iterations", 100},
         {"quick_max_iterations", 15},
