@@ -187,7 +187,9 @@ void write_reports(const std::string& out, const std::vector<fab::ScanBenchRow>&
         "on the files, one thread, in this process, stages timed separately (wall clock, s): read = scan "
         "PLY + target OBJ; registration = input checks, target AABB tree, voxel downsampling to "
      << opt.validation.registration_points
-     << " points, PCA candidates with coarse ICP, trimmed ICP refinement; distances = signed "
+     << " points, PCA candidates with coarse ICP, trimmed ICP refinement, final ICP stage on up to "
+     << opt.validation.final_points
+     << " scan points; distances = signed "
         "distance of every point to the target + statistics; coverage = target→scan coverage ("
      << opt.validation.coverage_samples
      << " samples); write = report JSON, heatmap PLY, histogram SVG; total = the whole path. "
@@ -195,7 +197,8 @@ void write_reports(const std::string& out, const std::vector<fab::ScanBenchRow>&
         "time when other processes shared the cores). Peak RSS: this case's own peak (Linux VmHWM, reset "
         "before the "
         "path), MiB. Accuracy against the known truth: scale error = s/s_true − 1, rotation error = angle "
-        "of R R_trueᵀ, RMSE = trimmed point-to-plane residual of the registration (% of the diagonal), mean "
+        "of R R_trueᵀ, RMSE = RMS distance of the final ICP stage's points, each capped at its outlier "
+        "threshold (% of the diagonal), mean "
         "deviation error = reported mean |d| / true mean |noise| − 1.\n\n"
      << "| points | read (s) | registration (s) | distances (s) | coverage (s) | write (s) | total (s) | "
         "points/s | total × first | per point × first | peak RSS (MiB) | RMSE (% diag) | scale error | "

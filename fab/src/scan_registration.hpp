@@ -1,5 +1,7 @@
 #pragma once
-// Private to fab/: voxel downsampling, PCA initial poses and trimmed ICP with scale.
+// Private to fab/: voxel downsampling, PCA initial poses, trimmed ICP with scale on the voxel
+// sample and the final Levenberg–Marquardt stage on scan points.
+#include <cstddef>
 #include <optional>
 #include <vector>
 
@@ -8,29 +10,47 @@
 
 namespace umbrella::fab::detail {
 
-/// Weighted voxel-grid centroids: `weights[i]` is the number of scan points in voxel i, so
-/// isolated outliers (one point per voxel) keep their true share of the scan.
+/// Points with weights; from voxel_downsample, the centroids of the dense voxels with
+/// `weights[i]` = the number of scan points in voxel i.
 struct WeightedPoints {
   std::vector<core::Vec3> points;
   std::vector<double> weights;
 };
+
+/// Voxel-grid centroids of the parts of the scan that are dense: voxels holding fewer than a fifth
+/// of the points of the voxel around the median point are dropped (stray outliers, one per voxel),
+/// the grid is sized so that about `target_count` voxels remain. Scans of at most target_count
+/// points are returned as they are (weights 1).
 WeightedPoints voxel_downsample(const std::vector<core::Vec3>& points, int target_count);
 
-/// Residual figures of one pose (trimmed by weight, as in ICP).
+/// Every k-th scan point, at most max_count of them, weight 1: the points of the final ICP stage.
+WeightedPoints every_kth_point(const std::vector<core::Vec3>& points, std::size_t max_count);
+
+/// Residual figures of one pose (trimmed as in its ICP stage).
 struct PoseFit {
-  double rmse = 0;     ///< trimmed RMS point-to-plane residual, mm
+  double rmse = 0;     ///< trimmed RMS distance to the target, mm
   double overlap = 0;  ///< weighted share of points within the overlap distance
   int iterations = 0;
   bool converged = false;
   bool scale_at_bound = false;
+  double limit = 0;  ///< final_icp: its outlier threshold at the final pose, mm
 };
 
-/// Trimmed ICP from `start`: point-to-point (weighted Umeyama) steps, then linearised
-/// point-to-plane with scale (scale fixed when `fixed_scale`). The scale is kept in
-/// [scale_min, scale_max].
+/// Trimmed ICP from `pose`: point-to-point (weighted Umeyama) steps, then linearised
+/// point-to-plane with scale (scale fixed when `fixed_scale`), on the voxel sample. The scale is
+/// kept in [scale_min, scale_max].
 PoseFit run_icp(const WeightedPoints& scan, const TargetSurface& target, const ScanValidationOptions& o,
                 bool fixed_scale, double scale_min, double scale_max, int max_iterations, int p2p_iterations,
                 Similarity& pose);
+
+/// Final stage on scan points (not voxel centroids: a voxel straddling the target's rim, or holding
+/// an outlier, has its centroid off the surface): Levenberg–Marquardt on the truncated squared
+/// distance to the target, points beyond final_outlier_sigma robust σ of the distances at `pose`
+/// ignored (or beyond `limit_mm` when > 0, which scales with the scan), from `pose`, at most
+/// final_max_iterations correspondence passes.
+PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const ScanValidationOptions& o,
+                  bool fixed_scale, double scale_min, double scale_max, Similarity& pose,
+                  double limit_mm = 0);
 
 /// Full registration: PCA candidates, coarse ICP on each, refinement of the best, ambiguity and
 /// failure checks (SolverError). `fixed_scale` set: rigid registration at that scale.

@@ -142,6 +142,8 @@ nlohmann::json registration_json(const RegistrationReport& r) {
           {"overlap", r.overlap},
           {"iterations", r.iterations},
           {"converged", r.converged},
+          {"final_iterations", r.final_iterations},
+          {"final_points", r.final_points},
           {"candidates", r.candidates},
           {"symmetric_candidates", r.symmetric_candidates},
           {"runner_up_ratio", r.runner_up_ratio},
@@ -212,8 +214,11 @@ void ScanValidationOptions::validate() const {
       std::isfinite(min_extent_ratio) && min_extent_ratio > 0 && max_extent_ratio > min_extent_ratio,
       "scale bounds: need 0 < min_extent_ratio < max_extent_ratio");
   UMBRELLA_REQUIRE(registration_points >= 50, "registration_points must be >= 50");
+  UMBRELLA_REQUIRE(final_points >= 50, "final_points must be >= 50");
+  UMBRELLA_REQUIRE(std::isfinite(final_outlier_sigma) && final_outlier_sigma > 0,
+                   "final_outlier_sigma must be > 0");
   UMBRELLA_REQUIRE(in01(trim_fraction) && trim_fraction <= 0.5, "trim fraction must be in [0, 0.5]");
-  UMBRELLA_REQUIRE(max_iterations >= 1 && point_to_point_iterations >= 0,
+  UMBRELLA_REQUIRE(max_iterations >= 1 && point_to_point_iterations >= 0 && final_max_iterations >= 1,
                    "ICP iteration counts must be >= 1");
   UMBRELLA_REQUIRE(convergence_rel > 0, "convergence_rel must be > 0");
   UMBRELLA_REQUIRE(overlap_distance_rel > 0 && in01(min_overlap) && keep_distance_rel >= 0,
@@ -251,9 +256,24 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
 
   const detail::WeightedPoints sample = detail::voxel_downsample(scan, o.registration_points);
   r.registration_points = sample.points.size();
+  const detail::WeightedPoints final_sample =
+      detail::every_kth_point(scan, static_cast<std::size_t>(o.final_points));
   r.timings.downsample = lap_seconds(t0);
+  // The final stage on scan points, from the pose found on the voxel sample.
+  double final_limit = 0;  // the outlier threshold of the final stage, mm
+  const auto finish = [&](RegistrationReport& rep, bool fixed_scale) {
+    const detail::PoseFit fit =
+        detail::final_icp(final_sample, surface, o, fixed_scale, s_min, s_max, rep.transform, final_limit);
+    final_limit = fit.limit;
+    rep.rmse_mm = fit.rmse;
+    rep.rmse_rel = fit.rmse / diag;
+    rep.converged = fit.converged;
+    rep.final_iterations = fit.iterations;
+    rep.final_points = final_sample.points.size();
+  };
   if (o.scale.mode == ScaleMode::Automatic) {
     r.registration = detail::register_scan(sample, surface, o, std::nullopt, s_min, s_max, &r.timings);
+    finish(r.registration, false);
     r.similarity = r.registration;
   } else {
     const double s = o.scale.scale();
@@ -261,18 +281,12 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
                      s * scan_size / diag, " times the target's size (allowed ", o.min_extent_ratio, "..",
                      o.max_extent_ratio, "): check the scan units or the known length");
     r.registration = detail::register_scan(sample, surface, o, s, s_min, s_max, &r.timings);
+    finish(r.registration, true);
     // Free similarity fit from the rigid pose: shows whether the structure is uniformly smaller
-    // or larger than the target (a free scale alone would hide an under-deployed model).
-    Similarity free = r.registration.transform;
-    const detail::PoseFit fit =
-        detail::run_icp(sample, surface, o, false, s_min, s_max, o.max_iterations, 0, free);
+    // or larger than the target (a free scale alone would hide an under-deployed model). Same
+    // outlier threshold as the rigid fit, so that the two residuals compare.
     r.similarity = r.registration;
-    r.similarity.transform = free;
-    r.similarity.rmse_mm = fit.rmse;
-    r.similarity.rmse_rel = fit.rmse / diag;
-    r.similarity.overlap = fit.overlap;
-    r.similarity.iterations = fit.iterations;
-    r.similarity.converged = fit.converged;
+    finish(r.similarity, false);
   }
   // register_scan timed its global stage; the rest of the registration is the ICP refinement.
   r.timings.icp = lap_seconds(t0) - r.timings.global;

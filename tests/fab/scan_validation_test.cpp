@@ -26,11 +26,19 @@ void expect_truth_recovered(const fab::ScanValidationReport& r, const ::umbrella
                             bool axis_symmetric) {
   const auto& T = r.registration.transform;
   EXPECT_NEAR(T.scale / s.truth.scale, 1.0, 0.005) << "scale " << T.scale << " vs " << s.truth.scale;
+  // The final stage ran on every scan point (fewer than final_points) and settled.
+  EXPECT_EQ(r.registration.final_points, s.points.size());
+  EXPECT_GT(r.registration.final_iterations, 0);
+  EXPECT_TRUE(r.registration.converged);
   if (axis_symmetric) {
     // The dome is a hemisphere with a circular rim: its pose is defined up to a turn about z, and
-    // a partial scan may slide along the sphere, held only by the points near the rim. KNOWN GAP
-    // (issue #8): the tilt is recovered to a few degrees only (seeds 11/13: 5.2°/1.8°), not 0.5°;
-    // scale, deviations and coverage are right because the slide maps the sphere onto itself.
+    // a partial scan may slide along the sphere, held only by the points past the rim. With 60 %
+    // seen, the scanned rim spans little more than a half circle, and a tilt that lifts its middle
+    // moves only the ends of the arc past the rim: the data pin that tilt to a few degrees only
+    // (issue #8 sweep over seeds 1–20: 0.1°–4.4°, median 2.4°; in 18 of them the fitted pose fits
+    // the scan better than the true one, by Δχ² up to 21, the spread of a 7-parameter fit: no
+    // estimator from these distances does much better). Scale, deviations and coverage are right
+    // because the slide maps the sphere onto itself.
     const core::Mat3 E = T.rotation * s.truth.rotation.transpose();
     const double tilt = std::acos(std::clamp((E * Vec3::UnitZ()).dot(Vec3::UnitZ()), -1.0, 1.0)) * 180 / M_PI;
     EXPECT_LT(tilt, 6.0);
@@ -54,7 +62,8 @@ TEST_P(DomeScan, RecoversPoseScaleAndNoiseLevel) {
   const auto r = fab::validate_scan(s.points, dome());
   expect_truth_recovered(r, s, true);
 }
-INSTANTIATE_TEST_SUITE_P(Seeds, DomeScan, ::testing::Values(11u, 13u));
+// Seed 18: the largest tilt of the sweep (4.4°).
+INSTANTIATE_TEST_SUITE_P(Seeds, DomeScan, ::testing::Values(11u, 13u, 18u));
 
 class SaddleScan : public ::testing::TestWithParam<unsigned> {};
 TEST_P(SaddleScan, RecoversPoseScaleAndNoiseLevel) {
@@ -63,7 +72,11 @@ TEST_P(SaddleScan, RecoversPoseScaleAndNoiseLevel) {
   expect_truth_recovered(r, s, false);
   EXPECT_EQ(r.registration.symmetric_candidates, 0);
 }
-INSTANTIATE_TEST_SUITE_P(Seeds, SaddleScan, ::testing::Values(21u, 22u, 23u));
+// Seeds 3 and 6: reported over the bounds in issue #8; 7 and 20: the largest rotation errors of a
+// 30-seed sweep (0.31°, 0.47°). That is the statistical spread of the fit at this noise and
+// coverage: over seeds 1–20 the true pose fits the scan worse than the fitted one, by Δχ² 1–18
+// (15 for seed 20), as expected of a 7-parameter fit.
+INSTANTIATE_TEST_SUITE_P(Seeds, SaddleScan, ::testing::Values(3u, 6u, 7u, 20u, 21u, 22u));
 
 TEST(ScanValidation, FixedScaleShowsUniformUnderDeployment) {
   // A metric scan of a model 3 % smaller than the target: the rigid fit at scale 1 shows the
@@ -78,7 +91,10 @@ TEST(ScanValidation, FixedScaleShowsUniformUnderDeployment) {
   EXPECT_DOUBLE_EQ(r.registration.transform.scale, 1.0);
   EXPECT_NEAR(r.similarity.transform.scale, 1 / 0.97, 0.005);
   // A uniform shrink of a gently curved surface barely shows in a rigid fit: the free scale does.
-  EXPECT_LT(r.similarity.rmse_mm, r.registration.rmse_mm);
+  // Residuals in scan units (the objective both fits minimise, with the same outlier threshold):
+  // in mm the free fit's are stretched by its scale.
+  EXPECT_LT(r.similarity.rmse_mm / r.similarity.transform.scale,
+            r.registration.rmse_mm / r.registration.transform.scale);
 }
 
 TEST(ScanValidation, CoverageCountsTheScanNotStrayPoints) {
@@ -96,6 +112,7 @@ TEST(ScanValidation, CoverageCountsTheScanNotStrayPoints) {
   o.trim_fraction = 0.2;
   o.coverage_tolerance_rel = 0.02;  // a wider tolerance: stray points cover more of the unseen part
   o.registration_points = 800;      // the pose is not what this test is about
+  o.final_points = 5000;
   const auto r = fab::validate_scan(s.points, saddle(), o);
   EXPECT_GT(r.coverage, 0.58);
   EXPECT_LT(r.coverage, 0.70);  // 60 % seen + the tolerance band along the cut

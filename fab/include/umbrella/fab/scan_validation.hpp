@@ -6,7 +6,8 @@
 //  1. registration of the scan onto the target with a similarity x ↦ s R x + t: a global initial
 //     alignment by PCA (all 4 proper sign choices of the principal axes, each also turned about the
 //     normal axis), then trimmed ICP — point-to-point (Umeyama closed form) for the first steps,
-//     linearised point-to-plane with scale afterwards — on a voxel-downsampled copy of the scan;
+//     linearised point-to-plane with scale afterwards — on a voxel-downsampled copy of the scan
+//     (dense voxels only), and a final Levenberg–Marquardt stage on the scan points themselves;
 //  2. signed point-to-surface distance of every scan point (AABB tree; sign from the target's
 //     angle-weighted pseudo-normals, the target is an open surface);
 //  3. statistics relative to the target's bounding-box diagonal and in mm, coverage of the target.
@@ -56,16 +57,28 @@ struct ScanValidationOptions {
   /// Default [0.2, 2.5].
   double min_extent_ratio = 0.2;
   double max_extent_ratio = 2.5;
-  /// Points used for registration after voxel-grid downsampling (weighted voxel centroids). Default 2000.
+  /// Points used for registration after voxel-grid downsampling (weighted centroids of the dense
+  /// voxels: sparse ones, stray outliers, are left out). Default 2000.
   int registration_points = 2000;
-  /// Fraction of the worst correspondences (by weight) ignored in every ICP step. Default 0.10.
+  /// Scan points (every k-th) of the final ICP stage, which refines the pose found on the voxel
+  /// sample. Default 30000.
+  int final_points = 30000;
+  /// The final stage ignores points farther from the target than this many robust standard
+  /// deviations (1.4826 × median distance) at its starting pose. Tighter than outlier_sigma: the
+  /// outliers that fall near the surface pull the weakly constrained directions of a partial scan.
+  /// Default 3.
+  double final_outlier_sigma = 3;
+  /// Fraction of the worst correspondences (by weight) ignored in every ICP step on the voxel
+  /// sample. Default 0.10.
   double trim_fraction = 0.10;
   /// Points closer than this × target diagonal are never trimmed (see scan_registration.cpp).
   /// Default 0.01.
   double keep_distance_rel = 0.01;
-  /// ICP iterations: first `point_to_point_iterations` Umeyama steps, then point-to-plane.
-  int max_iterations = 40;             ///< default 40
+  /// ICP iterations of the candidates' refinement on the voxel sample: first
+  /// `point_to_point_iterations` Umeyama steps, then point-to-plane.
+  int max_iterations = 20;             ///< default 20
   int point_to_point_iterations = 10;  ///< default 10
+  int final_max_iterations = 30;       ///< correspondence passes of the final stage at most; default 30
   double convergence_rel = 1e-6;       ///< stop when the pose moves less than this × diagonal; default 1e-6
   /// Overlap: share of (downsampled, weighted) scan points within overlap_distance_rel × target
   /// diagonal of the target after registration. Registration fails below min_overlap. Defaults 0.02, 0.5.
@@ -101,14 +114,16 @@ struct ScanValidationOptions {
 
 struct RegistrationReport {
   Similarity transform;
-  double rmse_mm = 0;   ///< trimmed RMS point-to-plane residual after registration, mm
-  double rmse_rel = 0;  ///< rmse_mm / target bbox diagonal
-  double overlap = 0;   ///< see ScanValidationOptions::overlap_distance_rel
-  int iterations = 0;   ///< ICP iterations of the chosen candidate
-  bool converged = false;
-  int candidates = 0;          ///< initial poses tried
-  double runner_up_ratio = 0;  ///< score (rmse / scaled scan size) of the runner-up / best (0: none)
-  double tight_share = 0;      ///< share of points within 3 × rmse of the target
+  double rmse_mm = 0;  ///< RMS distance of the final stage's points, each capped at its outlier threshold, mm
+  double rmse_rel = 0;           ///< rmse_mm / target bbox diagonal
+  double overlap = 0;            ///< see ScanValidationOptions::overlap_distance_rel (voxel sample)
+  int iterations = 0;            ///< ICP iterations of the chosen candidate on the voxel sample
+  bool converged = false;        ///< the final stage converged (no step lowers its cost any more)
+  int final_iterations = 0;      ///< correspondence passes of the final stage
+  std::size_t final_points = 0;  ///< scan points of the final stage
+  int candidates = 0;            ///< initial poses tried
+  double runner_up_ratio = 0;    ///< score (rmse / scaled scan size) of the runner-up / best (0: none)
+  double tight_share = 0;        ///< share of points within 3 × rmse of the target
   double runner_up_tight_share = 0;
   int symmetric_candidates = 0;  ///< equally good poses related by a symmetry of the target
 };
@@ -128,7 +143,7 @@ struct ScanValidationTimings {
   double target = 0;      ///< AABB tree and pseudo-normals of the target
   double downsample = 0;  ///< voxel grid of the scan for registration
   double global = 0;      ///< initial poses: PCA candidates and their coarse ICP
-  double icp = 0;         ///< ICP refinement of the best candidates, ambiguity checks (and the free fit)
+  double icp = 0;         ///< candidates' ICP refinement, ambiguity checks, final stage (and free fit)
   double distances = 0;   ///< transform and signed distance of every scan point
   double statistics = 0;  ///< outlier threshold and deviation statistics
   double coverage = 0;    ///< target→scan coverage
