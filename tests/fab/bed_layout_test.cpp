@@ -20,8 +20,6 @@
 #include "layout_test_geometry.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
-#include "umbrella/design/from_target.hpp"
-#include "umbrella/design/sample_surfaces.hpp"
 #include "umbrella/fab/bed_layout.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/stl_io.hpp"
@@ -35,15 +33,8 @@ namespace {
 using core::Vec2;
 using core::Vec3;
 
-// A small designed cap (a few umbrellas): solids and meshes stay fast.
 const core::Design& small_design() {
-  static const core::Design d = [] {
-    design::DesignOptions o;
-    o.grid.cells_across = 3;
-    o.name = "cap-small";
-    return design::design_from_target(design::spherical_cap(400.0, 0.5, 12), o).design;
-  }();
-  return d;
+  return test::fab_small_cap();
 }
 const fab::PartSet& small_parts() {
   static const fab::PartSet s = fab::build_parts(small_design(), test::sls_profile());

@@ -3,7 +3,9 @@
 #include <string>
 
 #include "umbrella/core/design.hpp"
+#include "umbrella/design/from_target.hpp"
 #include "umbrella/design/reference_import.hpp"
+#include "umbrella/design/sample_surfaces.hpp"
 #include "umbrella/fab/parts.hpp"
 #include "umbrella/fab/process_profile.hpp"
 
@@ -17,6 +19,17 @@ inline const core::Design& fab_dome() {
 inline const core::Design& fab_saddle() {
   static const core::Design d =
       design::import_reference_file(std::string(UMBRELLA_DATA_DIR) + "/saddle_5t.json.gz");
+  return d;
+}
+/// A small designed cap (a few umbrellas, 400 mm, half a sphere's height): solids, meshes and
+/// layouts of it stay fast.
+inline const core::Design& fab_small_cap() {
+  static const core::Design d = [] {
+    design::DesignOptions o;
+    o.grid.cells_across = 3;
+    o.name = "cap-small";
+    return design::design_from_target(design::spherical_cap(400.0, 0.5, 12), o).design;
+  }();
   return d;
 }
 inline const fab::ProcessProfile& sls_profile() {

@@ -6,21 +6,13 @@
 #include <cmath>
 
 #include "fab_test_designs.hpp"
-#include "umbrella/design/from_target.hpp"
-#include "umbrella/design/sample_surfaces.hpp"
 #include "umbrella/fab/layout_bench.hpp"
 
 namespace umbrella {
 namespace {
 
 const core::Design& small_cap() {
-  static const core::Design d = [] {
-    design::DesignOptions o;
-    o.grid.cells_across = 3;
-    o.name = "cap-small";
-    return design::design_from_target(design::spherical_cap(400.0, 0.5, 12), o).design;
-  }();
-  return d;
+  return test::fab_small_cap();
 }
 
 void expect_finite_run(const fab::LayoutBenchRun& r, const std::string& container) {
