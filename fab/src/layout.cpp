@@ -325,14 +325,18 @@ void finish_sheets(const PartSet& set, LayoutReport& rep) {
   }
   rep.utilisation = rep.sheets.empty() ? 0 : area / (sheet_area * static_cast<double>(rep.sheets.size()));
 }
-}  // namespace
-
-LayoutReport nest_cnc_sheets(const PartSet& set, const ProcessProfile& prof, const LayoutOptions& opt) {
+// The checks every sheet layout starts with (a CNC profile, valid options) and its empty report.
+LayoutReport start_sheet_layout(const ProcessProfile& prof, const LayoutOptions& opt) {
   UMBRELLA_REQUIRE(prof.process == Process::Cnc, "--process: sheet layouts need a cnc profile (", prof.name,
                    " is a ", to_string(prof.process), " profile)");
   opt.validate();
+  return empty_report(prof, opt);
+}
+}  // namespace
+
+LayoutReport nest_cnc_sheets(const PartSet& set, const ProcessProfile& prof, const LayoutOptions& opt) {
   const auto t0 = std::chrono::steady_clock::now();
-  LayoutReport rep = empty_report(prof, opt);
+  LayoutReport rep = start_sheet_layout(prof, opt);
   for (const Group& g : sheet_groups(set, prof, opt)) nest_group(g, opt, rep);
   finish_sheets(set, rep);
   rep.nest_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -343,11 +347,8 @@ LayoutReport nest_cnc_sheets(const PartSet& set, const ProcessProfile& prof, con
 }
 
 LayoutReport shelf_pack_baseline(const PartSet& set, const ProcessProfile& prof, const LayoutOptions& opt) {
-  UMBRELLA_REQUIRE(prof.process == Process::Cnc, "--process: sheet layouts need a cnc profile (", prof.name,
-                   " is a ", to_string(prof.process), " profile)");
-  opt.validate();
   const auto t0 = std::chrono::steady_clock::now();
-  LayoutReport rep = empty_report(prof, opt);
+  LayoutReport rep = start_sheet_layout(prof, opt);
   const double m = rep.margin_mm, s = rep.spacing_mm, W = rep.sheet_width_mm, H = rep.sheet_height_mm;
   for (const Group& g : sheet_groups(set, prof, opt)) {
     struct Box {
