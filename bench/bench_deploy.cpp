@@ -30,6 +30,8 @@ core::Design load(const std::string& path) {
 struct Row {
   std::string name;
   int umbrellas = 0, dofs = 0, iterations = 0;
+  int round_iterations = 0, check_iterations = 0;  ///< weight rounds / final check (no attraction)
+  double round_s = 0, check_s = 0;
   double wall = 0, assembly = 0, factorization = 0, one_assembly = 0, one_factorization = 0, deviation = 0;
   bool converged = false;
 };
@@ -71,8 +73,16 @@ Row run(const std::string& path) {
     r.one_factorization = since(t0);
   }
   const auto t0 = Clock::now();
-  const simulate::DeploymentReport rep = simulate::deploy(m, simulate::DeploymentOptions{});
+  const simulate::DeploymentOptions opt;
+  const simulate::DeploymentReport rep = simulate::deploy(m, opt);
   r.wall = since(t0);
+  // The authors' figures count the weight-continuation rounds only; their validation without
+  // attraction (our final check) is a separate solve, so both are reported apart.
+  for (std::size_t k = 0; k < rep.rounds.size(); ++k) {
+    const bool round = k < opt.weights.size();
+    (round ? r.round_iterations : r.check_iterations) += rep.rounds[k].iterations;
+    (round ? r.round_s : r.check_s) += rep.rounds[k].time_total_s;
+  }
   r.iterations = rep.newton_iterations;
   r.assembly = rep.assembly_s;
   r.factorization = rep.factorization_s;
@@ -93,16 +103,19 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "deploying %s ...\n", in.c_str());
     rows.push_back(run(in));
   }
-  std::printf("%-28s %5s %7s %6s %8s %6s %6s %9s %9s %9s %8s %6s\n", "design", "umbr", "dofs", "iters",
-              "wall_s", "asm%", "fac%", "s/iter", "1asm_s", "1fac_s", "dev_%", "ratio");
+  std::printf("%-28s %5s %7s %6s %8s %7s %8s %7s %8s %6s %6s %9s %9s %9s %8s %6s\n", "design", "umbr", "dofs",
+              "iters", "wall_s", "rnd_its", "rnd_s", "chk_its", "chk_s", "asm%", "fac%", "s/iter", "1asm_s",
+              "1fac_s", "dev_%", "ratio");
   for (const auto& r : rows)
-    std::printf("%-28s %5d %7d %6d %8.2f %6.1f %6.1f %9.4f %9.4f %9.4f %8.3f %6.2f%s\n", r.name.c_str(),
-                r.umbrellas, r.dofs, r.iterations, r.wall, 100 * r.assembly / r.wall,
-                100 * r.factorization / r.wall, r.wall / std::max(1, r.iterations), r.one_assembly,
-                r.one_factorization, 100 * r.deviation, r.wall / rows.front().wall,
-                r.converged ? "" : "  (NOT CONVERGED)");
+    std::printf("%-28s %5d %7d %6d %8.2f %7d %8.2f %7d %8.2f %6.1f %6.1f %9.4f %9.4f %9.4f %8.3f %6.2f%s\n",
+                r.name.c_str(), r.umbrellas, r.dofs, r.iterations, r.wall, r.round_iterations, r.round_s,
+                r.check_iterations, r.check_s, 100 * r.assembly / r.wall, 100 * r.factorization / r.wall,
+                r.wall / std::max(1, r.iterations), r.one_assembly, r.one_factorization, 100 * r.deviation,
+                r.wall / rows.front().wall, r.converged ? "" : "  (NOT CONVERGED)");
   std::printf(
       "# ratio: wall time relative to the first design (baseline run in this process).\n"
+      "# rnd_*: the weight-continuation rounds (what the authors' figures count); chk_*: the final\n"
+      "#   check without attraction, pinned (the authors' separate validation solve).\n"
       "# Authors' code on a 2-core machine (issue 3): dome 4.8-5.1 s, 116-120 iterations, one assembly ~18 "
       "ms,\n"
       "# one factorisation ~11 ms; saddle 2.95 s.\n");
