@@ -108,28 +108,20 @@ LayoutBenchRow bench_layout(const core::Design& d, const std::string& label, con
   row.parts_seconds = seconds_since(tp);
 
   // The layout first, then the baseline: the layout pays for first touches of the parts' memory.
+  // One timed, guarded run of a layout method (its time excludes building the parts).
+  auto timed = [&](const char* method, const auto& layout_parts) {
+    return guarded(method, [&] {
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto L = layout_parts();
+      return summarise(method, L, seconds_since(t0));
+    });
+  };
   if (sls) {
-    row.layout = guarded("libnest2d", [&] {
-      const auto t0 = std::chrono::steady_clock::now();
-      const BedLayout L = arrange_sls_bed(parts, prof, opt.bed);
-      return summarise("libnest2d", L, seconds_since(t0));
-    });
-    row.baseline = guarded("shelf", [&] {
-      const auto t0 = std::chrono::steady_clock::now();
-      const BedLayout L = shelf_pack_bed_baseline(parts, prof, opt.bed);
-      return summarise("shelf", L, seconds_since(t0));
-    });
+    row.layout = timed("libnest2d", [&] { return arrange_sls_bed(parts, prof, opt.bed); });
+    row.baseline = timed("shelf", [&] { return shelf_pack_bed_baseline(parts, prof, opt.bed); });
   } else {
-    row.layout = guarded("libnest2d", [&] {
-      const auto t0 = std::chrono::steady_clock::now();
-      const LayoutReport L = nest_cnc_sheets(parts, prof, opt.sheet);
-      return summarise("libnest2d", L, seconds_since(t0));
-    });
-    row.baseline = guarded("shelf", [&] {
-      const auto t0 = std::chrono::steady_clock::now();
-      const LayoutReport L = shelf_pack_baseline(parts, prof, opt.sheet);
-      return summarise("shelf", L, seconds_since(t0));
-    });
+    row.layout = timed("libnest2d", [&] { return nest_cnc_sheets(parts, prof, opt.sheet); });
+    row.baseline = timed("shelf", [&] { return shelf_pack_baseline(parts, prof, opt.sheet); });
   }
   if (row.layout.ok() && row.baseline.ok()) {
     row.time_ratio = row.layout.seconds / row.baseline.seconds;
