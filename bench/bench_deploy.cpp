@@ -1,11 +1,15 @@
 // Deployment benchmark (issue 3 "Speed"): for each design, wall time, Newton iterations, DoFs,
 // the share of time in assembly vs factorisation, and the time per Newton iteration next to one
 // Hessian assembly and one numeric factorisation measured in the same process (the floor a
-// Newton iteration cannot go below). Ratios are against the first design (the baseline run).
+// Newton iteration cannot go below). Each design runs with the authors' settings (the defaults)
+// and then with our faster continuation (use_fast_continuation); the second row gives the
+// largest joint distance between the two results. Ratios are against the first run (baseline).
 // Usage: bench_deploy [design.json|reference.json.gz ...] (default: the bundled dome and saddle).
 #include <Eigen/CholmodSupport>
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
+#include <exception>
 #include <string>
 #include <vector>
 
@@ -33,12 +37,14 @@ struct Row {
   int round_iterations = 0, check_iterations = 0;  ///< weight rounds / final check (no attraction)
   double round_s = 0, check_s = 0;
   double wall = 0, assembly = 0, factorization = 0, one_assembly = 0, one_factorization = 0, deviation = 0;
+  double joint_diff_rel = -1;  ///< fast rows: largest joint distance to the authors' run / diagonal
   bool converged = false;
+  std::vector<simulate::Vec3> joints;
 };
 
-Row run(const std::string& path) {
+Row run(const std::string& path, bool fast) {
   Row r;
-  r.name = path.substr(path.find_last_of('/') + 1);
+  r.name = path.substr(path.find_last_of('/') + 1) + (fast ? " fast" : "");
   const core::Design d = load(path);
   r.umbrellas = static_cast<int>(d.umbrellas.size());
   simulate::Model m(d);
@@ -73,7 +79,8 @@ Row run(const std::string& path) {
     r.one_factorization = since(t0);
   }
   const auto t0 = Clock::now();
-  const simulate::DeploymentOptions opt;
+  simulate::DeploymentOptions opt;
+  if (fast) simulate::use_fast_continuation(opt);
   const simulate::DeploymentReport rep = simulate::deploy(m, opt);
   r.wall = since(t0);
   // The authors' figures count the weight-continuation rounds only; their validation without
@@ -88,36 +95,68 @@ Row run(const std::string& path) {
   r.factorization = rep.factorization_s;
   r.converged = rep.converged;
   r.deviation = rep.deviation.max_rel;
+  r.joints = simulate::joint_positions_mm(m);
   return r;
 }
-}  // namespace
 
-int main(int argc, char** argv) {
-  std::vector<std::string> inputs;
-  for (int i = 1; i < argc; ++i) inputs.push_back(argv[i]);
-  if (inputs.empty()) {
-    inputs = {UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz", UMBRELLA_DATA_DIR "/saddle_5t.json.gz"};
-  }
+int run_all(const std::vector<std::string>& inputs) {
   std::vector<Row> rows;
   for (const auto& in : inputs) {
     std::fprintf(stderr, "deploying %s ...\n", in.c_str());
-    rows.push_back(run(in));
+    rows.push_back(run(in, false));
+    Row fast = run(in, true);
+    const Row& authors = rows.back();
+    const core::Design d = load(in);
+    const double diagonal = simulate::TargetSurface(d.target).bbox_diagonal();
+    double diff = 0;
+    for (std::size_t j = 0; j < fast.joints.size(); ++j)
+      diff = std::max(diff, (fast.joints[j] - authors.joints[j]).norm());
+    fast.joint_diff_rel = diff / diagonal;
+    rows.push_back(std::move(fast));
   }
-  std::printf("%-28s %5s %7s %6s %8s %7s %8s %7s %8s %6s %6s %9s %9s %9s %8s %6s\n", "design", "umbr", "dofs",
-              "iters", "wall_s", "rnd_its", "rnd_s", "chk_its", "chk_s", "asm%", "fac%", "s/iter", "1asm_s",
-              "1fac_s", "dev_%", "ratio");
-  for (const auto& r : rows)
-    std::printf("%-28s %5d %7d %6d %8.2f %7d %8.2f %7d %8.2f %6.1f %6.1f %9.4f %9.4f %9.4f %8.3f %6.2f%s\n",
-                r.name.c_str(), r.umbrellas, r.dofs, r.iterations, r.wall, r.round_iterations, r.round_s,
-                r.check_iterations, r.check_s, 100 * r.assembly / r.wall, 100 * r.factorization / r.wall,
-                r.wall / std::max(1, r.iterations), r.one_assembly, r.one_factorization, 100 * r.deviation,
-                r.wall / rows.front().wall, r.converged ? "" : "  (NOT CONVERGED)");
+  std::printf("%-28s %5s %7s %6s %8s %7s %8s %7s %8s %6s %6s %9s %9s %9s %8s %6s %9s\n", "design", "umbr",
+              "dofs", "iters", "wall_s", "rnd_its", "rnd_s", "chk_its", "chk_s", "asm%", "fac%", "s/iter",
+              "1asm_s", "1fac_s", "dev_%", "ratio", "joint_d");
+  for (const auto& r : rows) {
+    char diff[32] = "-";
+    if (r.joint_diff_rel >= 0) std::snprintf(diff, sizeof diff, "%9.1e", r.joint_diff_rel);
+    std::printf(
+        "%-28s %5d %7d %6d %8.2f %7d %8.2f %7d %8.2f %6.1f %6.1f %9.4f %9.4f %9.4f %8.3f %6.2f %9s%s\n",
+        r.name.c_str(), r.umbrellas, r.dofs, r.iterations, r.wall, r.round_iterations, r.round_s,
+        r.check_iterations, r.check_s, 100 * r.assembly / r.wall, 100 * r.factorization / r.wall,
+        r.wall / std::max(1, r.iterations), r.one_assembly, r.one_factorization, 100 * r.deviation,
+        r.wall / rows.front().wall, diff, r.converged ? "" : "  (NOT CONVERGED)");
+  }
   std::printf(
       "# ratio: wall time relative to the first design (baseline run in this process).\n"
       "# rnd_*: the weight-continuation rounds (what the authors' figures count); chk_*: the final\n"
       "#   check without attraction, pinned (the authors' separate validation solve).\n"
       "# Authors' code on a 2-core machine (issue 3): dome 4.8-5.1 s, 116-120 iterations, one assembly ~18 "
       "ms,\n"
-      "# one factorisation ~11 ms; saddle 2.95 s.\n");
+      "# one factorisation ~11 ms; saddle 2.95 s.\n"
+      "# fast: use_fast_continuation (intermediate rounds to |g| < 1e-3, non-monotone line search);\n"
+      "#   joint_d = largest joint distance to the authors'-settings run / target diagonal.\n");
   return 0;
+}
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::vector<std::string> inputs;
+  for (int i = 1; i < argc; ++i) {
+    const std::string a = argv[i];
+    if (a == "-h" || a == "--help") {
+      std::printf(
+          "usage: bench_deploy [design.json | reference.json.gz ...]  (default: bundled dome, saddle)\n");
+      return 0;
+    }
+    inputs.push_back(a);
+  }
+  if (inputs.empty())
+    inputs = {UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz", UMBRELLA_DATA_DIR "/saddle_5t.json.gz"};
+  try {
+    return run_all(inputs);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "bench_deploy: %s\n", e.what());
+    return 1;
+  }
 }

@@ -34,7 +34,9 @@ void register_deploy(CLI::App& app, Action& action) {
     std::string input, output, report, mesh, scene, mode = "direct";
     int steps = 8, subdivisions = 10, max_iterations = 300;
     double spacing_factor = 0, attraction = 0.1, energy_limit = 2.5, tolerance = 1e-8;
-    bool pin = false, no_check = false;
+    bool pin = false, no_check = false, fast = false;
+    double round_tolerance = 0;
+    int nonmonotone_window = 1;
     std::string weights;
   };
   auto o = std::make_shared<Opts>();
@@ -88,6 +90,17 @@ void register_deploy(CLI::App& app, Action& action) {
   sub->add_flag("--pin", o->pin,
                 "pin the central joint during deployment too (the final check always pins it)");
   sub->add_flag("--no-check", o->no_check, "skip the final solve without attraction");
+  sub->add_flag(
+      "--fast", o->fast,
+      "faster continuation (ours, not the authors'): intermediate rounds solved to |g| < 1e-3 and a "
+      "non-monotone line search over 10 iterates; same equilibrium wherever measured except on "
+      "strongly path-dependent designs (README, \"Deployment speed\")");
+  sub->add_option("--round-tolerance", o->round_tolerance,
+                  "gradient tolerance of every round or stage but the last (0: --tolerance everywhere)")
+      ->check(CLI::Range(0.0, 0.5));
+  sub->add_option("--nonmonotone-window", o->nonmonotone_window,
+                  "Armijo compares with the largest energy of this many last iterates (1: monotone)")
+      ->check(CLI::Range(1, 100));
   sub->callback([o, sub, &action] {
     action = [o, sub] {
       const core::Design d = core::read_design(o->input);
@@ -105,6 +118,9 @@ void register_deploy(CLI::App& app, Action& action) {
       if (given("--attraction")) opt.attraction = o->attraction;
       if (given("--pin")) opt.pin = true;
       if (given("--no-check")) opt.final_check = false;
+      if (given("--fast")) simulate::use_fast_continuation(opt);
+      if (given("--round-tolerance")) opt.round_tolerance = o->round_tolerance;
+      if (given("--nonmonotone-window")) opt.newton.nonmonotone_window = o->nonmonotone_window;
       if (given("--energy-limit")) opt.newton.energy_increase_limit = o->energy_limit;
       if (given("--tolerance")) opt.newton.gradient_tolerance = o->tolerance;
       if (given("--max-iterations")) opt.newton.max_iterations = o->max_iterations;

@@ -68,7 +68,8 @@ nlohmann::json default_config() {
       // Tolerance 1e-6: on the measured front (docs/study) for the dome, the saddle and a
       // 348-umbrella hemisphere: the same joints as 1e-8; 1e-5 was enough on the small designs
       // but left joints 3e-3 of the diagonal off on the large one (a soft mode's small force).
-      {"deploy", {{"subdivisions", 10}, {"tolerance", 1e-6}, {"max_iterations", 300}}},
+      {"deploy",
+       {{"subdivisions", 10}, {"tolerance", 1e-6}, {"max_iterations", 300}, {"continuation", "authors"}}},
       {"optimize",
        {{"max_iterations", 100},
         {"quick_max_iterations", 15},
@@ -244,6 +245,10 @@ simulate::DeploymentOptions deployment_options(const json& c) {
   UMBRELLA_REQUIRE(opt.newton.gradient_tolerance > 0 && opt.newton.gradient_tolerance < 1,
                    "deploy.tolerance must be in (0, 1)");
   UMBRELLA_REQUIRE(opt.newton.max_iterations >= 1, "deploy.max_iterations must be >= 1");
+  const json& cont = c["continuation"];
+  UMBRELLA_REQUIRE(cont.is_string() && (cont == "authors" || cont == "fast"),
+                   "deploy.continuation must be \"authors\" or \"fast\", got ", cont.dump());
+  if (cont == "fast") simulate::use_fast_continuation(opt);
   return opt;
 }
 

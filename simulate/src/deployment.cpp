@@ -16,6 +16,8 @@ void DeploymentOptions::validate() const {
                    "deployment: the weight schedule is empty");
   for (double w : weights)
     UMBRELLA_REQUIRE(w > 0 && std::isfinite(w), "deployment: weights must be > 0, got ", w);
+  UMBRELLA_REQUIRE(std::isfinite(round_tolerance) && round_tolerance >= 0 && round_tolerance < 1,
+                   "deployment: the round tolerance must lie in [0, 1), got ", round_tolerance);
   UMBRELLA_REQUIRE(staged_steps >= 1 && staged_steps <= 1000, "deployment: --steps must lie in [1, 1000]");
   UMBRELLA_REQUIRE(std::isfinite(spacing_factor) && spacing_factor <= 1000, "deployment: bad spacing factor");
   UMBRELLA_REQUIRE(attraction >= 0 && std::isfinite(attraction),
@@ -41,6 +43,11 @@ void DeploymentOptions::validate() const {
                    "deployment: gravity direction must be a non-zero vector");
   UMBRELLA_REQUIRE(std::isfinite(gravity_acceleration) && gravity_acceleration > 0,
                    "deployment: gravity acceleration must be > 0");
+}
+
+void use_fast_continuation(DeploymentOptions& o) {
+  o.round_tolerance = 1e-3;
+  o.newton.nonmonotone_window = 10;
 }
 
 Deviation measure_deviation(const Model& m, const TargetSurface& target) {
@@ -177,8 +184,12 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   rep.free_dofs = problem.num_free();
 
   bool ok = true;
-  auto run = [&](const char* what) {
-    const NewtonReport r = solve_equilibrium(problem, opt.newton);
+  // `intermediate`: a weight round or stage whose state only starts the next one.
+  auto run = [&](const char* what, bool intermediate = false) {
+    NewtonOptions newton = opt.newton;
+    if (intermediate && opt.round_tolerance > 0)
+      newton.gradient_tolerance = std::max(opt.round_tolerance, newton.gradient_tolerance);
+    const NewtonReport r = solve_equilibrium(problem, newton);
     accumulate(rep, r);
     spdlog::debug("{}: {} iterations, |g| = {:.3e}, {}", what, r.iterations, r.gradient_norm, r.reason);
     if (!r.converged) {
@@ -188,9 +199,9 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
     return r.converged;
   };
   if (opt.mode == DeploymentMode::Direct) {
-    for (double w : opt.weights) {
-      if (actuators) actuators->settings().weights.assign(act.umbrellas.size(), w);
-      if (!run("weight round")) break;
+    for (std::size_t k = 0; k < opt.weights.size(); ++k) {
+      if (actuators) actuators->settings().weights.assign(act.umbrellas.size(), opt.weights[k]);
+      if (!run("weight round", k + 1 < opt.weights.size())) break;
     }
   } else {
     if (actuators) actuators->settings().weights.assign(act.umbrellas.size(), 1.0);
@@ -199,7 +210,7 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
       if (actuators)
         for (std::size_t i = 0; i < act.umbrellas.size(); ++i)
           actuators->settings().target_spacing[i] = (1 - lam) * rest_sep[i] + lam * s_goal[i];
-      run("stage");
+      run("stage", k < opt.staged_steps);
     }
   }
   rep.deviation_before_check = measure_deviation(model, *target_mm);

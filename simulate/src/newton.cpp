@@ -20,6 +20,9 @@ void NewtonOptions::validate() const {
   UMBRELLA_REQUIRE(energy_increase_limit > 1, "newton: the energy-increase limit must be > 1, got ",
                    energy_increase_limit);
   UMBRELLA_REQUIRE(beta > 0, "newton: beta must be > 0");
+  UMBRELLA_REQUIRE(nonmonotone_window >= 1 && nonmonotone_window <= 100,
+                   "newton: the non-monotone line-search window must lie in [1, 100], got ",
+                   nonmonotone_window);
 }
 
 namespace {
@@ -320,11 +323,17 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
       return Ut;
     };
     const double slope = g.dot(dir);
+    // Armijo's reference energy: the current one, or (non-monotone) the largest of the last
+    // `nonmonotone_window` iterates, which lets a full Newton step through a narrow valley
+    // where the monotone rule would halve it (the full/half alternation of a deployment's
+    // opening). The energy limit above still rejects steps that jump to another branch.
+    const int window = std::min<int>(opt.nonmonotone_window, static_cast<int>(rep.energy_history.size()));
+    const double U_ref = *std::max_element(rep.energy_history.end() - window, rep.energy_history.end());
     double step = 1.0;
     bool accepted = false;
     for (int ls = 0; ls < opt.max_line_search_steps; ++ls) {
       const double Ut = trial_energy(step);
-      if (std::isfinite(Ut) && Ut <= U + opt.armijo * step * std::min(slope, 0.0)) {
+      if (std::isfinite(Ut) && Ut <= U_ref + opt.armijo * step * std::min(slope, 0.0)) {
         accepted = true;
         break;
       }

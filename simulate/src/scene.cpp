@@ -179,7 +179,20 @@ void parse_separation(const json& j, const std::string& where, DeploymentOptions
 void parse_solver(const json& j, const std::string& where, DeploymentOptions& o) {
   check_keys(j, where,
              {"tolerance", "max_iterations", "energy_limit", "mode", "steps", "weights", "subdivisions",
-              "final_check", "hessian_metric"});
+              "final_check", "hessian_metric", "preset", "round_tolerance", "nonmonotone_window"});
+  // The preset first: the explicit keys of the same block refine it.
+  if (j.contains("preset")) {
+    const json& p = j["preset"];
+    const std::string s = p.is_string() ? p.get<std::string>() : "";
+    if (s == "fast")
+      use_fast_continuation(o);
+    else if (s != "authors")
+      bad(where + ".preset", str_cat("expected \"authors\" or \"fast\", got ", p.dump()));
+  }
+  if (j.contains("round_tolerance"))
+    o.round_tolerance = number(j["round_tolerance"], where + ".round_tolerance", 0, 0.5);
+  if (j.contains("nonmonotone_window"))
+    o.newton.nonmonotone_window = integer(j["nonmonotone_window"], where + ".nonmonotone_window", 1, 100);
   if (j.contains("tolerance"))
     o.newton.gradient_tolerance = number(j["tolerance"], where + ".tolerance", 0, 1, true);
   if (j.contains("max_iterations"))
@@ -304,6 +317,8 @@ json scene_to_json(const Scene& s) {
                  {"weights", o.weights},
                  {"subdivisions", o.model.edges_per_segment},
                  {"final_check", o.final_check},
+                 {"round_tolerance", o.round_tolerance},
+                 {"nonmonotone_window", o.newton.nonmonotone_window},
                  {"hessian_metric", o.newton.metric == HessianMetric::Full ? "full" : "lumped"}};
   return j;
 }

@@ -45,11 +45,26 @@ TEST_F(DeployCli, NonConvergenceIsReportedWithExitCode3AndNoDeployedFile) {
   EXPECT_EQ(r["dofs"].get<int>(), 13115);  // the authors' count for the saddle
 }
 
+// --fast is the faster continuation; the report's scene records the settings that ran, and a
+// flag typed after it refines it.
+TEST_F(DeployCli, FastContinuationIsRecordedInTheReport) {
+  const std::string d = design(), out = tmp.file("deployed.json"), rep = tmp.file("report.json");
+  EXPECT_EQ(run("deploy '" + d + "' -o '" + out + "' --report '" + rep +
+                    "' --fast --nonmonotone-window 4 --max-iterations 2",
+                tmp.file("log")),
+            3);
+  const auto r = nlohmann::json::parse(core::read_file_maybe_gzip(rep));
+  EXPECT_DOUBLE_EQ(r["scene"]["solver"]["round_tolerance"].get<double>(), 1e-3);
+  EXPECT_EQ(r["scene"]["solver"]["nonmonotone_window"].get<int>(), 4);
+}
+
 TEST_F(DeployCli, BadInputExitsWith2) {
   const std::string out = tmp.file("deployed.json");
   EXPECT_EQ(run("deploy '" + tmp.file("missing.json") + "' -o '" + out + "'", tmp.file("log")), 2);
   EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --weights 1e-3,abc", tmp.file("log")), 2);
   EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --subdivisions 2", tmp.file("log")), 1);
+  EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --nonmonotone-window 0", tmp.file("log")), 1);
+  EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --round-tolerance -1e-3", tmp.file("log")), 1);
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(run("analyze '" + design() + "' --report '" + tmp.file("a.json") + "'", tmp.file("log")), 2);
   EXPECT_FALSE(fs::exists(tmp.file("a.json")));

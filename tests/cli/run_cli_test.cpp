@@ -273,6 +273,12 @@ TEST(RunCli, BadInputExitsWith2AndNamesTheProblem) {
   std::ofstream(cfg, std::ios::trunc) << R"({"deploy": {"tolerance": -1}})";
   EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
 
+  std::ofstream(cfg, std::ios::trunc) << R"({"deploy": {"continuation": "quick"}})";
+  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
+  EXPECT_NE(slurp(tmp.file("log")).find("deploy.continuation must be \"authors\" or \"fast\", got \"quick\""),
+            std::string::npos)
+      << slurp(tmp.file("log"));
+
   std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"attraction_schedule": [1e-3, 0]}})";
   EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
   EXPECT_NE(slurp(tmp.file("log")).find("optimize.attraction_schedule[1]: expected a number > 0, got 0"),

@@ -4,9 +4,11 @@
 #include <gtest/gtest.h>
 
 #include <Eigen/Dense>
+#include <cmath>
 #include <nlohmann/json.hpp>
 
 #include "shared_states.hpp"
+#include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/simulate/deployment.hpp"
@@ -62,6 +64,44 @@ TEST(Deployment, SaddleMatchesTheAuthors) {
   int indefinite = 0;
   for (const auto& round : r.rounds) indefinite += round.indefinite_iterations;
   EXPECT_GT(indefinite, 0);
+}
+
+// Our faster continuation reaches the authors'-settings equilibrium of the dome (not merely one
+// as close to the target) in fewer Newton iterations: intermediate rounds stop at |g| < 1e-3,
+// and the non-monotone line search keeps full steps where the monotone rule halves them.
+TEST(Deployment, FastContinuationReachesTheSameDome) {
+  const test_states::Deployed& authors = test_states::deployed_dome();
+  Model m(test_states::dome_design());
+  DeploymentOptions opt;
+  use_fast_continuation(opt);
+  EXPECT_GT(opt.round_tolerance, opt.newton.gradient_tolerance);
+  EXPECT_GT(opt.newton.nonmonotone_window, 1);
+  const DeploymentReport r = deploy(m, opt);
+  ASSERT_TRUE(r.converged) << r.reason;
+  EXPECT_LT(r.gradient_norm, 1e-8);
+  const auto a = joint_positions_mm(authors.model), b = joint_positions_mm(m);
+  double worst = 0;
+  for (std::size_t j = 0; j < a.size(); ++j) worst = std::max(worst, (a[j] - b[j]).norm());
+  EXPECT_LT(worst, 1e-6 * test_states::dome_design().target_bbox_diagonal());
+  EXPECT_NEAR(r.deviation.max_rel, authors.report.deviation.max_rel, 1e-7);
+  // Intermediate rounds end where the looser tolerance says (the last one at the final tolerance).
+  ASSERT_EQ(r.rounds.size(), opt.weights.size() + 1);
+  for (std::size_t k = 0; k + 1 < opt.weights.size(); ++k) EXPECT_LT(r.rounds[k].gradient_norm, 1e-3);
+  EXPECT_LT(r.newton_iterations, 0.85 * authors.report.newton_iterations)
+      << r.newton_iterations << " against " << authors.report.newton_iterations;
+}
+
+TEST(Deployment, RejectsBadContinuationSettings) {
+  DeploymentOptions opt;
+  opt.round_tolerance = -1e-3;
+  EXPECT_THROW(opt.validate(), Error);
+  opt.round_tolerance = std::nan("");
+  EXPECT_THROW(opt.validate(), Error);
+  opt.round_tolerance = 1e-3;
+  opt.newton.nonmonotone_window = 0;
+  EXPECT_THROW(opt.validate(), Error);
+  opt.newton.nonmonotone_window = 10;
+  EXPECT_NO_THROW(opt.validate());
 }
 
 }  // namespace

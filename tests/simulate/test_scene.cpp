@@ -81,6 +81,12 @@ TEST(SceneParse, ErrorsNameTheField) {
       {scene({{"solver", {{"subdivisions", 3}}}}), "scene.solver.subdivisions: must lie in [5, 200]"},
       {scene({{"solver", {{"hessian_metric", "diagonal"}}}}),
        "scene.solver.hessian_metric: expected \"full\" or \"lumped\", got \"diagonal\""},
+      {scene({{"solver", {{"preset", "quick"}}}}),
+       "scene.solver.preset: expected \"authors\" or \"fast\", got \"quick\""},
+      {scene({{"solver", {{"round_tolerance", -1e-3}}}}),
+       "scene.solver.round_tolerance: must lie in [0, 0.5]"},
+      {scene({{"solver", {{"nonmonotone_window", 0}}}}),
+       "scene.solver.nonmonotone_window: must lie in [1, 100]"},
       {scene({{"name", 5}}), "scene.name: expected a string"},
   };
   for (const auto& [j, expected] : cases) {
@@ -128,7 +134,9 @@ TEST(SceneParse, EveryFieldReachesTheOptionsAndRoundTrips) {
                {"weights", {0.5, 1}},
                {"subdivisions", 6},
                {"final_check", false},
-               {"hessian_metric", "lumped"}}}});
+               {"hessian_metric", "lumped"},
+               {"round_tolerance", 2e-3},
+               {"nonmonotone_window", 7}}}});
   const Scene s = scene_from_json(j);
   const DeploymentOptions& o = s.options;
   EXPECT_EQ(s.name, "everything");
@@ -155,9 +163,28 @@ TEST(SceneParse, EveryFieldReachesTheOptionsAndRoundTrips) {
   EXPECT_EQ(o.model.edges_per_segment, 6);
   EXPECT_FALSE(o.final_check);
   EXPECT_EQ(o.newton.metric, HessianMetric::Lumped);
+  EXPECT_DOUBLE_EQ(o.round_tolerance, 2e-3);
+  EXPECT_EQ(o.newton.nonmonotone_window, 7);
   EXPECT_EQ(DeploymentOptions{}.newton.metric, HessianMetric::Full);  // paper §4: the full mass matrix
   // Writing and reading again gives the same document.
   EXPECT_EQ(scene_to_json(scene_from_json(scene_to_json(s))), scene_to_json(s));
+}
+
+// "preset": "fast" is use_fast_continuation; keys of the same block refine it; "authors" is the
+// defaults (the authors' settings).
+TEST(SceneParse, SolverPresets) {
+  DeploymentOptions fast;
+  use_fast_continuation(fast);
+  const DeploymentOptions a = scene_from_json(scene({{"solver", {{"preset", "fast"}}}})).options;
+  EXPECT_DOUBLE_EQ(a.round_tolerance, fast.round_tolerance);
+  EXPECT_EQ(a.newton.nonmonotone_window, fast.newton.nonmonotone_window);
+  const DeploymentOptions b =
+      scene_from_json(scene({{"solver", {{"nonmonotone_window", 3}, {"preset", "fast"}}}})).options;
+  EXPECT_EQ(b.newton.nonmonotone_window, 3);
+  EXPECT_DOUBLE_EQ(b.round_tolerance, fast.round_tolerance);
+  const DeploymentOptions c = scene_from_json(scene({{"solver", {{"preset", "authors"}}}})).options;
+  EXPECT_DOUBLE_EQ(c.round_tolerance, 0);
+  EXPECT_EQ(c.newton.nonmonotone_window, 1);
 }
 
 TEST(SceneParse, FieldsLeftOutKeepTheBaseOptions) {

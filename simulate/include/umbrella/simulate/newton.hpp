@@ -30,6 +30,10 @@ struct NewtonOptions {
   double beta = 1e-6;                  ///< initial Hessian-modification shift (authors: 1e-6)
   int max_line_search_steps = 25;
   double armijo = 1e-2;
+  /// Non-monotone line search (Grippo, Lampariello & Lucidi 1986): a trial is compared with the
+  /// largest energy of the last `nonmonotone_window` iterates instead of the current one. 1 is
+  /// the monotone Armijo rule of the authors.
+  int nonmonotone_window = 1;
   bool negative_curvature_escape = true;
   HessianMetric metric = HessianMetric::Full;
   /// Called after every accepted iteration (iteration, energy, gradient norm).
