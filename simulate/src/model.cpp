@@ -521,6 +521,7 @@ struct SegmentPlan {
     int band, row, col;
   };
   std::vector<Entry> free_entries;                   ///< per free pair
+  std::vector<Entry> free_entries_lower;             ///< those with row >= col
   std::vector<std::pair<int, int>> free_grad;        ///< (full coordinate, dof offset)
   std::array<std::array<int, 49>, 2> output_band{};  ///< band index of (O[a], O[b]), a + 7b
   std::array<std::vector<int>, 2> near_band;         ///< band index of (O[a], near[j]), a + 7j
@@ -563,6 +564,8 @@ SegmentPlan make_plan(int n) {
   for (int end = 0; end < 2; ++end) p.count += 64 + 2 * 8 * static_cast<int>(p.near[end].size());
   for (const auto& [fa, fb] : p.free_pairs)
     p.free_entries.push_back({Band::index_any(fa, fb), classify(n, fa), classify(n, fb)});
+  for (const auto& en : p.free_entries)
+    if (en.row >= en.col) p.free_entries_lower.push_back(en);
   for (int f = 0; f < F; ++f)
     if (classify(n, f) >= 0) p.free_grad.emplace_back(f, classify(n, f));
   for (int end = 0; end < 2; ++end) {
@@ -766,8 +769,24 @@ struct SegmentScratch {
 };
 }  // namespace
 
-double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
+double Model::elastic_energy(VectorXd* gradient, Triplets* hessian, bool lower_only) const {
   const bool derivs = gradient || hessian;
+  // Triplets segment s writes in the lower-triangle mode, counted with the same tests the writing
+  // loop applies (so the fixed per-segment ranges always match what is written).
+  auto lower_triplet_count = [this](int s, const SegmentPlan& plan) {
+    const SegmentState& st = segments_[s];
+    int count = static_cast<int>(plan.free_entries_lower.size());
+    for (int end = 0; end < 2; ++end) {
+      const TerminalEdge& te = terminals_[st.terminal[end]];
+      int gi[8];
+      for (int a = 0; a < 8; ++a) gi[a] = terminal_var_index(*this, te, a);
+      for (int b = 0; b < 8; ++b)
+        for (int a = 0; a < 8; ++a) count += gi[a] >= gi[b];
+      for (int off : plan.near_offset[end])
+        for (int a = 0; a < 8; ++a) count += (gi[a] > st.dof + off) + (st.dof + off > gi[a]);
+    }
+    return count;
+  };
   const int num_segments = static_cast<int>(segments_.size());
   std::vector<SegmentPlan> plans;  // one per distinct edge count (normally one)
   std::vector<int> plan_of(segments_.size(), 0);
@@ -779,7 +798,8 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
       while (k < static_cast<int>(plans.size()) && plans[k].n != n) ++k;
       if (k == static_cast<int>(plans.size())) plans.push_back(make_plan(n));
       plan_of[s] = k;
-      offset[s + 1] = offset[s] + (hessian ? static_cast<std::size_t>(plans[k].count) : 0);
+      const int count = lower_only ? lower_triplet_count(s, plans[k]) : plans[k].count;
+      offset[s + 1] = offset[s] + (hessian ? static_cast<std::size_t>(count) : 0);
     }
   }
   const std::size_t base = hessian ? hessian->size() : 0;
@@ -910,7 +930,7 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
       Eigen::Triplet<double>* out = hessian ? trip + offset[s] : nullptr;
       const double* band = sc.band.data();
       if (hessian)
-        for (const auto& en : plan.free_entries)
+        for (const auto& en : lower_only ? plan.free_entries_lower : plan.free_entries)
           *out++ = Eigen::Triplet<double>(st.dof + en.row, st.dof + en.col, band[en.band]);
       for (int end = 0; end < 2; ++end) {
         const TerminalEdge& te = terminals_[st.terminal[end]];
@@ -932,7 +952,8 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
         int gi[8];
         for (int a = 0; a < 8; ++a) gi[a] = terminal_var_index(*this, te, a);
         for (int b = 0; b < 8; ++b)
-          for (int a = 0; a < 8; ++a) *out++ = Eigen::Triplet<double>(gi[a], gi[b], Rtt(a, b));
+          for (int a = 0; a < 8; ++a)
+            if (!lower_only || gi[a] >= gi[b]) *out++ = Eigen::Triplet<double>(gi[a], gi[b], Rtt(a, b));
         const auto& nb = plan.near_band[end];
         for (std::size_t j = 0; j < plan.near_offset[end].size(); ++j) {
           Eigen::Matrix<double, 7, 1> hon;
@@ -940,8 +961,8 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian) const {
           const Eigen::Matrix<double, 8, 1> r = T.jac.transpose() * hon;
           const int gv = st.dof + plan.near_offset[end][j];
           for (int a = 0; a < 8; ++a) {
-            *out++ = Eigen::Triplet<double>(gi[a], gv, r[a]);
-            *out++ = Eigen::Triplet<double>(gv, gi[a], r[a]);
+            if (!lower_only || gi[a] > gv) *out++ = Eigen::Triplet<double>(gi[a], gv, r[a]);
+            if (!lower_only || gv > gi[a]) *out++ = Eigen::Triplet<double>(gv, gi[a], r[a]);
           }
         }
       }

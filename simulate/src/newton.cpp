@@ -179,7 +179,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
     g.setZero(n);
     double U = 0, E_el0 = -1;
     for (const auto& term : problem.terms()) {
-      const double e = term->evaluate(m, &g, &trip);
+      const double e = term->evaluate_lower(m, &g, &trip);  // the assembler keeps the lower triangle
       if (dynamic_cast<const RodElasticTerm*>(term.get())) E_el0 = e;
       U += e;
     }

@@ -55,6 +55,28 @@ TEST(RodEnergy, GradientAndHessianMatchFiniteDifferences) {
   }
 }
 
+// The Newton solver's lower-triangle triplets are exactly the lower triangle of the full Hessian
+// (same entries, nothing of the upper triangle), with the same energy and gradient.
+TEST(RodEnergy, LowerTriangleTripletsAreTheFullHessiansLowerTriangle) {
+  Model m(dome());
+  m.set_x(m.x() + 1e-3 * test::random_direction(m.num_dofs(), 11) * std::sqrt(m.num_dofs()));
+  const int n = m.num_dofs();
+  Triplets full, lower;
+  Eigen::VectorXd g_full = Eigen::VectorXd::Zero(n), g_lower = Eigen::VectorXd::Zero(n);
+  const double e_full = m.elastic_energy(&g_full, &full);
+  const double e_lower = m.elastic_energy(&g_lower, &lower, true);
+  EXPECT_EQ(e_full, e_lower);
+  EXPECT_EQ((g_full - g_lower).lpNorm<Eigen::Infinity>(), 0.0);
+  EXPECT_LT(lower.size(), 0.6 * full.size());
+  for (const auto& t : lower) ASSERT_GE(t.row(), t.col());
+  const Eigen::SparseMatrix<double> H = to_sparse(full, n), L = to_sparse(lower, n);
+  const Eigen::SparseMatrix<double> H_lower = H.triangularView<Eigen::Lower>();
+  const double scale = H.coeffs().cwiseAbs().maxCoeff();
+  EXPECT_GT(scale, 0);
+  const Eigen::SparseMatrix<double> D = H_lower - L;
+  EXPECT_LT(D.coeffs().cwiseAbs().maxCoeff(), 1e-12 * scale);
+}
+
 core::Design rotated(const core::Design& d, const Eigen::Matrix3d& R) {
   core::Design r = d;
   for (auto& j : r.joints) {

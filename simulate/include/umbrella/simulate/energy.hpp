@@ -21,6 +21,11 @@ class EnergyTerm {
   virtual int count() const = 0;
   /// Energy at the model's x; adds ∂/∂x into *gradient and ∂²/∂x² into *hessian when non-null.
   virtual double evaluate(const Model& m, VectorXd* gradient, Triplets* hessian) const = 0;
+  /// As evaluate, for a consumer that keeps only the lower triangle (row >= col) of the Hessian:
+  /// a term may then leave out the upper triangle's triplets (the default emits them all).
+  virtual double evaluate_lower(const Model& m, VectorXd* gradient, Triplets* hessian) const {
+    return evaluate(m, gradient, hessian);
+  }
 };
 
 /// E: elastic energy of every rod (stretch, bend, twist).
@@ -30,6 +35,9 @@ class RodElasticTerm : public EnergyTerm {
   int count() const override { return count_; }
   explicit RodElasticTerm(const Model& m) : count_(static_cast<int>(m.segments().size())) {}
   double evaluate(const Model& m, VectorXd* g, Triplets* H) const override { return m.elastic_energy(g, H); }
+  double evaluate_lower(const Model& m, VectorXd* g, Triplets* H) const override {
+    return m.elastic_energy(g, H, true);
+  }
 
  private:
   int count_;

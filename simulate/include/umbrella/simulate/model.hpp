@@ -126,7 +126,10 @@ class Model {
   /// Full-coordinate geometry of every rod at the current x.
   RodGeometry rod_geometry() const;
   /// Elastic energy of the rods only (stretch + bend + twist), and optionally derivatives.
-  double elastic_energy(VectorXd* gradient = nullptr, Triplets* hessian = nullptr) const;
+  /// `lower_only`: the Hessian triplets cover the lower triangle (row >= col) only, half the
+  /// memory traffic for a consumer that stores the lower triangle (the Newton solver).
+  double elastic_energy(VectorXd* gradient = nullptr, Triplets* hessian = nullptr,
+                        bool lower_only = false) const;
   /// Per-term split of the rod energy (stretch, bend, twist) for reports.
   std::array<double, 3> elastic_energy_split() const;
   /// Mass metric pushed through the terminal-edge maps, triplets. Lumped (method-notes §2.8,
