@@ -621,40 +621,34 @@ double stencil_derivatives(const kernels::EdgeFrame<D2<3>>& f0, const kernels::E
 
   // Φ over φ = (D_tt, D_ut, D_vt, D_tu, D_tv, D_uu, D_uv, θ0, θ1).
   const double L = rest0 + rest1;
-  using S4 = D2<4>;
-  using S7 = D2<7>;
-  const S4 b0 =
-      kernels::bend_half(S4::variable(d[kernels::kTT], 0), -S4::variable(d[kernels::kVT], 2),
-                         S4::variable(d[kernels::kUT], 1), S4::variable(th0, 3), rest0 / (L * L), k);
-  const S4 b1 =
-      kernels::bend_half(S4::variable(d[kernels::kTT], 0), S4::variable(d[kernels::kTV], 2),
-                         -S4::variable(d[kernels::kTU], 1), S4::variable(th1, 3), rest1 / (L * L), k);
-  S7 dv[kNumDots];
-  for (int z = 0; z < kNumDots; ++z) dv[z] = S7::variable(d[z], z);
-  const S7 m =
-      kernels::reference_twist(dv[kernels::kTT], dv[kernels::kUT], dv[kernels::kVT], dv[kernels::kTU],
-                               dv[kernels::kTV], dv[kernels::kUU], dv[kernels::kUV]);
+  // Edge 0: Q = D_ut, P = −D_vt; edge 1: Q = −D_tu, P = D_tv (rod_kernels.hpp), in the slot order
+  // (D_tt, D_ut | D_tu, D_vt | D_tv, θ) of map0 / map1 below.
+  const kernels::BendHalfDerivatives b0 = kernels::bend_half_derivatives(
+      d[kernels::kTT], d[kernels::kUT], d[kernels::kVT], th0, 1.0, -1.0, rest0 / (L * L), k);
+  const kernels::BendHalfDerivatives b1 = kernels::bend_half_derivatives(
+      d[kernels::kTT], d[kernels::kTU], d[kernels::kTV], th1, -1.0, 1.0, rest1 / (L * L), k);
+  const kernels::TwistDerivatives m = kernels::reference_twist_derivatives(d);
   const double kt = k.twist / L;
-  const double tau = (th1 - th0) + m.v;
+  const double tau = (th1 - th0) + m.value;
   constexpr int P = kNumDots + 2;
   Eigen::Matrix<double, P, 1> pg = Eigen::Matrix<double, P, 1>::Zero();
   Eigen::Matrix<double, P, P> ph = Eigen::Matrix<double, P, P>::Zero();
   const int map0[4] = {kernels::kTT, kernels::kUT, kernels::kVT, kNumDots};
   const int map1[4] = {kernels::kTT, kernels::kTU, kernels::kTV, kNumDots + 1};
   for (int a = 0; a < 4; ++a) {
-    pg[map0[a]] += b0.g[a];
-    pg[map1[a]] += b1.g[a];
+    pg[map0[a]] += b0.grad[a];
+    pg[map1[a]] += b1.grad[a];
     for (int c = 0; c < 4; ++c) {
-      ph(map0[a], map0[c]) += b0.h(a, c);
-      ph(map1[a], map1[c]) += b1.h(a, c);
+      ph(map0[a], map0[c]) += b0.hess(a, c);
+      ph(map1[a], map1[c]) += b1.hess(a, c);
     }
   }
   // Twist κτ²: ∇ = 2κτ∇τ, ∇² = 2κ(∇τ∇τᵀ + τ∇²m), ∇τ = (∇m, −1, +1).
   Eigen::Matrix<double, P, 1> dtau;
-  dtau << m.g, -1.0, 1.0;
+  dtau << m.grad, -1.0, 1.0;
   pg += (2 * kt * tau) * dtau;
   ph += (2 * kt) * (dtau * dtau.transpose());
-  ph.topLeftCorner<kNumDots, kNumDots>() += (2 * kt * tau) * m.h;
+  ph.topLeftCorner<kNumDots, kNumDots>() += (2 * kt * tau) * m.hess;
 
   // Chain rule to y. With Jz = ∂D/∂(e0, e1) (7 × 6; θ enters Φ directly):
   //   ∇_e E = Jzᵀ Φ_D,  ∇²_ee E = Jzᵀ Φ_DD Jz + Σ_z Φ_z ∇²D_z,  ∇²_eθ E = Jzᵀ Φ_Dθ,  ∇²_θθ E = Φ_θθ,
@@ -670,7 +664,7 @@ double stencil_derivatives(const kernels::EdgeFrame<D2<3>>& f0, const kernels::E
   }
   grad.head<6>() = Jz.transpose() * pg.head<kNumDots>();
   grad.tail<2>() = pg.tail<2>();
-  const double energy = b0.v + b1.v + kt * tau * tau;
+  const double energy = b0.value + b1.value + kt * tau * tau;
   if (!hess) return energy;
   Eigen::Matrix<double, 8, 8>& H = *hess;
   const Eigen::Matrix<double, 6, kNumDots> JtH =

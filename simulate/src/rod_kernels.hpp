@@ -2,6 +2,7 @@
 // Templated kernels of the rod model, usable with double (energy values in line searches) and
 // with ad::D2<N> (gradients and Hessians). See model.hpp for the variable layout.
 #include <Eigen/Core>
+#include <cmath>
 
 #include "rotation_ad.hpp"
 #include "umbrella/simulate/model.hpp"
@@ -83,6 +84,54 @@ inline S bend_half(const S& dtt, const S& P, const S& Q, const S& theta, double 
   return weight * (k.bend_stiff * (a * a) + k.bend_soft * (b * b));
 }
 
+/// Value, gradient and Hessian of bend_half in the variables (D_tt, X1, X2, θ), where the slot
+/// variables X1, X2 enter as Q = sign_q·X1 and P = sign_p·X2 (the stencil passes ±D_ab). By hand
+/// instead of forward-mode AD: two calls per bending stencil are the hottest loop of the Hessian
+/// assembly (issue 3 "speed"). With r = 2σ = 2/(1 + D_tt), A = cQ − sP, B = cP + sQ (a = rA, b = rB)
+/// the energy is w r² F, F = B_stiff A² + B_soft B²; r² has derivatives −r³ and 1.5 r⁴ in D_tt and
+/// F's partials in (P, Q, θ) follow from A_P = −s, A_Q = c, A_θ = −B, B_P = c, B_Q = s, B_θ = A.
+struct BendHalfDerivatives {
+  double value;
+  Eigen::Vector4d grad;
+  Eigen::Matrix4d hess;
+};
+
+inline BendHalfDerivatives bend_half_derivatives(double dtt, double x1, double x2, double theta,
+                                                 double sign_q, double sign_p, double weight,
+                                                 const RodStiffness& k) {
+  const double Q = sign_q * x1, P = sign_p * x2;
+  const double c = std::cos(theta), s = std::sin(theta);
+  const double r = 2.0 / (1.0 + dtt);
+  const double R = r * r, dR = -r * R, ddR = 1.5 * R * R;
+  const double b1 = k.bend_stiff, b2 = k.bend_soft, db = 2 * (b2 - b1);
+  const double A = c * Q - s * P, B = c * P + s * Q;
+  const double F = b1 * A * A + b2 * B * B;
+  // Partials of F over (P, Q, θ).
+  const double FP = -2 * b1 * A * s + 2 * b2 * B * c;
+  const double FQ = 2 * b1 * A * c + 2 * b2 * B * s;
+  const double Ft = db * A * B;
+  const double FPP = 2 * b1 * s * s + 2 * b2 * c * c;
+  const double FQQ = 2 * b1 * c * c + 2 * b2 * s * s;
+  const double FPQ = db * c * s;
+  const double FPt = db * (A * c - B * s);
+  const double FQt = db * (A * s + B * c);
+  const double Ftt = db * (A * A - B * B);
+  // In the slot order (D_tt, X1 = Q slot, X2 = P slot, θ), with the slots' signs.
+  const double sg[4] = {1.0, sign_q, sign_p, 1.0};
+  const double Fx[4] = {0.0, FQ, FP, Ft};
+  const double Fxy[4][4] = {{0, 0, 0, 0}, {0, FQQ, FPQ, FQt}, {0, FPQ, FPP, FPt}, {0, FQt, FPt, Ftt}};
+  BendHalfDerivatives out;
+  out.value = weight * R * F;
+  out.grad[0] = weight * dR * F;
+  out.hess(0, 0) = weight * ddR * F;
+  for (int i = 1; i < 4; ++i) {
+    out.grad[i] = weight * R * sg[i] * Fx[i];
+    out.hess(0, i) = out.hess(i, 0) = weight * dR * sg[i] * Fx[i];
+    for (int j = 1; j < 4; ++j) out.hess(i, j) = weight * R * sg[i] * sg[j] * Fxy[i][j];
+  }
+  return out;
+}
+
 /// Reference twist m_ref from the dot products (D_tt, D_ut, D_vt, D_tu, D_tv, D_uu, D_uv).
 template <typename S>
 inline S reference_twist(const S& tt, const S& ut, const S& vt, const S& tu, const S& tv, const S& uu,
@@ -92,6 +141,65 @@ inline S reference_twist(const S& tt, const S& ut, const S& vt, const S& tu, con
   const S c = tt * uu - ut * tu - svt * tv;
   const S s = ut * tv - tt * uv - svt * tu;
   return atan2(s, c);
+}
+
+/// Value, gradient and Hessian of reference_twist in the seven dot products (StencilDot order), by
+/// hand like bend_half_derivatives. With m = atan2(S, C), ρ = C² + S²:
+///   ∇m = u / ρ,  ∇²m = (C ∇²S − S ∇²C) / ρ − (u wᵀ + w uᵀ) / ρ²,  u = C∇S − S∇C,  w = C∇C + S∇S,
+/// and C, S are the polynomials of reference_twist with svt = D_vt / (1 + D_tt).
+struct TwistDerivatives {
+  double value;
+  Eigen::Matrix<double, 7, 1> grad;
+  Eigen::Matrix<double, 7, 7> hess;
+};
+
+inline TwistDerivatives reference_twist_derivatives(const double* d) {
+  const double tt = d[kTT], ut = d[kUT], vt = d[kVT], tu = d[kTU], tv = d[kTV], uu = d[kUU], uv = d[kUV];
+  const double sg = 1.0 / (1.0 + tt);
+  const double svt = vt * sg;
+  const double svt_t = -vt * sg * sg, svt_v = sg;                  // ∂svt/∂tt, ∂svt/∂vt
+  const double svt_tt = 2 * vt * sg * sg * sg, svt_tv = -sg * sg;  // second partials
+  const double C = tt * uu - ut * tu - svt * tv;
+  const double S = ut * tv - tt * uv - svt * tu;
+  using V7 = Eigen::Matrix<double, 7, 1>;
+  using M7 = Eigen::Matrix<double, 7, 7>;
+  V7 gC = V7::Zero(), gS = V7::Zero();
+  gC[kTT] = uu - tv * svt_t;
+  gC[kUT] = -tu;
+  gC[kVT] = -tv * svt_v;
+  gC[kTU] = -ut;
+  gC[kTV] = -svt;
+  gC[kUU] = tt;
+  gS[kTT] = -uv - tu * svt_t;
+  gS[kUT] = tv;
+  gS[kVT] = -tu * svt_v;
+  gS[kTU] = -svt;
+  gS[kTV] = ut;
+  gS[kUV] = -tt;
+  M7 HC = M7::Zero(), HS = M7::Zero();
+  auto sym = [](M7& H, int a, int b, double v) {
+    H(a, b) += v;
+    if (a != b) H(b, a) += v;
+  };
+  sym(HC, kTT, kTT, -tv * svt_tt);
+  sym(HC, kTT, kVT, -tv * svt_tv);
+  sym(HC, kTT, kTV, -svt_t);
+  sym(HC, kTT, kUU, 1.0);
+  sym(HC, kUT, kTU, -1.0);
+  sym(HC, kVT, kTV, -svt_v);
+  sym(HS, kTT, kTT, -tu * svt_tt);
+  sym(HS, kTT, kVT, -tu * svt_tv);
+  sym(HS, kTT, kTU, -svt_t);
+  sym(HS, kTT, kUV, -1.0);
+  sym(HS, kUT, kTV, 1.0);
+  sym(HS, kVT, kTU, -svt_v);
+  const double rho = C * C + S * S;
+  const V7 u = C * gS - S * gC, w = C * gC + S * gS;
+  TwistDerivatives out;
+  out.value = std::atan2(S, C);
+  out.grad = u / rho;
+  out.hess = (C * HS - S * HC) / rho - (u * w.transpose() + w * u.transpose()) / (rho * rho);
+  return out;
 }
 
 /// The whole stencil with plain doubles (energy values; Model::elastic_energy takes the
