@@ -55,6 +55,21 @@ TEST(RodEnergy, GradientAndHessianMatchFiniteDifferences) {
   }
 }
 
+// At a reset state (ω = 0, where Newton evaluates every Hessian) the joint rotations take the
+// closed form of rotate_at_zero; the differences of gradients at ω ≠ 0 use Rodrigues.
+TEST(RodEnergy, DerivativesAtAResetStateMatchFiniteDifferences) {
+  Model m(dome());
+  m.set_hinge_angles(0.3);
+  m.set_x(m.x() + 1e-3 * test::random_direction(m.num_dofs(), 17) * std::sqrt(m.num_dofs()));
+  m.reset_parametrization();
+  const Eigen::VectorXd x = m.x();
+  for (unsigned seed : {4u, 5u}) {
+    const auto r = test::check_derivatives(rod_evaluator(m), x, test::random_direction(m.num_dofs(), seed));
+    EXPECT_LT(r.gradient_error, 1e-6) << "seed " << seed;
+    EXPECT_LT(r.hessian_error, 1e-5) << "seed " << seed;
+  }
+}
+
 // The Newton solver's lower-triangle triplets are exactly the lower triangle of the full Hessian
 // (same entries, nothing of the upper triangle), with the same energy and gradient.
 TEST(RodEnergy, LowerTriangleTripletsAreTheFullHessiansLowerTriangle) {

@@ -8,6 +8,7 @@
 
 #include "autodiff.hpp"
 #include "rod_kernels.hpp"
+#include "rotation_ad.hpp"
 
 namespace umbrella::simulate::kernels {
 namespace {
@@ -125,3 +126,35 @@ TEST(RodKernels, TwistAndBendDerivativesMatchFiniteDifferences) {
 
 }  // namespace
 }  // namespace umbrella::simulate::kernels
+
+namespace umbrella::simulate::ad {
+namespace {
+// The closed form of R(ω)v at ω = 0 equals the Rodrigues series in D2 arithmetic, for a v that
+// depends on other variables (as a joint's leaf vectors depend on its opening angle) and on ω.
+TEST(RotationAD, ClosedFormAtZeroMatchesRodrigues) {
+  using S = D2<6>;
+  std::mt19937 rng(21);
+  std::normal_distribution<double> N(0, 1);
+  for (int trial = 0; trial < 50; ++trial) {
+    const int i0 = trial % 4;  // ω at variables i0..i0+2
+    V3<S> w(S::variable(0.0, i0), S::variable(0.0, i0 + 1), S::variable(0.0, i0 + 2));
+    const int other = (i0 + 3) % 6;
+    const S alpha = S::variable(N(rng), other);
+    const S wx = S::variable(0.0, i0);
+    V3<S> v(cos(alpha) * N(rng) + 0.3 * wx, sin(alpha) * N(rng), alpha * alpha * N(rng) + wx * alpha);
+    ASSERT_EQ(zero_rotation_variables(w), i0);
+    const V3<S> a = rotate(w, v), b = rotate_rodrigues(w, v);
+    for (const auto& [p, q] : {std::pair{a.x, b.x}, std::pair{a.y, b.y}, std::pair{a.z, b.z}}) {
+      EXPECT_NEAR(p.v, q.v, 1e-14);
+      EXPECT_LT((p.g - q.g).cwiseAbs().maxCoeff(), 1e-13) << "trial " << trial;
+      EXPECT_LT((p.h - q.h).cwiseAbs().maxCoeff(), 1e-13) << "trial " << trial;
+    }
+  }
+  // Not at zero, or not plain variables: the Rodrigues path.
+  V3<S> w(S::variable(1e-3, 0), S::variable(0.0, 1), S::variable(0.0, 2));
+  EXPECT_EQ(zero_rotation_variables(w), -1);
+  V3<S> w2(S::variable(0.0, 0), S::variable(0.0, 2), S::variable(0.0, 1));
+  EXPECT_EQ(zero_rotation_variables(w2), -1);
+}
+}  // namespace
+}  // namespace umbrella::simulate::ad
