@@ -110,6 +110,8 @@ struct HeightOptimizer::Impl {
   simulate::Model model;
   OptimizationOptions opt;
   std::unique_ptr<simulate::Problem> problem;
+  /// The equilibrium solves of every design evaluation share one pattern and analysis.
+  std::unique_ptr<simulate::NewtonWorkspace> newton_workspace = std::make_unique<simulate::NewtonWorkspace>();
   std::shared_ptr<const simulate::TargetSurface> target_model, target_mm;
   std::unique_ptr<simulate::AttractionTerm> fit;  // the objective's own fitter (re-projects every call)
   std::unique_ptr<PlateForceObjective> force;     // D̂; evaluated always (tension count), weighted by ι
@@ -337,7 +339,7 @@ HeightOptimizer::HeightOptimizer(const simulate::Model& deployed, const Optimiza
   I.apply_rest_lengths(segment_rest_lengths(I.p0));
   simulate::NewtonOptions first = options.equilibrium;
   first.max_iterations = std::max(first.max_iterations, 600);  // authors: 600 to start an optimisation
-  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, first);
+  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, first, I.newton_workspace.get());
   ++I.solves;
   I.newton_iterations += r.iterations;
   if (!r.converged)
@@ -458,7 +460,8 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
   I.model.set_state(I.accepted);
   I.apply_rest_lengths(L);
   I.predict_equilibrium(L);
-  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, I.opt.equilibrium);
+  const simulate::NewtonReport r =
+      simulate::solve_equilibrium(*I.problem, I.opt.equilibrium, I.newton_workspace.get());
   ++I.solves;
   I.newton_iterations += r.iterations;
   if (!r.converged) return reject("equilibrium failed: " + r.reason);
@@ -490,7 +493,7 @@ void HeightOptimizer::set_simulation_attraction(double weight) {
   I.apply_rest_lengths(I.accepted_rest);
   simulate::NewtonOptions newton = I.opt.equilibrium;
   newton.max_iterations = std::max(newton.max_iterations, 600);
-  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, newton);
+  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, newton, I.newton_workspace.get());
   ++I.solves;
   I.newton_iterations += r.iterations;
   if (!r.converged)

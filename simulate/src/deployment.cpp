@@ -184,12 +184,14 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   rep.free_dofs = problem.num_free();
 
   bool ok = true;
+  // One sparsity pattern and symbolic analysis for all rounds and the final check.
+  NewtonWorkspace workspace;
   // `intermediate`: a weight round or stage whose state only starts the next one.
   auto run = [&](const char* what, bool intermediate = false) {
     NewtonOptions newton = opt.newton;
     if (intermediate && opt.round_tolerance > 0)
       newton.gradient_tolerance = std::max(opt.round_tolerance, newton.gradient_tolerance);
-    const NewtonReport r = solve_equilibrium(problem, newton);
+    const NewtonReport r = solve_equilibrium(problem, newton, &workspace);
     accumulate(rep, r);
     spdlog::debug("{}: {} iterations, |g| = {:.3e}, {}", what, r.iterations, r.gradient_norm, r.reason);
     if (!r.converged) {

@@ -48,8 +48,10 @@ void apply_fixed(SpMat& H, const std::vector<bool>& fixed) {
 // zeroing and one of scattering.
 class PatternAssembler {
  public:
-  SpMat& assemble(const Triplets& t, const SpMat& extra_pattern) {
-    if (!matches(t)) {
+  /// `full_check`: compare every triplet's position with the pattern's (the first assembly of a
+  /// solve, which may follow another problem's); otherwise a spot check.
+  SpMat& assemble(const Triplets& t, const SpMat& extra_pattern, bool full_check = false) {
+    if (!matches(t, full_check ? 1 : 97)) {
       rebuild(t, extra_pattern);
       ++version_;
     }
@@ -63,6 +65,22 @@ class PatternAssembler {
   }
   /// Incremented whenever the pattern is rebuilt.
   int version() const { return version_; }
+  /// Whether the lower triangle of A's pattern lies inside the assembled pattern.
+  bool contains(const SpMat& A) const {
+    if (H_.rows() != A.rows()) return false;
+    const int* outer = H_.outerIndexPtr();
+    const int* inner = H_.innerIndexPtr();
+    for (int k = 0; k < A.outerSize(); ++k)
+      for (SpMat::InnerIterator it(A, k); it; ++it) {
+        if (it.row() < it.col()) continue;
+        const int* b = inner + outer[it.col()];
+        const int* e = inner + outer[it.col() + 1];
+        if (!std::binary_search(b, e, static_cast<int>(it.row()))) return false;
+      }
+    return true;
+  }
+  /// The next assemble rebuilds the pattern.
+  void invalidate() { rows_.clear(); }
   /// A matrix with the assembled pattern holding the lower triangle of A (A's pattern must be
   /// contained in it).
   SpMat in_pattern(const SpMat& A) const {
@@ -81,9 +99,9 @@ class PatternAssembler {
   }
 
  private:
-  bool matches(const Triplets& t) const {
+  bool matches(const Triplets& t, std::size_t stride) const {
     if (t.size() != rows_.size()) return false;
-    for (std::size_t k = 0; k < t.size(); k += 97)  // spot check; sizes already agree
+    for (std::size_t k = 0; k < t.size(); k += stride)  // sizes already agree
       if (t[k].row() != rows_[k] || t[k].col() != cols_[k]) return false;
     return true;
   }
@@ -133,8 +151,43 @@ double max_abs_row_sum(const SpMat& A, bool lower_only) {
 }
 }  // namespace
 
-NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
+struct NewtonWorkspace::Impl {
+  const Problem* problem = nullptr;
+  int dofs = -1;
+  // LLᵀ factorisation (it fails exactly when the matrix is not positive definite, which drives
+  // the Hessian modification). CHOLMOD chooses simplicial or supernodal by its own flop/nonzero
+  // rule: the rod Hessians are so sparse (flops/nnz(L) ≈ 20, below CHOLMOD's switch at 40) that a
+  // forced supernodal factorisation is 5-8× slower than the simplicial one on this machine
+  // (bench_cost_growth).
+  Eigen::CholmodDecomposition<SpMat, Eigen::Lower> chol;
+  int analyzed_version = -1;  // the assembler's pattern version the analysis belongs to
+  PatternAssembler assembler;
+  Triplets trip, metric_trip;  // kept between iterations and solves: their capacity is reused
+
+  Impl() {
+    chol.setMode(Eigen::CholmodAuto);
+    chol.cholmod().final_asis = 0;  // return LLᵀ, so that an indefinite matrix fails ...
+    chol.cholmod().final_ll = 1;    // ... instead of yielding an LDLᵀ with negative pivots
+    chol.cholmod().print = 0;       // CHOLMOD would print "not positive definite" for every modified try
+  }
+};
+
+NewtonWorkspace::NewtonWorkspace() : impl_(std::make_unique<Impl>()) {}
+NewtonWorkspace::~NewtonWorkspace() = default;
+void NewtonWorkspace::reset() {
+  impl_ = std::make_unique<Impl>();
+}
+
+NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, NewtonWorkspace* workspace) {
   opt.validate();
+  NewtonWorkspace own;
+  NewtonWorkspace& wsp = workspace ? *workspace : own;
+  if (wsp.impl().problem != &problem || wsp.impl().dofs != problem.model().num_dofs()) {
+    wsp.reset();
+    wsp.impl().problem = &problem;
+    wsp.impl().dofs = problem.model().num_dofs();
+  }
+  NewtonWorkspace::Impl* ws = &wsp.impl();
   const auto t_start = Clock::now();
   Model& m = problem.model();
   const int n = m.num_dofs();
@@ -143,32 +196,24 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
   std::vector<int> length_dofs;
   for (const auto& te : m.terminals()) length_dofs.push_back(te.length_dof);
 
-  // LLᵀ factorisation (it fails exactly when the matrix is not positive definite, which drives
-  // the Hessian modification). CHOLMOD chooses simplicial or supernodal by its own flop/nonzero
-  // rule: the rod Hessians are so sparse (flops/nnz(L) ≈ 20, below CHOLMOD's switch at 40) that a
-  // forced supernodal factorisation is 5-8× slower than the simplicial one on this machine
-  // (bench_cost_growth).
-  Eigen::CholmodDecomposition<SpMat, Eigen::Lower> chol;
-  chol.setMode(Eigen::CholmodAuto);
-  chol.cholmod().final_asis = 0;  // return LLᵀ, so that an indefinite matrix fails ...
-  chol.cholmod().final_ll = 1;    // ... instead of yielding an LDLᵀ with negative pivots
-  chol.cholmod().print = 0;       // CHOLMOD would print "not positive definite" for every modified try
-  bool analyzed = false;
+  auto& chol = ws->chol;
+  auto& assembler = ws->assembler;
+  Triplets& trip = ws->trip;
   double tau_floor = opt.beta;
   SpMat M;
   {
-    Triplets mt;
+    Triplets& mt = ws->metric_trip;
+    mt.clear();
     // The metric at the solve's starting state (its rotational part depends on the frames).
     m.mass_metric(mt, opt.metric == HessianMetric::Full);
     M.resize(n, n);
     M.setFromTriplets(mt.begin(), mt.end());
   }
   const double normM = max_abs_row_sum(M, false);
-  PatternAssembler assembler;
-  SpMat M_in_pattern;  // M with the Hessian's pattern (built with the pattern)
-  SpMat K;             // H + τ M, same pattern
+  if (!assembler.contains(M)) assembler.invalidate();  // rebuilt (with M's pattern) at the first assembly
+  SpMat M_in_pattern;                                  // this solve's M with the Hessian's pattern
+  SpMat K;                                             // H + τ M, same pattern
   int pattern_version = -1;
-  Triplets trip;  // kept between iterations: its capacity is reused
 
   Eigen::VectorXd g(n);
   for (int it = 0;; ++it) {
@@ -204,7 +249,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
     }
     const double t_terms = seconds(ta);
     // H: lower triangle; its pattern includes the metric's, so H + τM shares it.
-    SpMat& H = assembler.assemble(trip, M);
+    SpMat& H = assembler.assemble(trip, M, it == 0);
     const double t_scatter = seconds(ta) - t_terms;
     if (pattern_version != assembler.version()) {
       pattern_version = assembler.version();
@@ -218,9 +263,9 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt) {
 
     // Factorise, shifting by the metric until positive definite.
     auto tf = Clock::now();
-    if (!analyzed) {
+    if (ws->analyzed_version != assembler.version()) {
       chol.analyzePattern(H);
-      analyzed = true;
+      ws->analyzed_version = assembler.version();
     }
     const double normH = max_abs_row_sum(H, true);
     const double scale = normM > 0 ? normH / normM : 1.0;

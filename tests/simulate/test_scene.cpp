@@ -443,3 +443,46 @@ TEST(SceneProblem, PerUmbrellaSeparationIsHonoured) {
 
 }  // namespace
 }  // namespace umbrella::simulate
+
+namespace umbrella::simulate {
+namespace {
+// Solves that share a NewtonWorkspace (one pattern and symbolic analysis, as a deployment's
+// rounds do) give bit-identical iterates to solves with private workspaces, also when the
+// workspace then serves another problem (its pattern is checked in full at a solve's start).
+TEST(NewtonWorkspace, SharedSolvesMatchPrivateOnes) {
+  const core::Design d = test_designs::cap_design(test_designs::Layout::Two);
+  auto solve_rounds = [&](NewtonWorkspace* ws) {
+    ModelOptions mo;
+    mo.edges_per_segment = 5;
+    Model m(d, mo);
+    m.set_hinge_angles(1e-3);
+    Problem p(m);
+    p.add(std::make_unique<RodElasticTerm>(m));
+    ActuatorSettings a;
+    for (int u = 0; u < 2; ++u) a.umbrellas.push_back(u);
+    a.weights.assign(2, 1e-2);
+    a.target_spacing.assign(2, 5 * d.params.thickness / m.length_scale());
+    p.add(std::make_unique<ActuatorTerm>(a));
+    p.fix_rigid_angles();
+    p.pin_joint(central_joint(m));
+    std::vector<int> iterations;
+    for (double w : {1e-2, 1e-1, 1.0}) {
+      p.find<ActuatorTerm>()->settings().weights.assign(2, w);
+      const NewtonReport r = solve_equilibrium(p, NewtonOptions{}, ws);
+      EXPECT_TRUE(r.converged) << r.reason;
+      iterations.push_back(r.iterations);
+    }
+    return std::pair{iterations, Eigen::VectorXd(m.x())};
+  };
+  NewtonWorkspace shared;
+  const auto [it_shared, x_shared] = solve_rounds(&shared);
+  const auto [it_private, x_private] = solve_rounds(nullptr);
+  EXPECT_EQ(it_shared, it_private);
+  EXPECT_EQ((x_shared - x_private).lpNorm<Eigen::Infinity>(), 0.0);
+  // The same workspace serving a new problem (another model of the same design).
+  const auto [it_again, x_again] = solve_rounds(&shared);
+  EXPECT_EQ(it_again, it_private);
+  EXPECT_EQ((x_again - x_private).lpNorm<Eigen::Infinity>(), 0.0);
+}
+}  // namespace
+}  // namespace umbrella::simulate

@@ -11,6 +11,7 @@
 //  * bound constraints l_e ≥ l_min on terminal-edge lengths (active set + projection).
 // Non-convergence is a status in the report, not an exception (style.md §8).
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -54,6 +55,27 @@ struct NewtonReport {
   std::vector<double> energy_history, gradient_history;
 };
 
-NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& options);
+/// What consecutive solves of one problem can share: the Hessian's sparsity pattern and slot
+/// table, CHOLMOD's symbolic analysis and the buffers. A deployment's weight rounds and final
+/// check solve the same problem with other weights, so they pass one workspace and pay the
+/// analysis once (a round of a few iterations otherwise spends most of its time there). Tied to
+/// the first problem it serves; a solve of another problem (other DoF count) starts it afresh.
+class NewtonWorkspace {
+ public:
+  NewtonWorkspace();
+  ~NewtonWorkspace();
+  NewtonWorkspace(const NewtonWorkspace&) = delete;
+  NewtonWorkspace& operator=(const NewtonWorkspace&) = delete;
+  struct Impl;
+  Impl& impl() { return *impl_; }
+  void reset();  ///< forget everything (a fresh workspace)
+
+ private:
+  std::unique_ptr<Impl> impl_;
+};
+
+/// `workspace`: shared with earlier solves of the same problem (nullptr: a private one).
+NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& options,
+                               NewtonWorkspace* workspace = nullptr);
 
 }  // namespace umbrella::simulate
