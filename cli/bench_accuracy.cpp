@@ -34,6 +34,7 @@ struct Config {
   double beta = 1e-6;
   simulate::HessianMetric metric = simulate::HessianMetric::Full;
   bool escape = true;
+  bool fast = false;  ///< simulate::use_fast_continuation
 };
 
 struct Outcome {
@@ -57,6 +58,7 @@ std::string config_label(const Config& c) {
   if (c.beta != 1e-6) s << " beta=" << c.beta;
   if (c.metric != simulate::HessianMetric::Full) s << " metric=lumped";
   if (!c.escape) s << " no-escape";
+  if (c.fast) s << " fast";
   return s.str();
 }
 
@@ -87,6 +89,11 @@ std::vector<Config> study_configs(int finest, bool quick) {
   add("hessian", [](Config& c) { c.beta = 1e-3; });
   add("hessian", [](Config& c) { c.metric = simulate::HessianMetric::Lumped; });
   if (!quick) add("hessian", [](Config& c) { c.escape = false; });
+  add("continuation", [](Config& c) { c.fast = true; });
+  add("continuation", [](Config& c) {
+    c.fast = true;
+    c.tolerance = 1e-6;
+  });
   add("combined", [](Config& c) {
     c.subdivisions = 5;
     c.tolerance = 1e-5;
@@ -108,6 +115,7 @@ Outcome deploy_config(const core::Design& d, const Config& c) {
   opt.mode = c.mode;
   opt.staged_steps = c.staged_steps;
   opt.weights = c.weights;
+  if (c.fast) simulate::use_fast_continuation(opt);
   Outcome o;
   o.config = c;
   simulate::Model m(d, opt.model);

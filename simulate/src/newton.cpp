@@ -376,7 +376,20 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     const double U_ref = *std::max_element(rep.energy_history.end() - window, rep.energy_history.end());
     double step = 1.0;
     bool accepted = false;
-    for (int ls = 0; ls < opt.max_line_search_steps; ++ls) {
+    // Round-off regime: when the decrease a full step predicts (−g·d) is below the precision of
+    // the energy, the energy cannot tell a good step from a bad one (the remaining gradient lies
+    // in stiff directions, e.g. a plate's stretching). Accept the full Newton step there when it
+    // reduces the gradient norm, the quantity the convergence test measures.
+    const double round_off = 64 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(U));
+    if (!indefinite && -slope >= 0 && -slope < round_off && std::isfinite(trial_energy(1.0))) {
+      Eigen::VectorXd g1 = Eigen::VectorXd::Zero(n);
+      problem.evaluate(&g1, nullptr);
+      for (int i = 0; i < n; ++i)
+        if (fixed[i]) g1[i] = 0;
+      accepted = g1.allFinite() && g1.norm() < gnorm;
+      if (!accepted) m.set_x(x0);
+    }
+    for (int ls = 0; ls < opt.max_line_search_steps && !accepted; ++ls) {
       const double Ut = trial_energy(step);
       if (std::isfinite(Ut) && Ut <= U_ref + opt.armijo * step * std::min(slope, 0.0)) {
         accepted = true;

@@ -91,6 +91,21 @@ TEST(Deployment, FastContinuationReachesTheSameDome) {
       << r.newton_iterations << " against " << authors.report.newton_iterations;
 }
 
+// The speed/accuracy study's reference solve (16 edges per segment, |g| < 1e-10): near the end the
+// remaining gradient lies in stiff directions whose energy decrease (about 1e-17) is below the
+// energy's precision, so the line search accepts the full Newton step by the decrease of |g|
+// (without that rule this solve stopped at |g| = 1.5e-7 with "line search failed").
+TEST(Deployment, TightToleranceConvergesInTheRoundOffRegime) {
+  DeploymentOptions opt;
+  opt.model.edges_per_segment = 16;
+  opt.newton.gradient_tolerance = 1e-10;
+  Model m(test_states::dome_design(), opt.model);
+  const DeploymentReport r = deploy(m, opt);
+  ASSERT_TRUE(r.converged) << r.reason;
+  for (const auto& round : r.rounds) EXPECT_LT(round.gradient_norm, 1e-10);
+  EXPECT_NEAR(r.deviation.max_rel, 0.01343, 2e-4);
+}
+
 TEST(Deployment, RejectsBadContinuationSettings) {
   DeploymentOptions opt;
   opt.round_tolerance = -1e-3;
