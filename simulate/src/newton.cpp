@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 #include <spdlog/spdlog.h>
 
@@ -68,34 +69,34 @@ class PatternAssembler {
   /// Whether the lower triangle of A's pattern lies inside the assembled pattern.
   bool contains(const SpMat& A) const {
     if (H_.rows() != A.rows()) return false;
-    const int* outer = H_.outerIndexPtr();
-    const int* inner = H_.innerIndexPtr();
     for (int k = 0; k < A.outerSize(); ++k)
-      for (SpMat::InnerIterator it(A, k); it; ++it) {
-        if (it.row() < it.col()) continue;
-        const int* b = inner + outer[it.col()];
-        const int* e = inner + outer[it.col() + 1];
-        if (!std::binary_search(b, e, static_cast<int>(it.row()))) return false;
-      }
+      for (SpMat::InnerIterator it(A, k); it; ++it)
+        if (it.row() >= it.col() && slot_of(static_cast<int>(it.row()), static_cast<int>(it.col())) < 0)
+          return false;
     return true;
   }
   /// The next assemble rebuilds the pattern.
   void invalidate() { rows_.clear(); }
-  /// A matrix with the assembled pattern holding the lower triangle of A (A's pattern must be
-  /// contained in it).
+  /// A matrix with the assembled pattern holding the lower triangle of A (contains(A) must hold).
   SpMat in_pattern(const SpMat& A) const {
     SpMat R = H_;
     std::fill(R.valuePtr(), R.valuePtr() + R.nonZeros(), 0.0);
-    const int* outer = R.outerIndexPtr();
-    const int* inner = R.innerIndexPtr();
     for (int k = 0; k < A.outerSize(); ++k)
       for (SpMat::InnerIterator it(A, k); it; ++it) {
         if (it.row() < it.col()) continue;
-        const int* b = inner + outer[it.col()];
-        const int* e = inner + outer[it.col() + 1];
-        R.valuePtr()[std::lower_bound(b, e, static_cast<int>(it.row())) - inner] += it.value();
+        const std::ptrdiff_t s = slot_of(static_cast<int>(it.row()), static_cast<int>(it.col()));
+        UMBRELLA_REQUIRE(s >= 0, "newton: a metric entry lies outside the Hessian's pattern");
+        R.valuePtr()[s] += it.value();
       }
     return R;
+  }
+  /// Storage index of entry (row, col), row >= col, in the assembled pattern, or −1.
+  std::ptrdiff_t slot_of(int row, int col) const {
+    const int* inner = H_.innerIndexPtr();
+    const int* b = inner + H_.outerIndexPtr()[col];
+    const int* e = inner + H_.outerIndexPtr()[col + 1];
+    const int* p = std::lower_bound(b, e, row);
+    return p != e && *p == row ? p - inner : -1;
   }
 
  private:
@@ -180,8 +181,8 @@ void NewtonWorkspace::reset() {
 
 NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, NewtonWorkspace* workspace) {
   opt.validate();
-  NewtonWorkspace own;
-  NewtonWorkspace& wsp = workspace ? *workspace : own;
+  std::optional<NewtonWorkspace> own;  // only when the caller passes none
+  NewtonWorkspace& wsp = workspace ? *workspace : own.emplace();
   if (wsp.impl().problem != &problem || wsp.impl().dofs != problem.model().num_dofs()) {
     wsp.reset();
     wsp.impl().problem = &problem;
