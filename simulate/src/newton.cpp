@@ -381,8 +381,10 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     // the energy, the energy cannot tell a good step from a bad one (the remaining gradient lies
     // in stiff directions, e.g. a plate's stretching). Accept the full Newton step there when it
     // reduces the gradient norm, the quantity the convergence test measures.
-    const double round_off = 64 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(U));
-    if (!indefinite && -slope >= 0 && -slope < round_off && std::isfinite(trial_energy(1.0))) {
+    const double predicted = -slope;
+    const double energy_precision = 64 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(U));
+    const bool below_precision = !indefinite && predicted >= 0 && predicted < energy_precision;
+    if (below_precision && std::isfinite(trial_energy(1.0))) {
       Eigen::VectorXd g1 = Eigen::VectorXd::Zero(n);
       problem.evaluate(&g1, nullptr);
       for (int i = 0; i < n; ++i)
@@ -424,11 +426,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       // precision of the energy itself: no trial can then show a decrease, though the state is as
       // stationary as double precision allows. Call that converged (and say so) when the gradient
       // is within a small factor of the tolerance; otherwise it is a genuine failure.
-      const double predicted = -slope;
-      const double energy_precision =
-          64 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(U));
-      if (!indefinite && predicted >= 0 && predicted < energy_precision &&
-          gnorm < 100 * opt.gradient_tolerance) {
+      if (below_precision && gnorm < 100 * opt.gradient_tolerance) {
         rep.converged = true;
         rep.reason = str_cat("stationary to round-off (|g| = ", gnorm, ", predicted decrease ", predicted,
                              " below the energy's precision ", energy_precision, ")");
