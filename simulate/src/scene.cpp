@@ -176,19 +176,22 @@ void parse_separation(const json& j, const std::string& where, DeploymentOptions
   }
 }
 
+/// A string that must be `first` (true) or `second` (false); anything else is an error naming
+/// the field.
+bool one_of_two(const json& j, const std::string& where, const char* first, const char* second) {
+  const std::string s = j.is_string() ? j.get<std::string>() : "";
+  if (s == first) return true;
+  if (s != second) bad(where, str_cat("expected \"", first, "\" or \"", second, "\", got ", j.dump()));
+  return false;
+}
+
 void parse_solver(const json& j, const std::string& where, DeploymentOptions& o) {
   check_keys(j, where,
              {"tolerance", "max_iterations", "energy_limit", "mode", "steps", "weights", "subdivisions",
               "final_check", "hessian_metric", "preset", "round_tolerance", "nonmonotone_window"});
   // The preset first: the explicit keys of the same block refine it.
-  if (j.contains("preset")) {
-    const json& p = j["preset"];
-    const std::string s = p.is_string() ? p.get<std::string>() : "";
-    if (s == "fast")
-      use_fast_continuation(o);
-    else if (s != "authors")
-      bad(where + ".preset", str_cat("expected \"authors\" or \"fast\", got ", p.dump()));
-  }
+  if (j.contains("preset") && !one_of_two(j["preset"], where + ".preset", "authors", "fast"))
+    use_fast_continuation(o);
   if (j.contains("round_tolerance"))
     o.round_tolerance = number(j["round_tolerance"], where + ".round_tolerance", 0, 0.5);
   if (j.contains("nonmonotone_window"))
@@ -199,26 +202,13 @@ void parse_solver(const json& j, const std::string& where, DeploymentOptions& o)
     o.newton.max_iterations = integer(j["max_iterations"], where + ".max_iterations", 1, 100000);
   if (j.contains("energy_limit"))
     o.newton.energy_increase_limit = number(j["energy_limit"], where + ".energy_limit", 1, 1e6, true);
-  if (j.contains("mode")) {
-    const json& m = j["mode"];
-    const std::string s = m.is_string() ? m.get<std::string>() : "";
-    if (s == "direct")
-      o.mode = DeploymentMode::Direct;
-    else if (s == "staged")
-      o.mode = DeploymentMode::Staged;
-    else
-      bad(where + ".mode", str_cat("expected \"direct\" or \"staged\", got ", m.dump()));
-  }
-  if (j.contains("hessian_metric")) {
-    const json& m = j["hessian_metric"];
-    const std::string s = m.is_string() ? m.get<std::string>() : "";
-    if (s == "full")
-      o.newton.metric = HessianMetric::Full;
-    else if (s == "lumped")
-      o.newton.metric = HessianMetric::Lumped;
-    else
-      bad(where + ".hessian_metric", str_cat("expected \"full\" or \"lumped\", got ", m.dump()));
-  }
+  if (j.contains("mode"))
+    o.mode = one_of_two(j["mode"], where + ".mode", "direct", "staged") ? DeploymentMode::Direct
+                                                                        : DeploymentMode::Staged;
+  if (j.contains("hessian_metric"))
+    o.newton.metric = one_of_two(j["hessian_metric"], where + ".hessian_metric", "full", "lumped")
+                          ? HessianMetric::Full
+                          : HessianMetric::Lumped;
   if (j.contains("steps")) o.staged_steps = integer(j["steps"], where + ".steps", 1, 1000);
   if (j.contains("weights")) {
     const json& w = j["weights"];
