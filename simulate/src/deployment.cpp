@@ -18,6 +18,16 @@ void DeploymentOptions::validate() const {
     UMBRELLA_REQUIRE(w > 0 && std::isfinite(w), "deployment: weights must be > 0, got ", w);
   UMBRELLA_REQUIRE(std::isfinite(round_tolerance) && round_tolerance >= 0 && round_tolerance < 1,
                    "deployment: the round tolerance must lie in [0, 1), got ", round_tolerance);
+  UMBRELLA_REQUIRE(std::isfinite(release_curvilinear_shift) && release_curvilinear_shift >= 0 &&
+                       release_curvilinear_shift <= 1,
+                   "deployment: the release's curvilinear shift must lie in [0, 1], got ",
+                   release_curvilinear_shift);
+  UMBRELLA_REQUIRE(release_max_iterations >= 0 && release_max_iterations <= 1000000,
+                   "deployment: the release's iteration budget must be >= 0, got ", release_max_iterations);
+  UMBRELLA_REQUIRE(std::isfinite(release_tolerance_factor) && release_tolerance_factor > 0 &&
+                       release_tolerance_factor <= 1,
+                   "deployment: the release's tolerance factor must lie in (0, 1], got ",
+                   release_tolerance_factor);
   UMBRELLA_REQUIRE(staged_steps >= 1 && staged_steps <= 1000, "deployment: --steps must lie in [1, 1000]");
   UMBRELLA_REQUIRE(std::isfinite(spacing_factor) && spacing_factor <= 1000, "deployment: bad spacing factor");
   UMBRELLA_REQUIRE(attraction >= 0 && std::isfinite(attraction),
@@ -81,6 +91,15 @@ core::TriangleMesh scaled(const core::TriangleMesh& t, double s) {
   core::TriangleMesh r = t;
   for (auto& v : r.vertices) v *= s;
   return r;
+}
+
+// Whether a gravity term of the problem carries any weight (a zero density weighs nothing).
+bool has_weight(const Problem& p) {
+  const GravityTerm* gravity = p.find<GravityTerm>();
+  if (!gravity) return false;
+  VectorXd g = VectorXd::Zero(p.model().num_dofs());
+  gravity->evaluate(p.model(), &g, nullptr);
+  return g.lpNorm<Eigen::Infinity>() > 0;
 }
 
 void accumulate(DeploymentReport& rep, const NewtonReport& r) {
@@ -187,10 +206,18 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   // One sparsity pattern and symbolic analysis for all rounds and the final check.
   NewtonWorkspace workspace;
   // `intermediate`: a weight round or stage whose state only starts the next one.
-  auto run = [&](const char* what, bool intermediate = false) {
+  auto run = [&](const char* what, bool intermediate = false, bool release = false) {
     NewtonOptions newton = opt.newton;
     if (intermediate && opt.round_tolerance > 0)
       newton.gradient_tolerance = std::max(opt.round_tolerance, newton.gradient_tolerance);
+    if (release) {
+      // Not below 1e-10 (round-off: at 16 edges per segment the stiff stretching leaves |g| ~ 1e-10),
+      // unless the user asked for less.
+      newton.gradient_tolerance = std::max(newton.gradient_tolerance * opt.release_tolerance_factor,
+                                           std::min(newton.gradient_tolerance, 1e-10));
+      newton.curvilinear_shift = opt.release_curvilinear_shift;
+      if (opt.release_max_iterations > 0) newton.max_iterations = opt.release_max_iterations;
+    }
     const NewtonReport r = solve_equilibrium(problem, newton, &workspace);
     accumulate(rep, r);
     spdlog::debug("{}: {} iterations, |g| = {:.3e}, {}", what, r.iterations, r.gradient_norm, r.reason);
@@ -221,8 +248,10 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
     const double eps = attraction->weight();
     attraction->set_weight(0.0);
     if (!user_pins) problem.pin_joint(pinned);
-    run("final check (pinned, no attraction)");
-    if (opt.place_on_target && !user_pins) {
+    run("final check (pinned, no attraction)", false, true);
+    // Under gravity the orientation is part of the problem: a rigid motion would rotate the
+    // equilibrium out of balance with its weight, so the state stays where the pin holds it.
+    if (opt.place_on_target && !user_pins && !has_weight(problem)) {
       attraction->set_weight(eps);
       const auto [R, t] = attraction->best_rigid_motion(model);
       model.apply_rigid_motion(R, t);

@@ -21,6 +21,10 @@ void NewtonOptions::validate() const {
   UMBRELLA_REQUIRE(energy_increase_limit > 1, "newton: the energy-increase limit must be > 1, got ",
                    energy_increase_limit);
   UMBRELLA_REQUIRE(beta > 0, "newton: beta must be > 0");
+  UMBRELLA_REQUIRE(std::isfinite(curvilinear_shift) && curvilinear_shift >= 0 && curvilinear_shift <= 1,
+                   "newton: the curvilinear shift must lie in [0, 1], got ", curvilinear_shift);
+  UMBRELLA_REQUIRE(curvilinear_refresh >= 1 && curvilinear_refresh <= 1000,
+                   "newton: the curvilinear refresh must lie in [1, 1000], got ", curvilinear_refresh);
   UMBRELLA_REQUIRE(nonmonotone_window >= 1 && nonmonotone_window <= 100,
                    "newton: the non-monotone line-search window must lie in [1, 100], got ",
                    nonmonotone_window);
@@ -164,12 +168,41 @@ struct NewtonWorkspace::Impl {
   int analyzed_version = -1;  // the assembler's pattern version the analysis belongs to
   PatternAssembler assembler;
   Triplets trip, metric_trip;  // kept between iterations and solves: their capacity is reused
+  // The low-pass filter H + κ s M of the curvilinear correction (same pattern as the Hessian).
+  Eigen::CholmodDecomposition<SpMat, Eigen::Lower> filter;
+  int filter_analyzed_version = -1;
+  bool filter_valid = false;
+  int filter_age = 0;  // iterations since the filter was factorised
+  SpMat filter_matrix;
 
   Impl() {
     chol.setMode(Eigen::CholmodAuto);
     chol.cholmod().final_asis = 0;  // return LLᵀ, so that an indefinite matrix fails ...
     chol.cholmod().final_ll = 1;    // ... instead of yielding an LDLᵀ with negative pivots
     chol.cholmod().print = 0;       // CHOLMOD would print "not positive definite" for every modified try
+    filter.setMode(Eigen::CholmodAuto);
+    filter.cholmod().final_asis = 0;
+    filter.cholmod().final_ll = 1;
+    filter.cholmod().print = 0;
+  }
+  /// Refactorises the filter H + c M when it is older than `refresh` iterations (or belongs to
+  /// another pattern); returns whether a positive definite filter is available.
+  bool refresh_filter(const SpMat& H, const SpMat& M, double c, int refresh) {
+    if (filter_analyzed_version != analyzed_version) {
+      filter_matrix = H;
+      filter.analyzePattern(filter_matrix);
+      filter_analyzed_version = analyzed_version;
+      filter_valid = false;
+    }
+    if (filter_valid && ++filter_age < refresh) return true;
+    const double* h = H.valuePtr();
+    const double* mv = M.valuePtr();
+    double* kv = filter_matrix.valuePtr();
+    for (Eigen::Index i = 0; i < H.nonZeros(); ++i) kv[i] = h[i] + c * mv[i];
+    filter.factorize(filter_matrix);
+    filter_valid = filter.info() == Eigen::Success;
+    filter_age = 0;
+    return filter_valid;
   }
 };
 
@@ -178,6 +211,75 @@ NewtonWorkspace::~NewtonWorkspace() = default;
 void NewtonWorkspace::reset() {
   impl_ = std::make_unique<Impl>();
 }
+
+namespace {
+// Lowest eigenpair of H v = λ M v (fixed variables excluded) by inverse iteration with the
+// factorisation `chol` holds (of H, or of the shifted H + τM, which has the same eigenvectors
+// relative to M): converges to the eigenvector of the smallest eigenvalue. Returns the
+// M-normalised vector and its Rayleigh quotient vᵀHv (= λ).
+std::pair<Eigen::VectorXd, double> lowest_curvature_mode(
+    const Eigen::CholmodDecomposition<SpMat, Eigen::Lower>& chol, const SpMat& H, const SpMat& Mf,
+    const std::vector<bool>& fixed, int iterations = 20) {
+  const Eigen::Index n = H.rows();
+  Eigen::VectorXd v = Eigen::VectorXd::Random(n);
+  for (Eigen::Index i = 0; i < n; ++i)
+    if (fixed[i]) v[i] = 0;
+  for (int k = 0; k < iterations; ++k) {
+    v = chol.solve(Eigen::VectorXd(Mf.selfadjointView<Eigen::Lower>() * v));
+    for (Eigen::Index i = 0; i < n; ++i)
+      if (fixed[i]) v[i] = 0;
+    v /= std::sqrt(std::max(v.dot(Mf.selfadjointView<Eigen::Lower>() * v), 1e-300));
+  }
+  return {v, v.dot(H.selfadjointView<Eigen::Lower>() * v)};
+}
+
+// The lowest mode as a report: eigenvalue, its share of the stiffest scale, the energy's rate of
+// decrease along it and the joints it moves most.
+MechanismReport mechanism_report(const Model& m, const Eigen::CholmodDecomposition<SpMat, Eigen::Lower>& chol,
+                                 const SpMat& H, const SpMat& Mf, const std::vector<bool>& fixed,
+                                 const Eigen::VectorXd& g, double scale) {
+  MechanismReport r;
+  auto [v, lambda] = lowest_curvature_mode(chol, H, Mf, fixed, 50);
+  if (v.dot(g) > 0) v = -v;
+  r.eigenvalue = lambda;
+  r.relative_eigenvalue = scale > 0 ? std::abs(lambda) / scale : std::abs(lambda);
+  r.slope = -g.dot(v);
+  std::vector<std::pair<int, double>> motion;
+  double largest = 0;
+  for (std::size_t j = 0; j < m.joints().size(); ++j) {
+    const double d = v.segment<3>(m.joint_position_dof(static_cast<int>(j))).norm();
+    motion.emplace_back(static_cast<int>(j), d);
+    largest = std::max(largest, d);
+  }
+  std::sort(motion.begin(), motion.end(), [](const auto& a, const auto& b) { return a.second > b.second; });
+  for (std::size_t k = 0; k < std::min<std::size_t>(5, motion.size()); ++k)
+    r.joints.emplace_back(motion[k].first, largest > 0 ? motion[k].second / largest : 0.0);
+  r.mode = std::move(v);
+  return r;
+}
+
+// The second-order correction of the curvilinear line search (NewtonOptions::curvilinear_shift):
+// c = −(H + c_shift M)⁻¹ g(x0 + d) with the fixed rows zeroed; empty when the filter is not
+// positive definite or the gradient at the full step is not finite. Leaves the model at x0.
+Eigen::VectorXd curvilinear_correction(Problem& problem, NewtonWorkspace::Impl& ws, const SpMat& H,
+                                       const SpMat& M, double c_shift, int refresh, const Eigen::VectorXd& x0,
+                                       const Eigen::VectorXd& d, const std::vector<bool>& fixed) {
+  if (!ws.refresh_filter(H, M, c_shift, refresh)) return {};
+  Model& m = problem.model();
+  m.set_x(x0 + d);
+  Eigen::VectorXd g1 = Eigen::VectorXd::Zero(x0.size());
+  problem.evaluate(&g1, nullptr);
+  m.set_x(x0);
+  for (Eigen::Index i = 0; i < g1.size(); ++i)
+    if (fixed[i]) g1[i] = 0;
+  if (!g1.allFinite()) return {};
+  Eigen::VectorXd c = ws.filter.solve(-g1);
+  for (Eigen::Index i = 0; i < c.size(); ++i)
+    if (fixed[i]) c[i] = 0;
+  if (!c.allFinite()) return {};
+  return c;
+}
+}  // namespace
 
 NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, NewtonWorkspace* workspace) {
   opt.validate();
@@ -216,6 +318,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
   SpMat K;                                             // H + τ M, same pattern
   int pattern_version = -1;
 
+  ws->filter_valid = false;  // the filter belongs to the solve's own Hessians
   Eigen::VectorXd g(n);
   for (int it = 0;; ++it) {
     m.reset_parametrization();
@@ -316,17 +419,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     Eigen::VectorXd escape;
     bool saddle = indefinite;
     if (indefinite && gnorm < 100 * opt.gradient_tolerance) {
-      const SpMat& Mf = metric();
-      Eigen::VectorXd v = Eigen::VectorXd::Random(n);
-      for (int i = 0; i < n; ++i)
-        if (fixed[i]) v[i] = 0;
-      for (int k = 0; k < 20; ++k) {
-        v = chol.solve(Eigen::VectorXd(Mf.selfadjointView<Eigen::Lower>() * v));
-        for (int i = 0; i < n; ++i)
-          if (fixed[i]) v[i] = 0;
-        v /= std::sqrt(std::max(v.dot(Mf.selfadjointView<Eigen::Lower>() * v), 1e-300));
-      }
-      const double curvature = v.dot(H.selfadjointView<Eigen::Lower>() * v);
+      const auto [v, curvature] = lowest_curvature_mode(chol, H, metric(), fixed);
       spdlog::trace("newton {}: lowest curvature {:.3e} (relative to the metric scale: {:.3e})", it,
                     curvature, curvature / scale);
       saddle = curvature < 0;
@@ -338,6 +431,29 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
           indefinite ? "gradient norm below tolerance (Hessian singular to round-off, no negative curvature)"
                      : "gradient norm below tolerance";
       break;
+    }
+    // A solve that has stalled for a whole window may be a mechanism rather than a slow valley:
+    // then its lowest stiffness is zero and no number of iterations will converge it.
+    if (opt.stall_window > 0 && it >= 2 * opt.stall_window && it % opt.stall_window == 0) {
+      const auto& gh = rep.gradient_history;
+      const double recent = *std::min_element(gh.end() - opt.stall_window, gh.end());
+      const double before = *std::min_element(gh.begin(), gh.end() - opt.stall_window);
+      if (recent > 0.1 * before) {
+        MechanismReport mech = mechanism_report(m, chol, H, metric(), fixed, g, scale);
+        spdlog::debug(
+            "newton {}: stalled (|g| {:.3e} after {:.3e}); lowest stiffness {:.3e} (relative {:.2e})", it,
+            recent, before, mech.eigenvalue, mech.relative_eigenvalue);
+        if (mech.relative_eigenvalue < opt.mechanism_threshold) {
+          mech.detected = true;
+          rep.reason =
+              str_cat("mechanism: a zero-stiffness mode (eigenvalue ", mech.eigenvalue, ", relative ",
+                      mech.relative_eigenvalue, "; energy decrease rate along it ", mech.slope,
+                      "; largest motion at joint ", mech.joints.empty() ? -1 : mech.joints.front().first,
+                      ") - the structure is not held in that direction");
+          rep.mechanism = std::move(mech);
+          break;
+        }
+      }
     }
     if (it >= opt.max_iterations) {
       rep.reason = "iteration limit reached";
@@ -351,13 +467,19 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       ++rep.negative_curvature_steps;
     }
 
-    // Energy-limited backtracking line search (Armijo).
+    // Energy-limited backtracking line search (Armijo), along the line or the corrected parabola.
     const auto tl = Clock::now();
     const Eigen::VectorXd x0 = m.x();
     const double limit = opt.energy_increase_limit * std::max(E_el0, 1e-300);
     Eigen::VectorXd xt(n);
-    auto trial_energy = [&](double step) {
+    const Eigen::VectorXd correction =
+        (opt.curvilinear_shift > 0 && !indefinite && escape.size() == 0)
+            ? curvilinear_correction(problem, *ws, H, metric(), opt.curvilinear_shift * scale,
+                                     opt.curvilinear_refresh, x0, dir, fixed)
+            : Eigen::VectorXd();
+    auto trial_energy = [&](double step, bool curved = true) {
       xt = x0 + step * dir;
+      if (curved && correction.size() > 0) xt += (step * step) * correction;
       for (int d : length_dofs) xt[d] = std::max(xt[d], lower);
       m.set_x(xt);
       // The rods' energy is evaluated once and serves both the limit and the total.
@@ -384,7 +506,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     const double predicted = -slope;
     const double energy_precision = 64 * std::numeric_limits<double>::epsilon() * std::max(1.0, std::abs(U));
     const bool below_precision = !indefinite && predicted >= 0 && predicted < energy_precision;
-    if (below_precision && std::isfinite(trial_energy(1.0))) {
+    if (below_precision && std::isfinite(trial_energy(1.0, false))) {
       Eigen::VectorXd g1 = Eigen::VectorXd::Zero(n);
       problem.evaluate(&g1, nullptr);
       for (int i = 0; i < n; ++i)
@@ -392,6 +514,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       accepted = g1.allFinite() && g1.norm() < gnorm;
       if (!accepted) m.set_x(x0);
     }
+    const bool straight_accepted = accepted;
     for (int ls = 0; ls < opt.max_line_search_steps && !accepted; ++ls) {
       const double Ut = trial_energy(step);
       if (std::isfinite(Ut) && Ut <= U_ref + opt.armijo * step * std::min(slope, 0.0)) {
@@ -400,12 +523,23 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       }
       step *= 0.5;
     }
+    if (accepted && !straight_accepted && correction.size() > 0) ++rep.curvilinear_steps;
+    if (!accepted && correction.size() > 0) {
+      // The parabola failed where the line might not (a correction that overshoots): retry the
+      // authors' straight line before the gradient fallback.
+      step = 1.0;
+      for (int ls = 0; ls < opt.max_line_search_steps && !accepted; ++ls) {
+        const double Ut = trial_energy(step, false);
+        accepted = std::isfinite(Ut) && Ut <= U_ref + opt.armijo * step * std::min(slope, 0.0);
+        if (!accepted) step *= 0.5;
+      }
+    }
     if (!accepted) {
       // Fall back to a gradient step (scaled by the metric's diagonal).
       dir = -g;
       step = 1e-2 * m.min_rest_edge_length() / std::max(g.lpNorm<Eigen::Infinity>(), 1e-300);
       for (int ls = 0; ls < opt.max_line_search_steps; ++ls) {
-        const double Ut = trial_energy(step);
+        const double Ut = trial_energy(step, false);
         if (std::isfinite(Ut) && Ut < U) {
           accepted = true;
           break;

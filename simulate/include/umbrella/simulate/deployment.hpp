@@ -42,6 +42,19 @@ struct DeploymentOptions {
   /// which leaves Newton crawling along the nearly free rigid modes).
   bool final_check = true;
   bool place_on_target = true;
+  /// The release (the final check, where the structure leaves the attraction's support and
+  /// travels along its soft modes to its own equilibrium: 140 mm on the saddle) uses the
+  /// curvilinear line search with this shift (NewtonOptions::curvilinear_shift; 0: the straight
+  /// line of the authors) ...
+  double release_curvilinear_shift = 1e-3;
+  /// ... its own iteration budget (0: newton.max_iterations, as every weight round) ...
+  int release_max_iterations = 1000;
+  /// ... and a tighter tolerance: newton.gradient_tolerance times this factor (<= 1), not below
+  /// 1e-10 unless the tolerance itself is. The release
+  /// ends on the reported state, and along its softest mode |g| < 1e-8 still leaves the joints
+  /// up to 5e-6 of the diagonal apart depending on the path (measured on the dome); one or two
+  /// more Newton steps (quadratic convergence) make the state independent of the path.
+  double release_tolerance_factor = 0.01;
   bool pin = false;  ///< pin the central joint during deployment as well
   /// Joints pinned (q and ω fixed) during deployment and the final check. When non-empty they
   /// hold the structure in place: the final check pins no central joint and the result is not

@@ -8,11 +8,13 @@
 //  * escape from saddle points along the most negative curvature direction;
 //  * energy-limited backtracking line search: a trial point whose elastic energy exceeds
 //    `energy_increase_limit` × the current one counts as +∞ (paper §4);
-//  * bound constraints l_e ≥ l_min on terminal-edge lengths (active set + projection).
+//  * bound constraints l_e ≥ l_min on terminal-edge lengths (active set + projection);
+//  * optionally a curvilinear line search (second-order correction, see NewtonOptions).
 // Non-convergence is a status in the report, not an exception (style.md §8).
 #include <functional>
 #include <memory>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "umbrella/simulate/energy.hpp"
@@ -37,9 +39,42 @@ struct NewtonOptions {
   int nonmonotone_window = 1;
   bool negative_curvature_escape = true;
   HessianMetric metric = HessianMetric::Full;
+  /// Curvilinear line search (issue 17, "a release that converges"). Trial points lie on the
+  /// parabola x(t) = x0 + t d + t² c instead of the line x0 + t d, with the correction
+  ///   c = −(H + κ s M)⁻¹ g(x0 + d),   s = ‖H‖/‖M‖ (the metric scale of the modification),
+  /// the step that brings the gradient back to zero after the full Newton step, low-pass
+  /// filtered by the shift so that only the stiff (stretch-dominated) part of the residual is
+  /// corrected. Along a soft, nearly isometric mode the straight step leaves the curved valley
+  /// of stiff rod lengths and the energy grows with t⁴ (measured on the saddle's release: at
+  /// t = 1 the quadratic model predicts −8e-9, the line gives +2.8e-8, the parabola −1.2e-8), so
+  /// the line search halves; the parabola follows the valley to second order. κ = 0 keeps the
+  /// straight line (the authors). The correction is used only where the Hessian was positive
+  /// definite unshifted; the shifted matrix shares the Hessian's pattern and is refactorised
+  /// every `curvilinear_refresh` iterations (a stale filter is as good: the correction only has
+  /// to be second-order right).
+  double curvilinear_shift = 0;
+  int curvilinear_refresh = 4;
+  /// Every `stall_window` iterations a solve whose |g| fell less than tenfold over the window
+  /// estimates its lowest stiffness; when it is zero (relative eigenvalue below
+  /// `mechanism_threshold`) the solve stops and reports the mechanism instead of running into
+  /// the iteration limit. 0 disables the check.
+  int stall_window = 50;
+  double mechanism_threshold = 1e-13;
   /// Called after every accepted iteration (iteration, energy, gradient norm).
   std::function<void(int, double, double)> on_iteration;
   void validate() const;
+};
+
+/// A zero-stiffness mode found where a solve stalled (a genuine mechanism: the structure can move
+/// along it without changing its energy to second order, e.g. an unactuated umbrella that
+/// folds, or gravity on a linkage). `mode` is M-normalised, over all variables.
+struct MechanismReport {
+  bool detected = false;
+  double eigenvalue = 0;           ///< lowest generalised eigenvalue of H v = λ M v
+  double relative_eigenvalue = 0;  ///< λ / (‖H‖/‖M‖): 0 is a mechanism, 1 the stiffest mode
+  double slope = 0;                ///< −g·v: the energy's decrease rate along the mode
+  std::vector<std::pair<int, double>> joints;  ///< joints that move most, with |Δq| / max|Δq|
+  Eigen::VectorXd mode;
 };
 
 struct NewtonReport {
@@ -51,8 +86,10 @@ struct NewtonReport {
   int indefinite_iterations = 0;
   int negative_curvature_steps = 0;
   int factorizations = 0;
+  int curvilinear_steps = 0;  ///< accepted steps on the corrected parabola
   double time_assembly_s = 0, time_factorization_s = 0, time_total_s = 0;
   std::vector<double> energy_history, gradient_history;
+  MechanismReport mechanism;  ///< filled when a stalled solve turned out to be a mechanism
 };
 
 /// What consecutive solves of one problem can share: the Hessian's sparsity pattern and slot
