@@ -5,6 +5,7 @@
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
+#include "umbrella/core/json_text.hpp"
 
 namespace umbrella::core {
 using nlohmann::json;
@@ -307,13 +308,7 @@ Design design_from_json(const json& j) {
 }
 
 Design read_design(const std::string& path) {
-  const std::string bytes = read_file_maybe_gzip(path);
-  json j;
-  try {
-    j = json::parse(bytes);
-  } catch (const json::parse_error& e) {
-    throw InvalidInput(str_cat(path, ": not valid JSON (", e.what(), ")"));
-  }
+  const json j = read_json_file(path);
   try {
     return design_from_json(j);
   } catch (const InvalidInput& e) {

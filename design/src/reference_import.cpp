@@ -6,6 +6,7 @@
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
+#include "umbrella/core/json_text.hpp"
 
 namespace umbrella::design {
 using core::Vec3;
@@ -322,7 +323,7 @@ core::Design import_reference_file(const std::string& path) {
   const std::string bytes = core::read_file_maybe_gzip(path);
   json r;
   try {
-    r = json::parse(bytes);
+    r = core::parse_json_text(bytes, path);
   } catch (const json::parse_error& e) {
     const NonFiniteLiteral nf = find_non_finite_literal(bytes);
     if (nf.byte != std::string::npos)

@@ -1,9 +1,11 @@
 #include "umbrella/io/json_io.hpp"
 
 #include <cmath>
+#include <iostream>
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
+#include "umbrella/core/json_text.hpp"
 
 namespace umbrella::io {
 
@@ -28,16 +30,15 @@ void write_json(const std::string& path, const nlohmann::json& j, int indent) {
   if (!bad.empty())
     throw InvalidInput(str_cat("refusing to write ", path, ": ", bad, " is not a finite number"));
   const std::string text = j.dump(indent);
+  if (path == "-") {  // the data a command was asked to print: stdout (messages are on stderr)
+    std::cout << text << '\n' << std::flush;
+    return;
+  }
   core::write_file_atomically(path, [&](std::ostream& os) { os << text << '\n'; });
 }
 
 nlohmann::json read_json(const std::string& path) {
-  const std::string bytes = core::read_file_maybe_gzip(path);
-  try {
-    return nlohmann::json::parse(bytes);
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InvalidInput(str_cat(path, ": not valid JSON (", e.what(), ")"));
-  }
+  return core::read_json_file(path);
 }
 
 }  // namespace umbrella::io

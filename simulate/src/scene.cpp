@@ -4,7 +4,7 @@
 #include <initializer_list>
 
 #include "umbrella/core/error.hpp"
-#include "umbrella/core/file_util.hpp"
+#include "umbrella/core/json_text.hpp"
 
 namespace umbrella::simulate {
 using nlohmann::json;
@@ -259,13 +259,7 @@ Scene scene_from_json(const json& j, const DeploymentOptions& base) {
 }
 
 Scene read_scene(const std::string& path, const DeploymentOptions& base) {
-  const std::string bytes = core::read_file_maybe_gzip(path);
-  json j;
-  try {
-    j = json::parse(bytes);
-  } catch (const json::parse_error& e) {
-    throw InvalidInput(str_cat(path, ": not valid JSON (", e.what(), ")"));
-  }
+  const json j = core::read_json_file(path);
   try {
     return scene_from_json(j, base);
   } catch (const InvalidInput& e) {

@@ -5,8 +5,8 @@
 
 namespace umbrella::io {
 
-/// Writes `j` atomically; refuses (InvalidInput) to write a document holding NaN or Inf, so a
-/// non-finite number never reaches an output file. `indent` < 0 writes compact JSON.
+/// Writes `j` atomically (path "-": to stdout); refuses (InvalidInput) to write a document holding NaN or
+/// Inf, so a non-finite number never reaches an output file. `indent` < 0 writes compact JSON.
 void write_json(const std::string& path, const nlohmann::json& j, int indent = 1);
 /// Reads plain or gzip JSON; throws IoError / InvalidInput with the file name.
 nlohmann::json read_json(const std::string& path);
