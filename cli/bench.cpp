@@ -12,6 +12,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "help_format.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
 #include "umbrella/design/extreme_cases.hpp"
@@ -35,7 +36,7 @@ namespace {
 
 void register_bench(CLI::App& app, Action& action) {
   CLI::App* bench =
-      add_command(app, "bench",
+      add_command(app, "bench", "Benchmark studies that write reports",
                   "Benchmark studies that write reports: `extremes` (designs with one parameter at an end "
                   "of its range), `accuracy` (the speed/accuracy trade of deployment), `optimize` (design "
                   "optimisation configurations), `layout` (nesting against a shelf baseline), `validate` "
@@ -49,6 +50,18 @@ void register_bench(CLI::App& app, Action& action) {
   std::stable_sort(studies.begin(), studies.end(),
                    [](const auto& a, const auto& b) { return a.first < b.first; });
   for (const auto& s : studies) s.second(*bench, action);
+  // The studies' lines in `bench --help` (their full descriptions are under `bench STUDY --help`).
+  auto f = std::dynamic_pointer_cast<HelpFormatter>(bench->get_formatter());
+  const std::pair<const char*, const char*> summaries[] = {
+      {"extremes", "Deploy designs at the ends of their ranges"},
+      {"accuracy", "The speed/accuracy trade of a deployment"},
+      {"optimize", "Design optimisation configurations compared"},
+      {"layout", "Nesting and bed layout against a shelf baseline"},
+      {"validate", "Scan validation at 100 k to 5 M points"}};
+  for (const auto& [name, summary] : summaries)
+    if (f)
+      for (const CLI::App* study : bench->get_subcommands({}))
+        if (study->get_name() == name) f->set_summary(study, summary);
 }
 UMBRELLA_CLI_COMMAND(90, register_bench);
 

@@ -2,12 +2,15 @@
 #include <spdlog/spdlog.h>
 
 #include <cmath>
+#include <optional>
 #include <sstream>
 #include <vector>
 
 #include "commands.hpp"
+#include "deployed_input.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
+#include "umbrella/core/json_text.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/mesh_io.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
@@ -29,9 +32,16 @@ void nulls_for_non_finite(nlohmann::json& j, const std::string& path, std::vecto
   }
 }
 
+// True when the scene file sets solver.weights (then a re-solve --from keeps them).
+bool scene_lists_weights(const std::string& scene_file) {
+  if (scene_file.empty()) return false;
+  const nlohmann::json j = core::read_json_file(scene_file);
+  return j.is_object() && j.contains("solver") && j["solver"].is_object() && j["solver"].contains("weights");
+}
+
 void register_deploy(CLI::App& app, Action& action) {
   struct Opts {
-    std::string input, output, report, mesh, scene, mode = "direct";
+    std::string input, from, output, report, mesh, scene, mode = "direct";
     int steps = 8, subdivisions = 10, max_iterations = 300;
     double spacing_factor = 0, attraction = 0.1, energy_limit = 2.5, tolerance = 1e-8;
     bool pin = false, no_check = false, fast = false;
@@ -41,20 +51,28 @@ void register_deploy(CLI::App& app, Action& action) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
-      app, "deploy",
+      app, "deploy", "Simulate the deployment of a design",
       "Simulate the deployment of a design to its target plate separation (discrete elastic rods + hinge "
       "joints, Newton equilibrium). Defaults reproduce the authors' settings (method-notes §2): "
       "attraction 0.1 during deployment, actuator weights 1e-3..1 in 4 rounds, energy-increase limit 2.5, "
       "gradient tolerance 1e-8, 10 edges per segment, then a final check with the attraction switched "
       "off. A scene file (--scene, samples/scenes/) says what the deployment models: actuated umbrellas, "
       "attraction, pins, gravity, barrier, separations, solver settings. Precedence: defaults < scene < "
-      "flags given on the command line.",
+      "flags given on the command line. The deployed state records its scene. --from DEPLOYED.json "
+      "re-solves a deployed state under a changed scene instead (its recorded scene < --scene < flags; "
+      "from the state, actuators at the last weight unless --weights or the scene's solver.weights say "
+      "otherwise), the authors' way of sweeping the spacing factor.",
       "  umbrella-fab deploy dome.json -o deployed.json --report report.json\n"
       "  umbrella-fab deploy dome.json -o deployed.json --mode staged --steps 10 --pin\n"
       "  umbrella-fab deploy dome.json --scene samples/scenes/dome-partial-actuation.json -o partial.json\n"
       "  umbrella-fab deploy dome.json --scene samples/scenes/dome-gravity.json --tolerance 1e-6 -o "
-      "g.json\n");
-  sub->add_option("design", o->input, "design file")->required();
+      "g.json\n"
+      "  umbrella-fab deploy --from deployed.json --spacing-factor 10 -o deployed-10.json\n");
+  sub->add_option("design", o->input, "design file (or --from)");
+  sub->add_option("--from", o->from,
+                  "start from this deployed state (deploy/run output) and its recorded scene instead of a "
+                  "design's rest state")
+      ->excludes("design");
   sub->add_option("-o,--output", o->output, "deployed state to write (JSON, mm)")->required();
   sub->add_option("--report", o->report, "deployment report (JSON)");
   sub->add_option("--mesh", o->mesh,
@@ -103,9 +121,13 @@ void register_deploy(CLI::App& app, Action& action) {
       ->check(CLI::Range(1, 100));
   sub->callback([o, sub, &action] {
     action = [o, sub] {
-      const core::Design d = core::read_design(o->input);
+      UMBRELLA_REQUIRE(!o->input.empty() || !o->from.empty(),
+                       "deploy: give a design file or --from DEPLOYED");
+      std::optional<LoadedDeployment> start;
+      if (!o->from.empty()) start = load_deployment(o->from);
       simulate::Scene scene;
-      if (!o->scene.empty()) scene = simulate::read_scene(o->scene);
+      if (start) scene = start->scene;
+      if (!o->scene.empty()) scene = simulate::read_scene(o->scene, scene.options);
       simulate::DeploymentOptions& opt = scene.options;
       // Only flags the user typed override the scene (CLI11 counts them); untouched flags keep
       // the scene's value, or the defaults when there is no scene.
@@ -136,6 +158,17 @@ void register_deploy(CLI::App& app, Action& action) {
           }
         }
       }
+      if (start) {
+        UMBRELLA_REQUIRE(opt.model.edges_per_segment == start->model.options().edges_per_segment,
+                         "deploy --from: the state has ", start->model.options().edges_per_segment,
+                         " edges per segment; a re-solve cannot change them (--subdivisions, "
+                         "solver.subdivisions)");
+        // The state is deployed already: a continuation from a small actuator weight would first
+        // let it fold back towards rest. Re-solve at the last weight unless told otherwise.
+        if (!given("--weights") && !scene_lists_weights(o->scene) && !opt.weights.empty())
+          opt.weights = {opt.weights.back()};
+        opt.from_current_state = true;
+      }
       if (!o->scene.empty())
         spdlog::info("scene {}{}", o->scene, scene.name.empty() ? "" : " (" + scene.name + ")");
       int last_logged = -1;
@@ -144,8 +177,10 @@ void register_deploy(CLI::App& app, Action& action) {
           spdlog::info("  Newton {:4d}: energy {:.6e}, |g| {:.3e}", it, U, g);
         last_logged = it;
       };
-      simulate::Model model(d, opt.model);
-      spdlog::info("deploying {} ({} umbrellas, {} DoFs)", o->input, d.umbrellas.size(), model.num_dofs());
+      simulate::Model model = start ? start->model : simulate::Model(core::read_design(o->input), opt.model);
+      const core::Design& d = model.design();
+      spdlog::info("{} {} ({} umbrellas, {} DoFs)", start ? "re-solving" : "deploying",
+                   start ? o->from : o->input, d.umbrellas.size(), model.num_dofs());
       const simulate::DeploymentReport rep = simulate::deploy(model, opt);
       std::string terms;
       for (std::size_t i = 0; i < rep.terms.size(); ++i)
@@ -182,7 +217,7 @@ void register_deploy(CLI::App& app, Action& action) {
             rep.reason, rep.gradient_norm, rep.newton_iterations, o->output);
         return static_cast<int>(kNotConverged);
       }
-      io::write_json(o->output, simulate::deployed_state_to_json(model));
+      io::write_json(o->output, simulate::deployed_state_to_json(model, opt));
       if (!o->mesh.empty()) io::write_triangle_mesh(o->mesh, simulate::deployed_mesh(model));
       spdlog::info(
           "converged in {} Newton iterations, {:.2f} s; deviation max {:.3f} %, mean {:.3f} % of the target "

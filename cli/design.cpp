@@ -68,7 +68,7 @@ void register_design(CLI::App& app, Action& action) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
-      app, "design",
+      app, "design", "Design an umbrella mesh for a target surface",
       "Design an umbrella mesh for a target surface (paper §5.1): check the surface, flatten it conformally "
       "(free boundary), overlay an equilateral grid (one umbrella per cell; a cell is kept when its three "
       "corners "

@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
+#include "deployed_input.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/fab/exporter.hpp"
 #include "umbrella/fab/gcode.hpp"
@@ -13,6 +14,16 @@
 namespace umbrella::cli {
 
 namespace {
+
+// A design file, or a deployed state whose scene sets the separation the spacers hold.
+core::Design read_design_for_export(const std::string& path) {
+  const nlohmann::json j = io::read_json(path);
+  if (!is_deployed_state(j)) return core::read_design(path);
+  LoadedDeployment d = load_deployment(j, path);
+  require_equilibrium(d, path, "its spacers");
+  return design_for_scene(d, path, "export", /*allow_gravity=*/true);
+}
+
 void register_export(CLI::App& app, Action& action) {
   struct Opts {
     std::string design, process = "sls-pa12", report, dxf_version = "r12", gcode_dialect = "grbl";
@@ -21,7 +32,7 @@ void register_export(CLI::App& app, Action& action) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
-      app, "export",
+      app, "export", "Write solids, CNC toolpaths and the BOM",
       "Turn a design's rest (fabrication) state into parts and write fabrication files, in millimetres. "
       "Parts: "
       "U###/plate-top, U###/plate-bottom, U###/spacer, X###/arm-pair (beams X###/beam-1, -2). Profiles: "
@@ -42,7 +53,10 @@ void register_export(CLI::App& app, Action& action) {
       "  umbrella-fab export dome.json --process sls-pa12 --3mf dome.3mf\n"
       "  umbrella-fab export dome.json --process sls-pa12 --fuse --stl dome-fused.stl --step "
       "dome-fused.step\n");
-  sub->add_option("design", o->design, "design file (.json or .json.gz)")->required();
+  sub->add_option("design", o->design,
+                  "design file (.json or .json.gz), or a deployed state: then the spacers hold the "
+                  "separation of its scene")
+      ->required();
   sub->add_option("--process", o->process, "process profile: sls-pa12, cnc-pp-pmma or FILE.json")
       ->capture_default_str();
   sub->add_option("--step", o->ex.step_path,
@@ -80,7 +94,7 @@ void register_export(CLI::App& app, Action& action) {
   sub->callback([o, &action] {
     action = [o] {
       io::silence_occt_messages();
-      const core::Design d = core::read_design(o->design);
+      const core::Design d = read_design_for_export(o->design);
       fab::ProcessProfile prof = fab::load_profile(o->process);
       if (o->linear_deflection >= 0) prof.mesh.linear_deflection_mm = o->linear_deflection;
       if (o->angular_deflection >= 0) prof.mesh.angular_deflection_rad = o->angular_deflection;

@@ -49,7 +49,7 @@ void register_import_reference(CLI::App& app, Action& action) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
-      app, "import-reference",
+      app, "import-reference", "Convert one of the authors' designs to ours",
       "Convert a design made by the authors' original pipeline (JSON or JSON.gz, normalised units) into an "
       "umbrella-fab design file in millimetres. Joint i of the result is vertices[i] of the input.",
       "  umbrella-fab import-reference hemisphere_5t.json.gz -o dome.json\n"

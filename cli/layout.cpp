@@ -23,7 +23,7 @@ void register_layout(CLI::App& app, Action& action) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
-      app, "layout",
+      app, "layout", "Nest the parts on CNC sheets or in an SLS bed",
       "CNC profiles: nest every flat part (arm pairs, plates; tool-compensated outlines) onto stock sheets "
       "with libnest2d, one set of sheets per material and thickness; writes <material>-T<t>-sheetNN.dxf and "
       ".svg per sheet and layout.json. SLS profiles: arrange --copies copies of the one-piece print and its "

@@ -7,10 +7,12 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "deployed_input.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
 #include "umbrella/io/json_io.hpp"
+#include "umbrella/simulate/target_surface.hpp"
 
 namespace umbrella::cli {
 namespace {
@@ -66,6 +68,55 @@ void parse_weights(const std::string& s, double& fit, double& energy, double& fo
   }
 }
 
+// Where the optimisation starts: the input design deployed here (simulate defaults), or a
+// deployed state and the scene it was deployed with, which the validations then use as well.
+struct Start {
+  core::Design design;
+  simulate::Model model;
+  simulate::DeploymentOptions scene;
+  simulate::Deviation deviation;
+  bool converged = true;
+};
+
+// The validations deploy the optimised design from rest. A state re-solved from another one
+// (deploy --from) recorded the single weight of its re-solve; from rest the continuation is
+// the default one.
+simulate::DeploymentOptions from_rest(simulate::DeploymentOptions o) {
+  o.from_current_state = false;
+  if (o.weights.size() == 1) o.weights = simulate::DeploymentOptions{}.weights;
+  return o;
+}
+
+Start optimisation_start(const std::string& input, int subdivisions, bool subdivisions_given) {
+  const nlohmann::json j = io::read_json(input);
+  if (is_deployed_state(j)) {
+    LoadedDeployment ld = load_deployment(j, input);
+    UMBRELLA_REQUIRE(!subdivisions_given || subdivisions == ld.model.options().edges_per_segment,
+                     "--subdivisions: ", input, " is deployed with ", ld.model.options().edges_per_segment,
+                     " edges per segment");
+    require_equilibrium(ld, input, "the optimisation");
+    const core::Design d = design_for_scene(ld, input, "the height optimisation", /*allow_gravity=*/false);
+    simulate::Model m(d, ld.model.options());
+    m.set_state(ld.model.state());
+    const simulate::Deviation dev = simulate::measure_deviation(m, simulate::TargetSurface(d.target));
+    spdlog::info("starting from the deployed state {} ({} umbrellas, {} DoFs): deviation max {:.4f} %", input,
+                 d.umbrellas.size(), m.num_dofs(), 100 * dev.max_rel);
+    return {d, m, from_rest(ld.scene.options), dev, true};
+  }
+  const core::Design d = core::read_design(input);
+  simulate::DeploymentOptions dep;
+  dep.model.edges_per_segment = subdivisions;
+  simulate::Model m(d, dep.model);
+  spdlog::info("deploying {} ({} umbrellas, {} DoFs)", input, d.umbrellas.size(), m.num_dofs());
+  const simulate::DeploymentReport before = simulate::deploy(m, dep);
+  if (!before.converged)
+    spdlog::error("deployment of the input did not converge: {}", before.reason);
+  else
+    spdlog::info("input deviation max {:.4f} % ({} Newton iterations)", 100 * before.deviation.max_rel,
+                 before.newton_iterations);
+  return {d, m, dep, before.deviation, before.converged};
+}
+
 void register_optimize(CLI::App& app, Action& action) {
   struct Opts {
     std::string input, output, report, objective = "fit,energy", weights, algorithm = "lbfgs";
@@ -78,16 +129,21 @@ void register_optimize(CLI::App& app, Action& action) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
-      app, "optimize",
+      app, "optimize", "Optimise the umbrella heights to fit the target",
       "Optimise the top and bottom height of every umbrella (paper §5.2): J = (γ/U0)·E_el + (β/l0²)·T at the "
       "deployed equilibrium, adjoint gradients, NLopt (L-BFGS default), heights bounded below by the "
       "design's "
-      "min_height. Deploys the input first (simulate defaults), and validates the result by deploying the "
-      "optimised design with the defaults (final check pinned, no attraction).",
+      "min_height. Deploys the input design first (simulate defaults), or starts from a deployed state "
+      "(deploy/run output) and its recorded scene (spacing factor); validates the result by deploying the "
+      "optimised design from rest with the same settings (final check pinned, no attraction).",
       "  umbrella-fab optimize dome.json -o dome_opt.json --report report.json\n"
       "  umbrella-fab optimize dome.json -o opt.json --single-height --algorithm mma --max-iters 50\n"
-      "  umbrella-fab optimize dome.json -o opt.json --objective fit --weights fit=1e6\n");
-  sub->add_option("design", o->input, "design file")->required();
+      "  umbrella-fab optimize dome.json -o opt.json --objective fit --weights fit=1e6\n"
+      "  umbrella-fab optimize deployed-10.json -o opt10.json   # at the state's spacing factor\n");
+  sub->add_option("design", o->input,
+                  "design file (deployed here first), or a deployed state: the optimisation starts from it "
+                  "and its scene's spacing factor")
+      ->required();
   sub->add_option("-o,--output", o->output, "optimised design file to write")->required();
   sub->add_option("--report", o->report, "report (JSON)");
   sub->add_option("--objective", o->objective,
@@ -133,10 +189,9 @@ void register_optimize(CLI::App& app, Action& action) {
   sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")
       ->check(CLI::Range(5, 200))
       ->capture_default_str();
-  sub->callback([o, &action] {
-    action = [o] {
+  sub->callback([o, sub, &action] {
+    action = [o, sub] {
       const auto t0 = std::chrono::steady_clock::now();
-      const core::Design d = core::read_design(o->input);
       design::OptimizationOptions opt;
       bool fit = true, energy = true, force = false;
       parse_objective(o->objective, fit, energy, force);
@@ -173,18 +228,12 @@ void register_optimize(CLI::App& app, Action& action) {
       };
       opt.validate();
 
-      simulate::DeploymentOptions dep;
-      dep.model.edges_per_segment = o->subdivisions;
-      simulate::Model model(d, dep.model);
-      spdlog::info("deploying {} ({} umbrellas, {} DoFs)", o->input, d.umbrellas.size(), model.num_dofs());
-      const simulate::DeploymentReport before = simulate::deploy(model, dep);
-      if (!before.converged) {
-        spdlog::error("deployment of the input did not converge: {}", before.reason);
-        return static_cast<int>(kNotConverged);
-      }
+      const Start start = optimisation_start(o->input, o->subdivisions, sub->count("--subdivisions") > 0);
+      if (!start.converged) return static_cast<int>(kNotConverged);
+      const core::Design& d = start.design;
+      const simulate::DeploymentOptions& dep = start.scene;
+      const simulate::Model& model = start.model;
       const auto plates_before = simulate::plate_forces(model);
-      spdlog::info("input deviation max {:.4f} % ({} Newton iterations)", 100 * before.deviation.max_rel,
-                   before.newton_iterations);
 
       design::HeightOptimizer hopt(model, opt);
       spdlog::info(
@@ -224,7 +273,8 @@ void register_optimize(CLI::App& app, Action& action) {
             {"force_threshold_n", hopt.force_threshold() * std::pow(model.length_scale(), 2)},
             {"single_height", opt.single_height},
             {"wall_time_s", wall},
-            {"deviation_before", design::deviation_to_json(before.deviation)},
+            {"deviation_before", design::deviation_to_json(start.deviation)},
+            {"scene", simulate::scene_to_json(simulate::Scene{"", "", dep})},
             {"validation_release",
              {{"converged", rel.converged},
               {"reason", rel.reason},
@@ -247,7 +297,7 @@ void register_optimize(CLI::App& app, Action& action) {
           "deviation max: input {:.4f} %, optimised equilibrium {:.4f} %, released {:.4f} %, deployed from "
           "rest "
           "{:.4f} % -> {}",
-          100 * before.deviation.max_rel, 100 * rep.deviation_after.max_rel, 100 * rel.deviation.max_rel,
+          100 * start.deviation.max_rel, 100 * rep.deviation_after.max_rel, 100 * rel.deviation.max_rel,
           100 * val.deviation.max_rel, o->output);
       spdlog::info("plates in tension: input {}, released {}, deployed from rest {}",
                    design::summarize_plate_forces(plates_before).tensile_count,

@@ -10,7 +10,9 @@
 #include <functional>
 #include <sstream>
 
+#include "analysis_document.hpp"
 #include "commands.hpp"
+#include "deployed_input.hpp"
 #include "progress.hpp"
 #include "shared.hpp"
 #include "umbrella/core/design_json.hpp"
@@ -70,6 +72,10 @@ nlohmann::json default_config() {
       // but left joints 3e-3 of the diagonal off on the large one (a soft mode's small force).
       {"deploy",
        {{"subdivisions", 10}, {"tolerance", 1e-6}, {"max_iterations", 300}, {"continuation", "authors"}}},
+      // The preview is information: its own Newton budget (0: deploy.max_iterations); when it
+      // runs out the preview is reported as not converged and the optimisation deploys the
+      // design itself.
+      {"preview", {{"max_iterations", 0}}},
       {"optimize",
        {{"max_iterations", 100},
         {"quick_max_iterations", 15},
@@ -151,7 +157,9 @@ struct Stage {
   std::vector<std::string> inputs;   ///< absolute paths
   std::vector<std::string> outputs;  ///< relative to the output folder
   json settings;
-  std::function<void()> body;
+  /// Returns "" or, for a stage whose result is information only, why it is incomplete (a
+  /// preview that did not converge); throws when the stage failed.
+  std::function<std::string()> body;
 };
 
 class StageRunner {
@@ -165,16 +173,30 @@ class StageRunner {
     const auto t0 = Clock::now();
     if (!force_ && up_to_date(s)) {
       rec.skipped = true;
+      rec.status = "up to date";
       spdlog::info("[{}] up to date, skipped (--force redoes it)", s.name);
       return rec;
     }
     std::error_code ec;
     fs::remove(stamp_path(s.name), ec);  // an interrupted stage must never look finished
     spdlog::info("[{}] running", s.name);
-    s.body();
-    for (const auto& o : s.outputs)  // a stage that promised a file wrote it
-      if (!fs::exists(paths_.path(o))) throw Error(str_cat("[", s.name, "] did not write ", paths_.path(o)));
-    io::write_json(stamp_path(s.name), {{"stage", s.name}, {"settings", s.settings}, {"outputs", s.outputs}});
+    try {
+      rec.message = s.body();
+      for (const auto& o : s.outputs)  // a stage that promised a file wrote it
+        if (!fs::exists(paths_.path(o)))
+          throw Error(str_cat("[", s.name, "] did not write ", paths_.path(o)));
+      io::write_json(stamp_path(s.name),
+                     {{"stage", s.name}, {"settings", s.settings}, {"outputs", s.outputs}});
+      if (!rec.message.empty()) {
+        rec.status = "not converged";
+        spdlog::warn("[{}] {}; the run goes on", s.name, rec.message);
+      }
+    } catch (const std::exception& e) {
+      rec.status = "failed";
+      rec.message = e.what();
+      rec.exit_code = exit_code_for(e);
+      rec.error = std::current_exception();
+    }
     rec.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
     return rec;
   }
@@ -285,17 +307,27 @@ std::string rel(const std::string& stage_dir, const std::string& file) {
   return stage_dir + "/" + file;
 }
 
-// Writes a deployment's files: deployed.json, report.json, deployed.ply. Throws SolverError when
-// the solve did not converge (after writing the report, so the user can see why).
-void write_deployment(const RunPaths& p, const std::string& dir, simulate::Model& model,
-                      const simulate::DeploymentReport& rep) {
-  io::write_json(p.path(rel(dir, "report.json")), simulate::deployment_report_to_json(rep));
-  if (!rep.converged)
-    throw SolverError(str_cat("[", dir, "] deployment did not converge: ", rep.reason,
-                              " (|g| = ", rep.gradient_norm, " after ", rep.newton_iterations,
-                              " Newton iterations; see ", p.path(rel(dir, "report.json")), ")"));
-  io::write_json(p.path(rel(dir, "deployed.json")), simulate::deployed_state_to_json(model));
+std::string not_converged_message(const std::string& dir, const simulate::DeploymentReport& rep,
+                                  const std::string& report_file) {
+  return str_cat(dir, " deployment did not converge: ", rep.reason, " (|g| = ", rep.gradient_norm,
+                 " after ", rep.newton_iterations, " Newton iterations; see ", report_file, ")");
+}
+
+// Writes a deployment's files: report.json, deployed.json (the state and its scene) and
+// deployed.ply. A deployment that did not converge writes its report, then throws SolverError;
+// with `unconverged_ok` (the preview) it writes the last state too, marked "converged": false,
+// and returns the reason.
+std::string write_deployment(const RunPaths& p, const std::string& dir, simulate::Model& model,
+                             const simulate::DeploymentReport& rep, const simulate::DeploymentOptions& scene,
+                             bool unconverged_ok) {
+  const std::string report_file = p.path(rel(dir, "report.json"));
+  io::write_json(report_file, simulate::deployment_report_to_json(rep));
+  if (!rep.converged && !unconverged_ok) throw SolverError(not_converged_message(dir, rep, report_file));
+  json state = simulate::deployed_state_to_json(model, scene);
+  state["converged"] = rep.converged;
+  io::write_json(p.path(rel(dir, "deployed.json")), state);
   io::write_triangle_mesh(p.path(rel(dir, "deployed.ply")), simulate::deployed_mesh(model));
+  return rep.converged ? "" : str_cat("did not converge: ", rep.reason);
 }
 
 simulate::DeploymentReport deploy_with_progress(simulate::Model& model, simulate::DeploymentOptions opt,
@@ -309,13 +341,6 @@ simulate::DeploymentReport deploy_with_progress(simulate::Model& model, simulate
                 100 * rep.deviation.max_rel, 100 * rep.deviation.mean_rel);
   bar.finish(detail);
   return rep;
-}
-
-simulate::Model load_deployed(const std::string& path) {
-  const simulate::DeployedState ds = simulate::deployed_state_from_json(io::read_json(path));
-  simulate::Model m(ds.design, ds.options);
-  m.set_state(ds.state);
-  return m;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -352,19 +377,51 @@ void stage_design(const RunPaths& p, const RunOptions& o, const json& c) {
                r.report.sigma_max);
 }
 
-void stage_deploy(const RunPaths& p, const std::string& design_file, const std::string& dir, const json& c) {
+// The preview's settings: the deploy section with the preview's own Newton budget.
+simulate::DeploymentOptions preview_options(const json& c) {
+  simulate::DeploymentOptions opt = deployment_options(c["deploy"]);
+  const int budget = c["preview"]["max_iterations"].get<int>();
+  UMBRELLA_REQUIRE(budget >= 0, "preview.max_iterations must be >= 0 (0: deploy.max_iterations)");
+  if (budget > 0) opt.newton.max_iterations = budget;
+  return opt;
+}
+
+// The preview (`preview`) and the validation (`validate`) deployment; only the preview may end
+// unconverged (it returns why).
+std::string stage_deploy(const RunPaths& p, const std::string& design_file, const std::string& dir,
+                         const simulate::DeploymentOptions& opt) {
   const core::Design d = core::read_design(design_file);
-  const simulate::DeploymentOptions opt = deployment_options(c["deploy"]);
   simulate::Model model(d, opt.model);
   spdlog::info("[{}] {} umbrellas, {} DoFs", dir, d.umbrellas.size(), model.num_dofs());
   const simulate::DeploymentReport rep = deploy_with_progress(model, opt, dir);
-  write_deployment(p, dir, model, rep);
+  return write_deployment(p, dir, model, rep, opt, dir == "preview");
+}
+
+// The optimisation starts from the preview's equilibrium; when the preview did not converge,
+// from a deployment of the initial design with the deploy settings.
+simulate::Model optimisation_start(const RunPaths& p, const json& c, json& start) {
+  const std::string preview = p.path("preview/deployed.json");
+  if (io::read_json(preview).value("converged", true)) {
+    start = "preview";
+    return load_deployment(preview).model;
+  }
+  spdlog::warn(
+      "[optimize] the preview did not converge: deploying the initial design with the deploy settings");
+  const simulate::DeploymentOptions opt = deployment_options(c["deploy"]);
+  simulate::Model model(core::read_design(p.path("design/design.json")), opt.model);
+  const simulate::DeploymentReport rep = deploy_with_progress(model, opt, "optimize start");
+  if (!rep.converged)
+    throw SolverError(str_cat("the initial design does not deploy (", rep.reason,
+                              ", |g| = ", rep.gradient_norm, "): no equilibrium to optimise from"));
+  start = "initial design deployed with the deploy settings (the preview did not converge)";
+  return model;
 }
 
 void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   const json& oc = c["optimize"];
   const core::Design d = core::read_design(p.path("design/design.json"));
-  simulate::Model model = load_deployed(p.path("preview/deployed.json"));
+  json start;
+  simulate::Model model = optimisation_start(p, c, start);
   design::OptimizationOptions opt;
   opt.fit_weight = oc["fit_weight"].get<double>();
   opt.energy_weight = oc["energy_weight"].get<double>();
@@ -401,7 +458,8 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}, {"force", opt.force_weight}}},
       {"single_height", opt.single_height},
       {"attraction_schedule", opt.attraction_schedule},
-      {"max_iterations", opt.max_iterations}};
+      {"max_iterations", opt.max_iterations},
+      {"start", start}};
   j.update(design::optimization_report_to_json(rep));
   core::write_design(out, p.path("optimize/design.json"));
   io::write_json(p.path("optimize/report.json"), j);
@@ -413,39 +471,18 @@ void stage_analyze(const RunPaths& p, const RunOptions& o, const json& c) {
   const int intervals = ac[o.quick ? "quick_path_intervals" : "path_intervals"].get<int>();
   UMBRELLA_REQUIRE(modes >= 1 && modes <= 200, "analysis.modes must be in 1..200");
   UMBRELLA_REQUIRE(intervals >= 2 && intervals <= 1000, "analysis.path_intervals must be in 2..1000");
-  simulate::Model model = load_deployed(p.path("validate/deployed.json"));
-  simulate::DeploymentOptions scene = deployment_options(c["deploy"]);
-  scene.model = model.options();
+  const std::string state = p.path("validate/deployed.json");
+  LoadedDeployment d = load_deployment(state);
+  const Equilibrium eq = require_equilibrium(d, state, "the analysis");
   Progress bar("analyze");
-  json rep{{"units", "mm"}, {"force_units", "N"}, {"torque_units", "N*mm"}};
-  const auto forces = simulate::plate_forces(model);
-  rep["plates"] = simulate::plate_forces_to_json(forces);
-  const int tensile = rep["plates"]["tensile_count"];
-  bar.update(0.1, "stiffness modes");
-  const auto sm = simulate::stiffness_modes(model, scene, modes);
-  rep["stiffness"] = {{"eigenvalues", sm.eigenvalues},
-                      {"rigid_modes", sm.rigid_modes},
-                      {"lowest_nontrivial", sm.lowest_nontrivial},
-                      {"note",
-                       "generalised eigenvalues of the Hessian (attraction omitted) w.r.t. the consistent "
-                       "mass matrix, model units"}};
-  bar.update(0.3, "deployment path");
-  const auto path = simulate::deployment_path(model, scene, intervals);
-  const double e_scale = std::pow(model.length_scale(), 3);  // model energy -> N·mm
-  json samples = json::array();
-  simulate::DeploymentPath scaled = path;
-  for (auto& s : scaled.samples) {
-    s.elastic_energy *= e_scale;
-    samples.push_back({{"deployment_fraction", 1 - s.lambda},
-                       {"elastic_energy_nmm", s.elastic_energy},
-                       {"converged", s.converged}});
-  }
-  rep["deployment_path"] = {{"samples", samples}, {"has_interior_barrier", path.has_interior_barrier}};
-  const std::string svg = simulate::deployment_path_svg(scaled);
+  const AnalysisDocument a = analyse_deployment(
+      d, eq, modes, intervals, [&bar](double f, const std::string& what) { bar.update(f, what); });
+  const std::string svg = simulate::deployment_path_svg(a.path);
   core::write_file_atomically(p.path("validate/path.svg"), [&](std::ostream& os) { os << svg; });
-  io::write_json(p.path("validate/analysis.json"), rep);
-  bar.finish(str_cat(tensile, " of ", forces.size(), " plates in tension; lowest stiffness ",
-                     sm.lowest_nontrivial, path.has_interior_barrier ? "; bistable" : ""));
+  io::write_json(p.path("validate/analysis.json"), a.report);
+  bar.finish(str_cat(a.tensile_plates, " of ", a.forces.size(), " plates in tension; ", a.modes.rigid_modes,
+                     " rigid modes, lowest non-rigid stiffness ", a.modes.lowest_nontrivial,
+                     a.path.has_interior_barrier ? "; bistable" : ""));
 }
 
 std::vector<std::string> export_outputs(const fab::ProcessProfile& prof) {
@@ -519,6 +556,17 @@ std::string layout_output(const fab::ProcessProfile& prof) {
   return prof.process == fab::Process::Cnc ? "layout/layout.json" : "layout/bed.json";
 }
 
+json stage_json(const StageRecord& r) {
+  json j = {{"stage", r.name},
+            {"skipped", r.skipped},
+            {"status", r.status},
+            {"seconds", r.seconds},
+            {"outputs", r.outputs}};
+  if (!r.message.empty()) j["message"] = r.message;
+  if (r.status == "failed") j["exit_code"] = r.exit_code;
+  return j;
+}
+
 json deviation_figures(const std::string& report_json) {
   const json r = io::read_json(report_json);
   return r.value("deviation", json::object());
@@ -538,7 +586,7 @@ int run_pipeline(const RunOptions& o) {
   const json& c = o.config;
   // Validate every section before the first long stage, so a typo costs nothing.
   if (!is_design_file(o.input)) design_options(c["design"], "check").validate();
-  deployment_options(c["deploy"]);
+  preview_options(c);
   const fab::ProcessProfile prof = fab::load_profile(c["fabrication"]["process"]);
   prof.validate();
   UMBRELLA_REQUIRE(c["optimize"]["max_iterations"].get<int>() >= 1 &&
@@ -549,55 +597,78 @@ int run_pipeline(const RunOptions& o) {
   const std::string in = fs::absolute(o.input).string();
   StageRunner runner(p, o.force);
   std::vector<StageRecord> records;
+  int exit_code = kOk;
+  // After a failed stage the ones after it are not run: their inputs would be missing or wrong.
+  auto run_stage = [&](Stage s) {
+    if (exit_code != kOk) {
+      StageRecord r;
+      r.name = s.name;
+      r.outputs = s.outputs;
+      r.status = "not run";
+      records.push_back(r);
+      return;
+    }
+    records.push_back(runner.run(s));
+    const StageRecord& r = records.back();
+    if (r.status != "failed") return;
+    // Without a design nothing ran that a report could show: the error is the run's, as before.
+    if (r.name == "design") std::rethrow_exception(r.error);
+    spdlog::error("[{}] failed: {}", r.name, r.message);
+    exit_code = r.exit_code;
+  };
+  auto done = [](auto&& body) {
+    return [body]() -> std::string {
+      body();
+      return "";
+    };
+  };
   const std::string design_json = p.path("design/design.json");
   const std::vector<std::string> design_outputs =
       is_design_file(o.input)
           ? std::vector<std::string>{"design/design.json", "design/summary.json"}
           : std::vector<std::string>{"design/design.json", "design/summary.json", "design/flat.svg"};
-  records.push_back(
-      runner.run({"design", {in}, design_outputs, {{"input", in}, {"design", c["design"]}}, [&] {
-                    stage_design(p, o, c);
-                  }}));
+  run_stage({"design", {in}, design_outputs, {{"input", in}, {"design", c["design"]}}, done([&] {
+               stage_design(p, o, c);
+             })});
   const std::vector<std::string> deploy_files{"deployed.json", "report.json", "deployed.ply"};
   auto in_dir = [](const std::string& dir, const std::vector<std::string>& files) {
     std::vector<std::string> r;
     for (const auto& f : files) r.push_back(dir + "/" + f);
     return r;
   };
-  records.push_back(
-      runner.run({"preview", {design_json}, in_dir("preview", deploy_files), {{"deploy", c["deploy"]}}, [&] {
-                    stage_deploy(p, design_json, "preview", c);
-                  }}));
-  records.push_back(runner.run({"optimize",
-                                {design_json, p.path("preview/deployed.json")},
-                                {"optimize/design.json", "optimize/report.json"},
-                                {{"optimize", c["optimize"]}, {"quick", o.quick}},
-                                [&] { stage_optimize(p, o, c); }}));
+  run_stage({"preview",
+             {design_json},
+             in_dir("preview", deploy_files),
+             {{"deploy", c["deploy"]}, {"preview", c["preview"]}},
+             [&] { return stage_deploy(p, design_json, "preview", preview_options(c)); }});
+  run_stage({"optimize",
+             {design_json, p.path("preview/deployed.json")},
+             {"optimize/design.json", "optimize/report.json"},
+             {{"optimize", c["optimize"]}, {"quick", o.quick}},
+             done([&] { stage_optimize(p, o, c); })});
   const std::string optimized = p.path("optimize/design.json");
-  records.push_back(
-      runner.run({"validate", {optimized}, in_dir("validate", deploy_files), {{"deploy", c["deploy"]}}, [&] {
-                    stage_deploy(p, optimized, "validate", c);
-                  }}));
-  records.push_back(runner.run({"analyze",
-                                {p.path("validate/deployed.json")},
-                                {"validate/analysis.json", "validate/path.svg"},
-                                {{"analysis", c["analysis"]}, {"quick", o.quick}},
-                                [&] { stage_analyze(p, o, c); }}));
-  records.push_back(
-      runner.run({"export", {optimized}, export_outputs(prof), {{"fabrication", c["fabrication"]}}, [&] {
-                    stage_export(p, prof);
-                  }}));
-  records.push_back(
-      runner.run({"layout", {optimized}, {layout_output(prof)}, {{"fabrication", c["fabrication"]}}, [&] {
-                    stage_layout(p, prof, c);
-                  }}));
+  run_stage({"validate", {optimized}, in_dir("validate", deploy_files), {{"deploy", c["deploy"]}}, done([&] {
+               stage_deploy(p, optimized, "validate", deployment_options(c["deploy"]));
+             })});
+  run_stage({"analyze",
+             {p.path("validate/deployed.json")},
+             {"validate/analysis.json", "validate/path.svg"},
+             {{"analysis", c["analysis"]}, {"quick", o.quick}},
+             done([&] { stage_analyze(p, o, c); })});
+  run_stage({"export", {optimized}, export_outputs(prof), {{"fabrication", c["fabrication"]}}, done([&] {
+               stage_export(p, prof);
+             })});
+  run_stage({"layout", {optimized}, {layout_output(prof)}, {{"fabrication", c["fabrication"]}}, done([&] {
+               stage_layout(p, prof, c);
+             })});
 
-  const json before = deviation_figures(p.path("preview/report.json"));
-  const json after = deviation_figures(p.path("validate/report.json"));
-  json stages = json::array();
-  for (const auto& r : records)
-    stages.push_back(
-        {{"stage", r.name}, {"skipped", r.skipped}, {"seconds", r.seconds}, {"outputs", r.outputs}});
+  auto usable = [&](const std::string& stage) {
+    for (const auto& r : records)
+      if (r.name == stage) return r.usable();
+    return false;
+  };
+  const json before = usable("preview") ? deviation_figures(p.path("preview/report.json")) : json::object();
+  const json after = usable("validate") ? deviation_figures(p.path("validate/report.json")) : json::object();
   json summary = {{"format", "umbrella-fab/run"},
                   {"version", 1},
                   {"units", "mm"},
@@ -607,26 +678,46 @@ int run_pipeline(const RunOptions& o) {
                   {"deviation_initial", before},
                   {"deviation_optimized", after},
                   {"settings", c},
-                  {"stages", stages}};
+                  {"stages", json::array()}};
+  for (const auto& r : records) summary["stages"].push_back(stage_json(r));
+  // The report is written whatever happened before it; it is redone whenever a stage's status
+  // changes (a failure, a preview that did not converge), not only when an input file does.
   std::vector<std::string> report_inputs;
-  for (const auto& r : records)
-    for (const auto& f : r.outputs) report_inputs.push_back(p.path(f));
-  records.push_back(runner.run({"report", report_inputs, {"report.html"}, {{"quick", o.quick}}, [&] {
-                                  Progress bar("report");
-                                  write_report(p, summary);
-                                  bar.finish(p.path("report.html"));
-                                }}));
-  summary["stages"].push_back({{"stage", "report"},
-                               {"skipped", records.back().skipped},
-                               {"seconds", records.back().seconds},
-                               {"outputs", records.back().outputs}});
+  json incomplete = json::array();
+  for (const auto& r : records) {
+    if (r.usable())
+      for (const auto& f : r.outputs) report_inputs.push_back(p.path(f));
+    if (r.status != "ran" && r.status != "up to date") incomplete.push_back({r.name, r.status});
+  }
+  const bool report_forced = exit_code != kOk;
+  StageRunner report_runner(p, o.force || report_forced);
+  records.push_back(report_runner.run(
+      {"report", report_inputs, {"report.html"}, {{"quick", o.quick}, {"incomplete", incomplete}}, done([&] {
+         Progress bar("report");
+         write_report(p, summary);
+         bar.finish(p.path("report.html"));
+       })}));
+  if (records.back().status == "failed") {
+    spdlog::error("[report] failed: {}", records.back().message);
+    if (exit_code == kOk) exit_code = records.back().exit_code;
+  }
+  summary["stages"].push_back(stage_json(records.back()));
+  summary["exit_code"] = exit_code;
   summary["wall_time_s"] = std::chrono::duration<double>(Clock::now() - t0).count();
   io::write_json(p.path("run.json"), summary);
-  spdlog::info("deviation max (paper metric, % of the target diagonal): initial {:.3f} %, optimised {:.3f} %",
-               100 * before.value("max_rel", 0.0), 100 * after.value("max_rel", 0.0));
-  spdlog::info("done in {}: {}", format_duration(summary["wall_time_s"].get<double>()),
-               p.path("report.html"));
-  return kOk;
+  if (usable("preview") && usable("validate"))
+    spdlog::info(
+        "deviation max (paper metric, % of the target diagonal): initial {:.3f} %{}, optimised {:.3f} %",
+        100 * before.value("max_rel", 0.0),
+        io::read_json(p.path("preview/report.json")).value("converged", false) ? "" : " (not converged)",
+        100 * after.value("max_rel", 0.0));
+  if (exit_code != kOk)
+    spdlog::error("run stopped after a failed stage (exit code {}); what ran is in {}", exit_code,
+                  p.path("report.html"));
+  else
+    spdlog::info("done in {}: {}", format_duration(summary["wall_time_s"].get<double>()),
+                 p.path("report.html"));
+  return exit_code;
 }
 
 namespace {
@@ -665,7 +756,7 @@ void register_run(CLI::App& app, Action& action) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
-      app, "run",
+      app, "run", "The whole job, from a target surface to files",
       "The whole job: target surface -> umbrella design -> preview deployment -> height optimisation -> "
       "validation (pinned, no attraction) -> stiffness and deployment-path analysis -> fabrication files -> "
       "layout -> report.html (self-contained). Each stage writes into a folder of OUT and is skipped when "

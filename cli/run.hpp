@@ -4,6 +4,7 @@
 // writes into its own folder of the output directory and records a stamp (its settings and
 // outputs) in <out>/.stages/; a stage is skipped when its stamp matches the current settings and
 // its outputs are newer than its inputs, so an interrupted run resumes where it stopped.
+#include <exception>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -28,6 +29,14 @@ struct StageRecord {
   bool skipped = false;
   double seconds = 0;
   std::vector<std::string> outputs;  ///< relative to the output folder
+  /// "ran", "up to date", "not converged" (a preview: information, the run goes on), "failed"
+  /// (the run stops after it) or "not run" (a stage after a failure).
+  std::string status = "ran";
+  std::string message;  ///< why it failed or did not converge
+  int exit_code = 0;    ///< of a failed stage
+  std::exception_ptr error;  ///< what a failed stage threw
+  /// Its outputs are there and belong to this run (not left by an older one).
+  bool usable() const { return status == "ran" || status == "up to date" || status == "not converged"; }
 };
 
 struct RunOptions {
@@ -38,11 +47,14 @@ struct RunOptions {
   bool force = false;
 };
 
-/// Runs (or resumes) the pipeline; returns the exit code (0 ok, 3 when a solve failed). Writes
-/// <out>/run.json with the stages, times, key figures and the effective settings.
+/// Runs (or resumes) the pipeline; returns the exit code: 0, or that of the first stage that
+/// failed (2 bad input, 3 a solve that did not converge). A preview that does not converge is
+/// recorded and the run goes on; a failing stage stops it, and report.html is written with what
+/// ran. Writes <out>/run.json with the stages (status, times), key figures and the settings.
 int run_pipeline(const RunOptions& options);
 
-/// Writes <out>/report.html from the stage outputs (called by the last stage).
+/// Writes <out>/report.html from the outputs of the stages that ran (run_summary["stages"] says
+/// which; called by the last stage).
 void write_report(const RunPaths& paths, const nlohmann::json& run_summary);
 
 }  // namespace umbrella::cli::run

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <map>
+#include <optional>
 
 #include "run.hpp"
 #include "umbrella/core/error.hpp"
@@ -111,91 +113,153 @@ void flatten_settings(const json& j, const std::string& prefix,
 
 }  // namespace
 
-void write_report(const RunPaths& p, const json& run) {
-  const json design_summary = io::read_json(p.path("design/summary.json"));
-  const json preview = io::read_json(p.path("preview/report.json"));
-  const json validate = io::read_json(p.path("validate/report.json"));
-  const json opt = io::read_json(p.path("optimize/report.json"));
-  const json analysis = io::read_json(p.path("validate/analysis.json"));
-  const json exported = io::read_json(p.path("fab/export.json"));
-  const json bom = io::read_json(p.path("fab/bom.json"));
+namespace {
 
-  const DeployedPicture before = deployed_picture(p.path("preview/deployed.json"));
-  const DeployedPicture after = deployed_picture(p.path("validate/deployed.json"));
-  const double hi_mm =
-      std::max({1e-9, *std::max_element(before.vertex_deviation_mm.begin(), before.vertex_deviation_mm.end()),
-                *std::max_element(after.vertex_deviation_mm.begin(), after.vertex_deviation_mm.end())});
-  const std::string png_before = render_png(before, hi_mm, p.path("report/deployed-initial.png"));
-  const std::string png_after = render_png(after, hi_mm, p.path("report/deployed-optimized.png"));
-
-  const std::string name = fs::path(run.value("input", std::string("design"))).filename().string();
-  io::HtmlReport html("umbrella-fab report: " + name);
-  html.paragraph(
-      "An umbrella mesh for " + name +
-      ", from the target surface to fabrication files. All lengths in mm, "
-      "forces in N. Deviations use the paper's metric (Fig. 10): distances of the deployed midsurface "
-      "samples (X-joints and plate-centre midpoints) to the target, relative to the target's bounding-box "
-      "diagonal (" +
-      num(after.deviation.bbox_diagonal_mm, 5) + " mm).");
-  if (run.value("quick", false))
-    html.note("Quick run: the optimisation stopped after " + std::to_string(opt.value("iterations", 0)) +
-                  " iterations; run without --quick for the converged design.",
-              true);
-
-  html.heading("Summary");
-  const double tens_before = tension_count(before.plates), tens_after = tension_count(after.plates);
-  html.key_values({{"input", run.value("input", std::string())},
-                   {"process", run.value("process", std::string())},
-                   {"umbrellas", std::to_string(design_summary.value("umbrellas", 0))},
-                   {"joints", std::to_string(design_summary.value("joints", 0))},
-                   {"degrees of freedom", std::to_string(validate.value("dofs", 0))},
-                   {"deviation max, initial design (%)", pct(before.deviation.max_rel)},
-                   {"deviation max, optimised design (%)", pct(after.deviation.max_rel)},
-                   {"deviation mean, initial design (%)", pct(before.deviation.mean_rel)},
-                   {"deviation mean, optimised design (%)", pct(after.deviation.mean_rel)},
-                   {"plates in tension (spacer cannot hold), initial", num(tens_before)},
-                   {"plates in tension, optimised", num(tens_after)},
-                   {"lowest non-rigid stiffness eigenvalue (model units)",
-                    num(analysis["stiffness"].value("lowest_nontrivial", 0.0))},
-                   {"bistable (energy barrier on the deployment path)",
-                    analysis["deployment_path"].value("has_interior_barrier", false) ? "yes" : "no"},
-                   {"parts", std::to_string(exported.value("parts", 0))}});
-
-  html.heading("Deviation from the target");
-  html.table(
-      {"state", "max (%)", "mean (%)", "max (mm)", "Newton iterations", "converged"},
-      {{"initial design (preview deployment)", pct(before.deviation.max_rel), pct(before.deviation.mean_rel),
-        num(before.deviation.max_rel * before.deviation.bbox_diagonal_mm),
-        std::to_string(preview.value("newton_iterations", 0)),
-        preview.value("converged", false) ? "yes" : "no"},
-       {"optimised design (validation: pinned, no attraction)", pct(after.deviation.max_rel),
-        pct(after.deviation.mean_rel), num(after.deviation.max_rel * after.deviation.bbox_diagonal_mm),
-        std::to_string(validate.value("newton_iterations", 0)),
-        validate.value("converged", false) ? "yes" : "no"}});
-  html.pictures(
-      {{"image/png", png_before,
-        "Initial design, deployed: colour = deviation (mm) of the nearest midsurface sample"},
-       {"image/png", png_after, "Optimised design, deployed (validation solve), same colour scale"},
-       {"image/svg+xml", io::colorbar_svg(0, hi_mm, "deviation, mm"), "colour scale (viridis), mm"}});
-
-  if (fs::exists(p.path("design/flat.svg"))) {
-    html.heading("Flattened surface, grid and scale factors");
-    html.paragraph(
-        "Conformal flattening (" + design_summary["flattening"].value("method", std::string("?")) +
-        "), one umbrella per grid triangle; the colour is each cell's conformal scale factor σ, from "
-        "which its initial height follows (eq. 1). σ from " +
-        num(design_summary["scale_factor"].value("min", 0.0)) + " to " +
-        num(design_summary["scale_factor"].value("max", 0.0)) + " (max/min ratio " +
-        num(design_summary["scale_factor"].value("ratio", 0.0)) + ").");
-    html.svg(read_text(p.path("design/flat.svg")), "flattened surface",
-             "Flattened target, grid overlay and scale factors");
+// Which stages' outputs the report may use: those that ran in this run or were up to date
+// (a failed stage, and the stages after it, may have left files of an older run).
+class StageStatus {
+ public:
+  explicit StageStatus(const json& run) {
+    for (const auto& s : run.value("stages", json::array())) stages_[s.value("stage", "")] = s;
+  }
+  bool usable(const std::string& name) const {
+    const std::string st = status(name);
+    return st == "ran" || st == "up to date" || st == "not converged";
+  }
+  std::string status(const std::string& name) const {
+    const auto it = stages_.find(name);
+    return it == stages_.end() ? "not run" : it->second.value("status", std::string("ran"));
+  }
+  std::string message(const std::string& name) const {
+    const auto it = stages_.find(name);
+    return it == stages_.end() ? "" : it->second.value("message", std::string());
   }
 
+ private:
+  std::map<std::string, json> stages_;
+};
+
+json read_if(bool usable, const std::string& path) {
+  return usable ? io::read_json(path) : json::object();
+}
+
+const std::string kMissing = "-";
+
+// "1.234" for a deployment's deviation, marked when the deployment did not converge.
+std::string deviation_cell(const std::optional<DeployedPicture>& pic, const json& report, bool max) {
+  if (!pic) return kMissing;
+  const std::string v = pct(max ? pic->deviation.max_rel : pic->deviation.mean_rel);
+  return report.value("converged", false) ? v : v + " (not converged)";
+}
+
+std::string converged_cell(const json& report) {
+  if (report.empty()) return kMissing;
+  return report.value("converged", false) ? "yes" : "no: " + report.value("reason", std::string("?"));
+}
+
+void status_notes(io::HtmlReport& html, const StageStatus& st, const json& preview) {
+  if (!preview.empty() && !preview.value("converged", true))
+    html.note("The preview deployment of the initial design did not converge (" +
+                  preview.value("reason", std::string("?")) +
+                  "): its figures below are of the last iterate and marked \"not converged\". The preview is "
+                  "information only; the run went on.",
+              true);
+  for (const char* stage : {"design", "preview", "optimize", "validate", "analyze", "export", "layout"})
+    if (st.status(stage) == "failed")
+      html.note(
+          std::string("Stage ") + stage + " failed: " + st.message(stage) +
+              ". The run stopped there; the stages after it did not run, and this report shows what ran.",
+          true);
+}
+
+void summary_section(io::HtmlReport& html, const json& run, const json& design_summary, const json& validate,
+                     const std::optional<DeployedPicture>& before,
+                     const std::optional<DeployedPicture>& after, const json& preview, const json& analysis,
+                     const json& exported) {
+  html.heading("Summary");
+  auto tension = [](const std::optional<DeployedPicture>& pic) {
+    return pic ? num(tension_count(pic->plates)) : kMissing;
+  };
+  const json stiffness = analysis.value("stiffness", json::object());
+  const json path = analysis.value("deployment_path", json::object());
+  html.key_values(
+      {{"input", run.value("input", std::string())},
+       {"process", run.value("process", std::string())},
+       {"umbrellas",
+        design_summary.empty() ? kMissing : std::to_string(design_summary.value("umbrellas", 0))},
+       {"joints", design_summary.empty() ? kMissing : std::to_string(design_summary.value("joints", 0))},
+       {"degrees of freedom", validate.empty() ? kMissing : std::to_string(validate.value("dofs", 0))},
+       {"deviation max, initial design (%)", deviation_cell(before, preview, true)},
+       {"deviation max, optimised design (%)", deviation_cell(after, validate, true)},
+       {"deviation mean, initial design (%)", deviation_cell(before, preview, false)},
+       {"deviation mean, optimised design (%)", deviation_cell(after, validate, false)},
+       {"plates in tension (spacer cannot hold), initial", tension(before)},
+       {"plates in tension, optimised", tension(after)},
+       {"lowest non-rigid stiffness eigenvalue (model units)",
+        stiffness.empty() ? kMissing : num(stiffness.value("lowest_nontrivial", 0.0))},
+       {"stiffness modes computed: rigid motions / non-rigid",
+        stiffness.empty() ? kMissing
+                          : std::to_string(stiffness.value("rigid_modes", 0)) + " / " +
+                                std::to_string(stiffness.value("nonrigid_modes", 0))},
+       {"bistable (energy barrier on the deployment path)", path.empty() ? kMissing
+                                                            : path.value("has_interior_barrier", false)
+                                                                ? "yes"
+                                                                : "no"},
+       {"parts", exported.empty() ? kMissing : std::to_string(exported.value("parts", 0))}});
+}
+
+void deviation_section(io::HtmlReport& html, const std::optional<DeployedPicture>& before,
+                       const std::optional<DeployedPicture>& after, const json& preview, const json& validate,
+                       const std::string& png_before, const std::string& png_after, double hi_mm) {
+  html.heading("Deviation from the target");
+  auto row = [](const std::string& name, const std::optional<DeployedPicture>& pic, const json& rep) {
+    if (!pic) return std::vector<std::string>{name, kMissing, kMissing, kMissing, kMissing, "not run"};
+    return std::vector<std::string>{name,
+                                    deviation_cell(pic, rep, true),
+                                    deviation_cell(pic, rep, false),
+                                    num(pic->deviation.max_rel * pic->deviation.bbox_diagonal_mm),
+                                    std::to_string(rep.value("newton_iterations", 0)),
+                                    converged_cell(rep)};
+  };
+  html.table({"state", "max (%)", "mean (%)", "max (mm)", "Newton iterations", "converged"},
+             {row("initial design (preview deployment)", before, preview),
+              row("optimised design (validation: pinned, no attraction)", after, validate)});
+  std::vector<io::HtmlReport::Picture> pics;
+  if (before)
+    pics.push_back({"image/png", png_before,
+                    std::string("Initial design, deployed") +
+                        (preview.value("converged", false) ? "" : " (NOT CONVERGED: the last iterate)") +
+                        ": colour = deviation (mm) of the nearest midsurface sample"});
+  if (after)
+    pics.push_back(
+        {"image/png", png_after, "Optimised design, deployed (validation solve), same colour scale"});
+  if (!pics.empty()) {
+    pics.push_back(
+        {"image/svg+xml", io::colorbar_svg(0, hi_mm, "deviation, mm"), "colour scale (viridis), mm"});
+    html.pictures(pics);
+  }
+}
+
+void flattening_section(io::HtmlReport& html, const RunPaths& p, const json& design_summary) {
+  html.heading("Flattened surface, grid and scale factors");
+  html.paragraph(
+      "Conformal flattening (" + design_summary["flattening"].value("method", std::string("?")) +
+      "), one umbrella per grid triangle; the colour is each cell's conformal scale factor σ, from "
+      "which its initial height follows (eq. 1). σ from " +
+      num(design_summary["scale_factor"].value("min", 0.0)) + " to " +
+      num(design_summary["scale_factor"].value("max", 0.0)) + " (max/min ratio " +
+      num(design_summary["scale_factor"].value("ratio", 0.0)) + ").");
+  html.svg(read_text(p.path("design/flat.svg")), "flattened surface",
+           "Flattened target, grid overlay and scale factors");
+}
+
+void optimisation_section(io::HtmlReport& html, const json& opt) {
   html.heading("Height optimisation");
   html.paragraph("NLopt " + opt.value("algorithm", std::string()) + ": " +
                  opt.value("status", std::string()) + " after " + std::to_string(opt.value("iterations", 0)) +
                  " iterations (" + std::to_string(opt.value("evaluations", 0)) + " equilibrium solves, " +
-                 num(opt.value("optimization_time_s", 0.0), 3) + " s). J = (γ/U0)·E + (β/l0²)·T.");
+                 num(opt.value("optimization_time_s", 0.0), 3) +
+                 " s). J = (γ/U0)·E + (β/l0²)·T. Start: " + opt.value("start", std::string("preview")) + ".");
   std::vector<std::vector<std::string>> hist;
   for (const auto& h : opt["history"])
     hist.push_back({std::to_string(h.value("iteration", 0)), num(h["terms"].value("total", 0.0)),
@@ -212,19 +276,33 @@ void write_report(const RunPaths& p, const json& run) {
                    {"image/svg+xml", io::bar_chart_svg(b, "optimised bottom heights per umbrella", "mm", 0),
                     "bottom heights (mm)"}});
   }
+}
 
+void plate_forces_section(io::HtmlReport& html, const std::optional<DeployedPicture>& before,
+                          const std::optional<DeployedPicture>& after) {
   html.heading("Plate forces");
-  html.paragraph(
+  std::string text =
       "Normal force of the arms on each plate (positive: compression, which a spacer holds; red: tension, "
-      "which it cannot), sorted. Initial: " +
-      num(tens_before) + " of " + std::to_string(before.plates.size()) +
-      " plates in tension; optimised: " + num(tens_after) + ".");
-  html.pictures(
-      {{"image/svg+xml", io::bar_chart_svg(sorted_compression(before.plates), "initial design", "N", 0),
-        "initial design: compressive force per plate (N)"},
-       {"image/svg+xml", io::bar_chart_svg(sorted_compression(after.plates), "optimised design", "N", 0),
-        "optimised design: compressive force per plate (N)"}});
+      "which it cannot), sorted.";
+  std::vector<io::HtmlReport::Picture> pics;
+  if (before) {
+    text += " Initial: " + num(tension_count(before->plates)) + " of " +
+            std::to_string(before->plates.size()) + " plates in tension.";
+    pics.push_back({"image/svg+xml",
+                    io::bar_chart_svg(sorted_compression(before->plates), "initial design", "N", 0),
+                    "initial design: compressive force per plate (N)"});
+  }
+  if (after) {
+    text += " Optimised: " + num(tension_count(after->plates)) + ".";
+    pics.push_back({"image/svg+xml",
+                    io::bar_chart_svg(sorted_compression(after->plates), "optimised design", "N", 0),
+                    "optimised design: compressive force per plate (N)"});
+  }
+  html.paragraph(text);
+  html.pictures(pics);
+}
 
+void analysis_sections(io::HtmlReport& html, const RunPaths& p, const json& analysis) {
   html.heading("Energy along the deployment path");
   html.paragraph(
       std::string(
@@ -237,95 +315,152 @@ void write_report(const RunPaths& p, const json& run) {
            "Elastic energy along the deployment path");
 
   html.heading("Lowest stiffness modes");
-  {
-    const auto& sm = analysis["stiffness"];
-    const auto ev = sm["eigenvalues"].get<std::vector<double>>();
-    const int rigid = sm.value("rigid_modes", 6);
-    std::vector<std::vector<std::string>> rows;
-    for (std::size_t i = 0; i < ev.size(); ++i)
-      rows.push_back(
-          {std::to_string(i + 1), num(ev[i], 5), static_cast<int>(i) < rigid ? "rigid motion" : ""});
-    html.paragraph(
-        "Generalised eigenvalues λ of H v = λ M v (Hessian without the attraction term, consistent mass "
-        "matrix), model units: the smallest non-rigid λ says how floppy the deployed structure is.");
-    html.table({"mode", "λ", ""}, rows);
-  }
+  const auto& sm = analysis["stiffness"];
+  const auto ev = sm["eigenvalues"].get<std::vector<double>>();
+  const auto rigid = sm.value("rigid", std::vector<bool>(ev.size(), false));
+  const auto share = sm.value("rigid_share", std::vector<double>(ev.size(), 0.0));
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t i = 0; i < ev.size(); ++i)
+    rows.push_back({std::to_string(i + 1), num(ev[i], 5), i < share.size() ? num(share[i], 3) : kMissing,
+                    i < rigid.size() && rigid[i] ? "rigid motion" : ""});
+  html.paragraph(
+      "Generalised eigenvalues λ of H v = λ M v (Hessian without the attraction term, consistent mass "
+      "matrix), model units: the smallest non-rigid λ says how floppy the deployed structure is. A mode is "
+      "a rigid motion when more than half of it (in the mass norm) lies in the span of the six rigid "
+      "motions at the deployed state.");
+  html.table({"mode", "λ", "rigid share", ""}, rows);
+}
 
+void bom_section(io::HtmlReport& html, const json& bom, const json& exported) {
   html.heading("Bill of materials");
-  {
-    std::vector<std::vector<std::string>> rows;
-    for (auto it = bom["part_counts"].begin(); it != bom["part_counts"].end(); ++it)
-      rows.push_back({it.key(), it->dump()});
-    html.table({"part kind", "count"}, rows);
-    std::vector<std::vector<std::string>> vol;
-    for (auto it = bom["volume_mm3_by_material"].begin(); it != bom["volume_mm3_by_material"].end(); ++it)
-      vol.push_back({it.key(), num(it->get<double>() / 1000, 5)});
-    html.table({"material", "volume (cm³)"}, vol);
-    const auto& sp = bom["spacer_heights"];
-    if (sp.is_array() && !sp.empty()) {
-      double lo = 1e300, hi = -1e300;
-      for (const auto& s : sp)
-        lo = std::min(lo, s.value("height_mm", 0.0)), hi = std::max(hi, s.value("height_mm", 0.0));
-      html.paragraph(std::to_string(sp.size()) + " spacers, " + num(lo) + " to " + num(hi) +
-                     " mm tall (fab/bom.csv lists each).");
-    }
-    if (exported.contains("design_rules")) {
-      const auto& r = exported["design_rules"];
-      std::vector<std::vector<std::string>> failed;
-      for (const auto& c : r["checks"])
-        if (!c.value("pass", true))
-          failed.push_back({c.value("part", std::string()), c.value("rule", std::string()),
-                            num(c.value("measured_mm", 0.0)),
-                            num(c.value("min_mm", 0.0)) + " .. " + num(c.value("max_mm", 0.0))});
-      html.paragraph("Design-rule checks of the process: " + std::to_string(r["checks"].size()) +
-                     " checks, " + std::to_string(r.value("failures", 0)) + " failed.");
-      if (!failed.empty()) {
-        if (failed.size() > 40) failed.resize(40);
-        html.table({"part", "rule", "measured (mm)", "allowed (mm)"}, failed, "failed checks (first 40)");
-      }
+  std::vector<std::vector<std::string>> rows;
+  for (auto it = bom["part_counts"].begin(); it != bom["part_counts"].end(); ++it)
+    rows.push_back({it.key(), it->dump()});
+  html.table({"part kind", "count"}, rows);
+  std::vector<std::vector<std::string>> vol;
+  for (auto it = bom["volume_mm3_by_material"].begin(); it != bom["volume_mm3_by_material"].end(); ++it)
+    vol.push_back({it.key(), num(it->get<double>() / 1000, 5)});
+  html.table({"material", "volume (cm³)"}, vol);
+  const auto& sp = bom["spacer_heights"];
+  if (sp.is_array() && !sp.empty()) {
+    double lo = 1e300, hi = -1e300;
+    for (const auto& s : sp)
+      lo = std::min(lo, s.value("height_mm", 0.0)), hi = std::max(hi, s.value("height_mm", 0.0));
+    html.paragraph(std::to_string(sp.size()) + " spacers, " + num(lo) + " to " + num(hi) +
+                   " mm tall (fab/bom.csv lists each).");
+  }
+  if (exported.contains("design_rules")) {
+    const auto& r = exported["design_rules"];
+    std::vector<std::vector<std::string>> failed;
+    for (const auto& c : r["checks"])
+      if (!c.value("pass", true))
+        failed.push_back({c.value("part", std::string()), c.value("rule", std::string()),
+                          num(c.value("measured_mm", 0.0)),
+                          num(c.value("min_mm", 0.0)) + " .. " + num(c.value("max_mm", 0.0))});
+    html.paragraph("Design-rule checks of the process: " + std::to_string(r["checks"].size()) + " checks, " +
+                   std::to_string(r.value("failures", 0)) + " failed.");
+    if (!failed.empty()) {
+      if (failed.size() > 40) failed.resize(40);
+      html.table({"part", "rule", "measured (mm)", "allowed (mm)"}, failed, "failed checks (first 40)");
     }
   }
+}
 
+void layout_section(io::HtmlReport& html, const RunPaths& p) {
   html.heading("Layout");
-  {
-    if (fs::exists(p.path("layout/layout.json"))) {
-      const json layout = io::read_json(p.path("layout/layout.json"));
-      html.paragraph(
-          "CNC stock sheets (libnest2d on convex footprints, re-checked by an independent validator): " +
-          std::to_string(layout["sheets"].size()) + " sheet(s), overall utilisation " +
-          pct(layout.value("utilisation", 0.0)) + " %.");
-    }
-    if (fs::exists(p.path("layout/bed.json"))) {
-      const json bed = io::read_json(p.path("layout/bed.json"));
-      const int copies = bed.value("copies", 1);
-      html.paragraph("SLS build volume: " + std::to_string(copies) + (copies == 1 ? " copy" : " copies") +
-                     " of the one-piece print and its spacers in " + std::to_string(bed["beds"].size()) +
-                     " bed(s); packing density " + pct(bed.value("density_used", 0.0)) +
-                     " % of the used volume, " + pct(bed.value("density_full", 0.0)) +
-                     " % of the full bed (layout/bed*.stl and bed*.3mf, in mm, are ready to print).");
-    }
-    std::vector<io::HtmlReport::Picture> pics;
-    std::vector<fs::path> svgs;
-    for (const auto& e : fs::directory_iterator(p.path("layout")))
-      if (e.path().extension() == ".svg") svgs.push_back(e.path());
-    std::sort(svgs.begin(), svgs.end());
-    for (const auto& s : svgs)
-      pics.push_back({"image/svg+xml", read_text(s.string()), s.filename().string()});
-    if (!pics.empty()) html.pictures(pics);
+  if (fs::exists(p.path("layout/layout.json"))) {
+    const json layout = io::read_json(p.path("layout/layout.json"));
+    html.paragraph(
+        "CNC stock sheets (libnest2d on convex footprints, re-checked by an independent validator): " +
+        std::to_string(layout["sheets"].size()) + " sheet(s), overall utilisation " +
+        pct(layout.value("utilisation", 0.0)) + " %.");
   }
+  if (fs::exists(p.path("layout/bed.json"))) {
+    const json bed = io::read_json(p.path("layout/bed.json"));
+    const int copies = bed.value("copies", 1);
+    html.paragraph("SLS build volume: " + std::to_string(copies) + (copies == 1 ? " copy" : " copies") +
+                   " of the one-piece print and its spacers in " + std::to_string(bed["beds"].size()) +
+                   " bed(s); packing density " + pct(bed.value("density_used", 0.0)) +
+                   " % of the used volume, " + pct(bed.value("density_full", 0.0)) +
+                   " % of the full bed (layout/bed*.stl and bed*.3mf, in mm, are ready to print).");
+  }
+  std::vector<io::HtmlReport::Picture> pics;
+  std::vector<fs::path> svgs;
+  for (const auto& e : fs::directory_iterator(p.path("layout")))
+    if (e.path().extension() == ".svg") svgs.push_back(e.path());
+  std::sort(svgs.begin(), svgs.end());
+  for (const auto& s : svgs) pics.push_back({"image/svg+xml", read_text(s.string()), s.filename().string()});
+  if (!pics.empty()) html.pictures(pics);
+}
 
+void settings_section(io::HtmlReport& html, const json& run) {
   html.heading("Settings and run");
-  {
-    std::vector<std::pair<std::string, std::string>> kv;
-    flatten_settings(run["settings"], "", kv);
-    html.key_values(kv);
-    std::vector<std::vector<std::string>> st;
-    for (const auto& s : run["stages"])
-      st.push_back({s.value("stage", std::string()),
-                    s.value("skipped", false) ? "up to date (skipped)" : "ran",
-                    num(s.value("seconds", 0.0), 3)});
-    html.table({"stage", "status", "seconds"}, st);
+  std::vector<std::pair<std::string, std::string>> kv;
+  flatten_settings(run["settings"], "", kv);
+  html.key_values(kv);
+  std::vector<std::vector<std::string>> st;
+  for (const auto& s : run["stages"]) {
+    std::string status = s.value("status", std::string(s.value("skipped", false) ? "up to date" : "ran"));
+    if (status == "up to date") status = "up to date (skipped)";
+    const std::string message = s.value("message", std::string());
+    st.push_back({s.value("stage", std::string()), message.empty() ? status : status + ": " + message,
+                  num(s.value("seconds", 0.0), 3)});
   }
+  html.table({"stage", "status", "seconds"}, st);
+}
+
+}  // namespace
+
+void write_report(const RunPaths& p, const json& run) {
+  const StageStatus st(run);
+  const json design_summary = read_if(st.usable("design"), p.path("design/summary.json"));
+  const json preview = read_if(st.usable("preview"), p.path("preview/report.json"));
+  const json validate = read_if(st.usable("validate"), p.path("validate/report.json"));
+  const json opt = read_if(st.usable("optimize"), p.path("optimize/report.json"));
+  const json analysis = read_if(st.usable("analyze"), p.path("validate/analysis.json"));
+  const json exported = read_if(st.usable("export"), p.path("fab/export.json"));
+  const json bom = read_if(st.usable("export"), p.path("fab/bom.json"));
+
+  std::optional<DeployedPicture> before, after;
+  if (st.usable("preview")) before = deployed_picture(p.path("preview/deployed.json"));
+  if (st.usable("validate")) after = deployed_picture(p.path("validate/deployed.json"));
+  double hi_mm = 1e-9;
+  for (const auto* pic : {&before, &after})
+    if (*pic)
+      hi_mm = std::max(
+          hi_mm, *std::max_element((*pic)->vertex_deviation_mm.begin(), (*pic)->vertex_deviation_mm.end()));
+  const std::string png_before =
+      before ? render_png(*before, hi_mm, p.path("report/deployed-initial.png")) : "";
+  const std::string png_after =
+      after ? render_png(*after, hi_mm, p.path("report/deployed-optimized.png")) : "";
+
+  const std::string name = fs::path(run.value("input", std::string("design"))).filename().string();
+  io::HtmlReport html("umbrella-fab report: " + name);
+  const auto* any = after ? &after : &before;
+  html.paragraph(
+      "An umbrella mesh for " + name +
+      ", from the target surface to fabrication files. All lengths in mm, "
+      "forces in N. Deviations use the paper's metric (Fig. 10): distances of the deployed midsurface "
+      "samples (X-joints and plate-centre midpoints) to the target, relative to the target's bounding-box "
+      "diagonal" +
+      (*any ? " (" + num((**any).deviation.bbox_diagonal_mm, 5) + " mm)." : "."));
+  status_notes(html, st, preview);
+  if (run.value("quick", false) && !opt.empty())
+    html.note("Quick run: the optimisation stopped after " + std::to_string(opt.value("iterations", 0)) +
+                  " iterations; run without --quick for the converged design.",
+              true);
+
+  summary_section(html, run, design_summary, validate, before, after, preview, analysis, exported);
+  if (before || after)
+    deviation_section(html, before, after, preview, validate, png_before, png_after, hi_mm);
+  if (st.usable("design") && fs::exists(p.path("design/flat.svg")))
+    flattening_section(html, p, design_summary);
+  if (!opt.empty()) optimisation_section(html, opt);
+  if (before || after) plate_forces_section(html, before, after);
+  if (!analysis.empty()) analysis_sections(html, p, analysis);
+  if (!bom.empty()) bom_section(html, bom, exported);
+  if (st.usable("layout")) layout_section(html, p);
+  settings_section(html, run);
   html.write(p.path("report.html"));
 }
 

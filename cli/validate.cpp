@@ -5,6 +5,7 @@
 #include <sstream>
 
 #include "commands.hpp"
+#include "deployed_input.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/fab/scan_validation.hpp"
@@ -44,11 +45,11 @@ struct Reference {
 
 Reference reference_from_design_file(const std::string& path) {
   const nlohmann::json j = io::read_json(path);
-  if (j.is_object() && j.value("format", "") == "umbrella-fab/deployed") {
-    const simulate::DeployedState ds = simulate::deployed_state_from_json(j);
-    simulate::Model m(ds.design, ds.options);
-    m.set_state(ds.state);
-    return {path, "deployed", simulate::deployed_mesh(m)};
+  if (is_deployed_state(j)) {
+    // The simulated shape is the reference only if it is the equilibrium its scene says it is.
+    LoadedDeployment d = load_deployment(j, path);
+    require_equilibrium(d, path, "the comparison with the simulated shape");
+    return {path, "deployed", simulate::deployed_mesh(d.model)};
   }
   core::TriangleMesh t = core::read_design(path).target;
   UMBRELLA_REQUIRE(!t.empty(), path, ": the design has no target surface");
@@ -80,7 +81,7 @@ void register_validate(CLI::App& app, Action& action) {
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
-      app, "validate",
+      app, "validate", "Compare a scan of the built model to the target",
       "Register a scan of the built model (PLY ASCII/binary, OBJ, STL; point cloud or mesh) onto the target "
       "surface with a similarity transform (PCA initial poses + trimmed ICP with scale), then measure the "
       "signed "

@@ -2,10 +2,12 @@
 
 #include <Spectra/MatOp/SparseSymMatProd.h>
 #include <Spectra/SymGEigsShiftSolver.h>
+#include <Eigen/Cholesky>
 #include <Eigen/CholmodSupport>
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <sstream>
 
 #include "umbrella/core/error.hpp"
@@ -74,77 +76,94 @@ class CholmodShiftInvert {
   Eigen::CholmodDecomposition<SpMat, Eigen::Lower> chol_;
 };
 
-// Problem of the scene without attraction (stiffness is a property of the physical structure).
-void add_physical_terms(Problem& p, Model& m, const DeploymentOptions& scene,
-                        const std::vector<double>& spacing) {
-  p.add(std::make_unique<RodElasticTerm>(m));
-  ActuatorSettings act;
-  const auto& ums = m.design().umbrellas;
-  for (std::size_t u = 0; u < ums.size(); ++u) {
-    act.umbrellas.push_back(static_cast<int>(u));
-    act.weights.push_back(scene.weights.empty() ? 1.0 : scene.weights.back());
-    act.target_spacing.push_back(spacing[u]);
-  }
-  p.add(std::make_unique<ActuatorTerm>(act));
-  if (scene.barrier) p.add(std::make_unique<AngleBarrierTerm>(m));
-  if (scene.gravity) p.add(std::make_unique<GravityTerm>(m));
-  p.fix_rigid_angles();
-}
-
-std::vector<double> target_spacing(const Model& m, const DeploymentOptions& scene) {
+// The scene's actuators at its targets: the actuated umbrellas (all by default) at the scene's
+// spacing factor (or their own), with the weight of the last round (staged: 1), as deploy()
+// leaves them for its final state.
+ActuatorSettings scene_actuators(const Model& m, const DeploymentOptions& scene) {
   const auto& d = m.design();
+  const int nu = static_cast<int>(d.umbrellas.size());
   const double factor = scene.spacing_factor > 0 ? scene.spacing_factor : d.params.target_spacing_factor;
-  return std::vector<double>(d.umbrellas.size(), factor * d.params.thickness / m.length_scale());
-}
-
-// Deployed plate separation a·(q_t − q_b) of every umbrella, model units.
-std::vector<double> measured_spacing(const Model& m) {
-  std::vector<double> s;
-  for (const auto& u : m.design().umbrellas) {
-    const Vec3 nt = m.joint_normal(u.top_joint), nb = m.joint_normal(u.bottom_joint);
-    const Vec3 a = (nt - nb).normalized();
-    s.push_back(a.dot(m.joint_position(u.top_joint) - m.joint_position(u.bottom_joint)));
+  const double weight =
+      scene.mode == DeploymentMode::Staged || scene.weights.empty() ? 1.0 : scene.weights.back();
+  std::vector<int> umbrellas = scene.actuated;
+  if (umbrellas.empty())
+    for (int u = 0; u < nu; ++u) umbrellas.push_back(u);
+  ActuatorSettings act;
+  for (int u : umbrellas) {
+    UMBRELLA_REQUIRE(u >= 0 && u < nu, "actuated umbrella ", u, " does not exist (the design has ", nu,
+                     " umbrellas)");
+    double f = factor;
+    for (const auto& [v, fv] : scene.umbrella_spacing_factors)
+      if (v == u) f = fv;
+    act.umbrellas.push_back(u);
+    act.weights.push_back(weight);
+    act.target_spacing.push_back(f * d.params.thickness / m.length_scale());
   }
-  return s;
+  return act;
 }
-}  // namespace
 
-StiffnessModes stiffness_modes(Model& m, const DeploymentOptions& scene, int count) {
-  UMBRELLA_REQUIRE(count >= 1 && count <= 200, "--modes must lie in [1, 200]");
-  m.reset_parametrization();
-  Problem p(m);
-  add_physical_terms(p, m, scene, target_spacing(m, scene));
-  Triplets t;
-  VectorXd g;
-  p.evaluate(&g, &t);
-  const int n = m.num_dofs();
-  SpMat Hfull(n, n);
-  Hfull.setFromTriplets(t.begin(), t.end());
-  Triplets mt;
-  m.mass_metric(mt, /*consistent=*/true);  // the full mass matrix, as the authors' analysis
-  SpMat Mfull(n, n);
-  Mfull.setFromTriplets(mt.begin(), mt.end());
-  // Restrict to the free variables (rigid joints' α are not variables of the mechanism).
-  std::vector<int> free_idx;
-  for (int i = 0; i < n; ++i)
-    if (!p.fixed()[i]) free_idx.push_back(i);
-  std::vector<int> map(n, -1);
-  for (std::size_t k = 0; k < free_idx.size(); ++k) map[free_idx[k]] = static_cast<int>(k);
-  auto restrict = [&](const SpMat& A) {
-    Triplets r;
-    for (int k = 0; k < A.outerSize(); ++k)
-      for (SpMat::InnerIterator it(A, k); it; ++it)
-        if (map[it.row()] >= 0 && map[it.col()] >= 0)
-          r.emplace_back(map[it.row()], map[it.col()], it.value());
-    SpMat B(free_idx.size(), free_idx.size());
-    B.setFromTriplets(r.begin(), r.end());
-    return B;
-  };
-  const SpMat H = restrict(Hfull), M = restrict(Mfull);
+// Gravity as the scene asks for it; a density of its own needs the masses of a model whose
+// materials carry that density (same rods, same rest lengths).
+std::unique_ptr<GravityTerm> scene_gravity(const Model& m, const DeploymentOptions& scene) {
+  const double g_mm_s2 = 1000 * scene.gravity_acceleration;
+  if (!scene.gravity_density) return std::make_unique<GravityTerm>(m, g_mm_s2, scene.gravity_direction);
+  core::Design heavy = m.design();
+  for (auto& material : heavy.materials) material.density = *scene.gravity_density;
+  Model masses(heavy, m.options());
+  for (int s = 0; s < static_cast<int>(m.segments().size()); ++s)
+    masses.set_segment_rest_length(s, m.segment_rest_length(s));
+  return std::make_unique<GravityTerm>(masses, g_mm_s2, scene.gravity_direction);
+}
+
+// Problem of the scene without attraction (stiffness is a property of the physical structure).
+ActuatorTerm* add_physical_terms(Problem& p, Model& m, const DeploymentOptions& scene, ActuatorSettings act) {
+  p.add(std::make_unique<RodElasticTerm>(m));
+  ActuatorTerm* actuators = nullptr;
+  if (!act.umbrellas.empty()) {
+    auto a = std::make_unique<ActuatorTerm>(std::move(act));
+    actuators = a.get();
+    p.add(std::move(a));
+  }
+  if (scene.barrier) p.add(std::make_unique<AngleBarrierTerm>(m));
+  if (scene.gravity) p.add(scene_gravity(m, scene));
+  p.fix_rigid_angles();
+  return actuators;
+}
+
+// Plate separation a·(q_t − q_b) of umbrella u at the current state, model units.
+double measured_spacing(const Model& m, int u) {
+  const auto& um = m.design().umbrellas[u];
+  const Vec3 nt = m.joint_normal(um.top_joint), nb = m.joint_normal(um.bottom_joint);
+  const Vec3 a = (nt - nb).normalized();
+  return a.dot(m.joint_position(um.top_joint) - m.joint_position(um.bottom_joint));
+}
+
+SpMat assembled(int n, const Triplets& t) {
+  SpMat A(n, n);
+  A.setFromTriplets(t.begin(), t.end());
+  return A;
+}
+
+// Rows and columns of the free variables only.
+SpMat restricted(const SpMat& A, const std::vector<int>& map, int n_free) {
+  Triplets r;
+  for (int k = 0; k < A.outerSize(); ++k)
+    for (SpMat::InnerIterator it(A, k); it; ++it)
+      if (map[it.row()] >= 0 && map[it.col()] >= 0) r.emplace_back(map[it.row()], map[it.col()], it.value());
+  return assembled(n_free, r);
+}
+
+struct ModeSolve {
+  VectorXd eigenvalues;
+  Eigen::MatrixXd vectors;
+};
+
+// The `nev` generalised eigenpairs of (H, M) nearest σ = −1e-6, i.e. the lowest ones.
+ModeSolve lowest_modes(const SpMat& H, const SpMat& M, int nev) {
+  const int n = static_cast<int>(H.rows());
   CholmodShiftInvert op(H, M);
   Spectra::SparseSymMatProd<double> Bop(M);
-  const int nev = std::min<int>(count, static_cast<int>(free_idx.size()) - 2);
-  const int ncv = std::min<int>(std::max(2 * nev + 1, 20), static_cast<int>(free_idx.size()));
+  const int ncv = std::min(std::max(2 * nev + 1, 20), n);
   Spectra::SymGEigsShiftSolver<CholmodShiftInvert, Spectra::SparseSymMatProd<double>,
                                Spectra::GEigsMode::ShiftInvert>
       solver(op, Bop, nev, ncv, -1e-6);
@@ -152,41 +171,147 @@ StiffnessModes stiffness_modes(Model& m, const DeploymentOptions& scene, int cou
   solver.compute(Spectra::SortRule::LargestMagn, 1000, 1e-10);
   if (solver.info() != Spectra::CompInfo::Successful)
     throw SolverError("stiffness analysis: the eigen solver did not converge");
-  StiffnessModes out;
-  const VectorXd ev = solver.eigenvalues();
-  const Eigen::MatrixXd V = solver.eigenvectors();
-  std::vector<int> order(ev.size());
-  for (int i = 0; i < ev.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](int a, int b) { return ev[a] < ev[b]; });
-  for (int i : order) {
-    out.eigenvalues.push_back(ev[i]);
-    VectorXd full = VectorXd::Zero(n);
-    for (std::size_t k = 0; k < free_idx.size(); ++k) full[free_idx[k]] = V(k, i);
-    out.vectors.push_back(full);
+  return {solver.eigenvalues(), solver.eigenvectors()};
+}
+}  // namespace
+
+Eigen::MatrixXd rigid_motion_basis(const Model& m) {
+  Eigen::MatrixXd B = Eigen::MatrixXd::Zero(m.num_dofs(), 6);
+  Vec3 c = Vec3::Zero();
+  const int nj = static_cast<int>(m.joints().size());
+  for (int j = 0; j < nj; ++j) c += m.joint_position(j);
+  c /= std::max(1, nj);
+  auto moving_point = [&](int dof) {
+    const Vec3 r = m.x().segment<3>(dof) - c;
+    for (int k = 0; k < 3; ++k) {
+      B(dof + k, k) = 1;
+      B.block<3, 1>(dof, 3 + k) = Vec3::Unit(k).cross(r);
+    }
+  };
+  for (int j = 0; j < nj; ++j) {
+    moving_point(m.joint_position_dof(j));
+    for (int k = 0; k < 3; ++k) B(m.joint_rotation_dof(j) + k, 3 + k) = 1;
   }
-  out.rigid_modes = std::min<int>(6, static_cast<int>(out.eigenvalues.size()) - 1);
-  out.lowest_nontrivial = out.eigenvalues[out.rigid_modes];
+  const RodGeometry g = m.rod_geometry();
+  for (std::size_t s = 0; s < m.segments().size(); ++s) {
+    const SegmentState& st = m.segments()[s];
+    const int n = st.edges;
+    for (int v = 2; v <= n - 2; ++v) moving_point(st.dof + 3 * (v - 2));
+    for (int e = 1; e <= n - 2; ++e) {
+      const Vec3 t = (g.vertices[s][e + 1] - g.vertices[s][e]).normalized();
+      B.block<1, 3>(st.dof + 3 * (n - 3) + e - 1, 3) = t.transpose();
+    }
+  }
+  return B;
+}
+
+StiffnessModes stiffness_modes(Model& m, const DeploymentOptions& scene, int nonrigid) {
+  UMBRELLA_REQUIRE(nonrigid >= 1 && nonrigid <= 200, "--modes must lie in [1, 200]");
+  m.reset_parametrization();
+  Problem p(m);
+  add_physical_terms(p, m, scene, scene_actuators(m, scene));
+  Triplets t;
+  VectorXd g;
+  p.evaluate(&g, &t);
+  const int n = m.num_dofs();
+  Triplets mt;
+  m.mass_metric(mt, /*consistent=*/true);  // the full mass matrix, as the authors' analysis
+  // Restrict to the free variables (rigid joints' α are not variables of the mechanism).
+  std::vector<int> free_idx, map(n, -1);
+  for (int i = 0; i < n; ++i)
+    if (!p.fixed()[i]) {
+      map[i] = static_cast<int>(free_idx.size());
+      free_idx.push_back(i);
+    }
+  const int nf = static_cast<int>(free_idx.size());
+  const SpMat H = restricted(assembled(n, t), map, nf), M = restricted(assembled(n, mt), map, nf);
+  // Rigid motions leave every fixed α alone, so their restriction is exact; G is their Gram
+  // matrix in the mass metric, for the M-orthogonal projection onto their span.
+  const Eigen::MatrixXd R_full = rigid_motion_basis(m);
+  Eigen::MatrixXd R(nf, 6);
+  for (int k = 0; k < nf; ++k) R.row(k) = R_full.row(free_idx[k]);
+  const Eigen::MatrixXd MR = M * R;
+  const Eigen::LDLT<Eigen::MatrixXd> G(R.transpose() * MR);
+
+  StiffnessModes out;
+  // Six rigid motions plus the modes asked for; more when some of those are rigid-like too.
+  for (int nev = std::min(nonrigid + 6, nf - 2);; nev = std::min(nev + 6, nf - 2)) {
+    const ModeSolve sol = lowest_modes(H, M, nev);
+    std::vector<int> order(sol.eigenvalues.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(i);
+    std::sort(order.begin(), order.end(),
+              [&](int a, int b) { return sol.eigenvalues[a] < sol.eigenvalues[b]; });
+    out = StiffnessModes{};
+    for (int i : order) {
+      if (out.nonrigid_modes == nonrigid) break;
+      const VectorXd v = sol.vectors.col(i);
+      const Eigen::VectorXd y = MR.transpose() * v;
+      const double share = y.dot(G.solve(y)) / v.dot(M * v);
+      const bool rigid = share > 0.5;
+      out.eigenvalues.push_back(sol.eigenvalues[i]);
+      out.rigid_share.push_back(share);
+      out.rigid.push_back(rigid);
+      if (rigid) {
+        ++out.rigid_modes;
+      } else if (out.nonrigid_modes++ == 0) {
+        out.lowest_nontrivial = sol.eigenvalues[i];
+      }
+      VectorXd full = VectorXd::Zero(n);
+      for (int k = 0; k < nf; ++k) full[free_idx[k]] = v[k];
+      out.vectors.push_back(full);
+    }
+    if (out.nonrigid_modes == nonrigid || nev >= nf - 2) break;
+  }
+  UMBRELLA_REQUIRE_AS(SolverError, out.nonrigid_modes > 0,
+                      "stiffness analysis: every computed mode is a rigid motion");
   return out;
+}
+
+double analysed_gradient_norm(Model& m, const DeploymentOptions& scene) {
+  m.reset_parametrization();
+  Problem p(m);
+  add_physical_terms(p, m, scene, scene_actuators(m, scene));
+  // The final check's pins (deploy(): the scene's joints, or the central one).
+  if (scene.pinned_joints.empty()) p.pin_joint(central_joint(m));
+  for (int j : scene.pinned_joints) {
+    UMBRELLA_REQUIRE(j >= 0 && j < static_cast<int>(m.joints().size()), "pinned joint ", j,
+                     " does not exist (", m.joints().size(), " joints)");
+    p.pin_joint(j);
+  }
+  VectorXd g = VectorXd::Zero(m.num_dofs());
+  p.evaluate(&g, nullptr);
+  for (int i = 0; i < m.num_dofs(); ++i)
+    if (p.fixed()[i]) g[i] = 0;
+  // A terminal edge held at its length bound, pushed further down, is an active bound (as in
+  // the Newton solver), not a force out of balance.
+  for (const auto& te : m.terminals())
+    if (m.x()[te.length_dof] <= m.terminal_length_lower_bound() * (1 + 1e-12) && g[te.length_dof] > 0)
+      g[te.length_dof] = 0;
+  return g.norm();
 }
 
 DeploymentPath deployment_path(Model& m, const DeploymentOptions& scene, int steps) {
   UMBRELLA_REQUIRE(steps >= 2 && steps <= 1000, "--path must lie in [2, 1000]");
   m.reset_parametrization();
-  const std::vector<double> deployed = measured_spacing(m);
-  std::vector<double> rest;
-  for (const auto& u : m.design().umbrellas)
-    rest.push_back((u.top_height + u.bottom_height) / m.length_scale());
+  ActuatorSettings act = scene_actuators(m, scene);
+  std::vector<double> deployed, rest;
+  for (int u : act.umbrellas) {
+    const auto& um = m.design().umbrellas[u];
+    deployed.push_back(measured_spacing(m, u));
+    rest.push_back((um.top_height + um.bottom_height) / m.length_scale());
+  }
+  act.target_spacing = deployed;
   Problem p(m);
-  add_physical_terms(p, m, scene, deployed);
+  ActuatorTerm* act_term = add_physical_terms(p, m, scene, act);
+  UMBRELLA_REQUIRE(act_term, "deployment path: the scene actuates no umbrella");
   p.pin_joint(central_joint(m));
-  auto* act = p.find<ActuatorTerm>();
   const Model deployed_state = m;
   NewtonOptions nopt = scene.newton;
   nopt.max_iterations = std::max(nopt.max_iterations, 100);
   DeploymentPath path;
   auto solve_at = [&](double lam) {
     for (std::size_t u = 0; u < deployed.size(); ++u)
-      act->settings().target_spacing[u] = (1 - lam) * deployed[u] + lam * rest[u];
+      act_term->settings().target_spacing[u] = (1 - lam) * deployed[u] + lam * rest[u];
     const NewtonReport r = solve_equilibrium(p, nopt);
     return PathSample{lam, m.elastic_energy(), r.converged};
   };

@@ -19,9 +19,21 @@ json deviation_json(const Deviation& d) {
           {"max_mm", d.max_rel * d.bbox_diagonal_mm},
           {"mean_mm", d.mean_rel * d.bbox_diagonal_mm}};
 }
+
+// The scene as a deployed state records it: the model's resolution, and the spacing factor
+// written out (not "the design's"), so that the record still holds when the design changes.
+json recorded_scene(const Model& m, const DeploymentOptions& scene) {
+  Scene s;
+  s.options = scene;
+  s.options.model = m.options();
+  const double design_factor = m.design().params.target_spacing_factor;
+  if (s.options.spacing_factor <= 0 && design_factor >= 1 && design_factor <= 100)
+    s.options.spacing_factor = design_factor;
+  return scene_to_json(s);
+}
 }  // namespace
 
-json deployed_state_to_json(const Model& m) {
+json deployed_state_to_json(const Model& m, const DeploymentOptions& scene) {
   const double D = m.length_scale();
   json joints = json::array(), mid = json::array(), segs = json::array(), normals = json::array();
   for (const auto& p : joint_positions_mm(m)) joints.push_back(vec(p));
@@ -34,40 +46,43 @@ json deployed_state_to_json(const Model& m) {
   }
   for (std::size_t j = 0; j < m.joints().size(); ++j)
     normals.push_back(vec(m.joint_normal(static_cast<int>(j))));
-  return {{"format", "umbrella-fab/deployed"},
-          {"version", 1},
-          {"units", "mm"},
-          {"edges_per_segment", m.options().edges_per_segment},
-          {"joints", joints},
-          {"joint_normals", normals},
-          {"joint_angles",
-           [&] {
-             json a = json::array();
-             for (std::size_t j = 0; j < m.joints().size(); ++j)
-               a.push_back(m.joint_angle(static_cast<int>(j)));
-             return a;
-           }()},
-          {"midsurface_points", mid},
-          {"state",
-           [&] {
-             const ModelState st = m.state();
-             json frames = json::array(), tangents = json::array(), directors = json::array();
-             for (const auto& F : st.joint_frames)
-               frames.push_back({vec(F.col(0)), vec(F.col(1)), vec(F.col(2))});
-             for (std::size_t i = 0; i < st.ref_tangents.size(); ++i) {
-               json t = json::array(), d = json::array();
-               for (const auto& v : st.ref_tangents[i]) t.push_back(vec(v));
-               for (const auto& v : st.ref_directors[i]) d.push_back(vec(v));
-               tangents.push_back(t);
-               directors.push_back(d);
-             }
-             return json{{"x", std::vector<double>(st.x.data(), st.x.data() + st.x.size())},
-                         {"joint_frames", frames},
-                         {"ref_tangents", tangents},
-                         {"ref_directors", directors}};
-           }()},
-          {"segments", segs},
-          {"design", core::design_to_json(m.design())}};
+  json out = {{"format", "umbrella-fab/deployed"},
+              {"version", 1},
+              {"units", "mm"},
+              {"edges_per_segment", m.options().edges_per_segment},
+              {"joints", joints},
+              {"joint_normals", normals},
+              {"joint_angles",
+               [&] {
+                 json a = json::array();
+                 for (std::size_t j = 0; j < m.joints().size(); ++j)
+                   a.push_back(m.joint_angle(static_cast<int>(j)));
+                 return a;
+               }()},
+              {"midsurface_points", mid},
+              {"state",
+               [&] {
+                 const ModelState st = m.state();
+                 json frames = json::array(), tangents = json::array(), directors = json::array();
+                 for (const auto& F : st.joint_frames)
+                   frames.push_back({vec(F.col(0)), vec(F.col(1)), vec(F.col(2))});
+                 for (std::size_t i = 0; i < st.ref_tangents.size(); ++i) {
+                   json t = json::array(), d = json::array();
+                   for (const auto& v : st.ref_tangents[i]) t.push_back(vec(v));
+                   for (const auto& v : st.ref_directors[i]) d.push_back(vec(v));
+                   tangents.push_back(t);
+                   directors.push_back(d);
+                 }
+                 return json{{"x", std::vector<double>(st.x.data(), st.x.data() + st.x.size())},
+                             {"joint_frames", frames},
+                             {"ref_tangents", tangents},
+                             {"ref_directors", directors}};
+               }()},
+              {"segments", segs},
+              {"scene", recorded_scene(m, scene)},
+              {"design", core::design_to_json(m.design())}};
+  if (m.options().plate_stiffness_ratio > 0) out["plate_stiffness_ratio"] = m.options().plate_stiffness_ratio;
+  return out;
 }
 
 core::TriangleMesh deployed_mesh(const Model& m) {
@@ -110,9 +125,8 @@ Vec3 vec3(const json& v, const char* what) {
     throw InvalidInput(str_cat("deployed state: ", what, " is not a 3-vector"));
   return {v[0].get<double>(), v[1].get<double>(), v[2].get<double>()};
 }
-}  // namespace
 
-DeployedState deployed_state_from_json(const json& j) {
+DeployedState parse_deployed_state(const json& j) {
   if (!j.is_object() || j.value("format", "") != "umbrella-fab/deployed")
     throw InvalidInput("not a deployed-state file (expected \"format\": \"umbrella-fab/deployed\")");
   for (const char* k : {"design", "state", "edges_per_segment"})
@@ -120,6 +134,17 @@ DeployedState deployed_state_from_json(const json& j) {
   DeployedState out;
   out.design = core::design_from_json(j["design"]);
   out.options.edges_per_segment = j["edges_per_segment"].get<int>();
+  if (j.contains("plate_stiffness_ratio"))
+    out.options.plate_stiffness_ratio = j["plate_stiffness_ratio"].get<double>();
+  if (j.contains("scene")) {
+    try {
+      out.scene = scene_from_json(j["scene"]);
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(str_cat("deployed state: ", e.what()));
+    }
+    out.scene_recorded = true;
+  }
+  out.scene.options.model = out.options;
   const json& s = j["state"];
   for (const char* k : {"x", "joint_frames", "ref_tangents", "ref_directors"})
     if (!s.contains(k)) throw InvalidInput(str_cat("deployed state: missing key \"state.", k, "\""));
@@ -139,6 +164,15 @@ DeployedState deployed_state_from_json(const json& j) {
     }
   }
   return out;
+}
+}  // namespace
+
+DeployedState deployed_state_from_json(const json& j) {
+  try {
+    return parse_deployed_state(j);
+  } catch (const json::exception& e) {  // a value of the wrong type: the file's fault, not ours
+    throw InvalidInput(str_cat("deployed state: ", e.what()));
+  }
 }
 
 json deployment_report_to_json(const DeploymentReport& r) {
@@ -178,6 +212,19 @@ json deployment_report_to_json(const DeploymentReport& r) {
           {"rounds", rounds},
           {"deviation", deviation_json(r.deviation)},
           {"deviation_with_attraction", deviation_json(r.deviation_before_check)}};
+}
+
+json stiffness_modes_to_json(const StiffnessModes& modes) {
+  return {{"eigenvalues", modes.eigenvalues},
+          {"rigid", modes.rigid},
+          {"rigid_share", modes.rigid_share},
+          {"rigid_modes", modes.rigid_modes},
+          {"nonrigid_modes", modes.nonrigid_modes},
+          {"lowest_nontrivial", modes.lowest_nontrivial},
+          {"note",
+           "generalised eigenvalues of the Hessian (attraction omitted) w.r.t. the consistent mass matrix, "
+           "model units; a mode is a rigid motion when more than half of its mass norm lies in the span of "
+           "the six rigid motions (rigid_share)"}};
 }
 
 json plate_forces_to_json(const std::vector<PlateForce>& forces) {

@@ -1,7 +1,6 @@
 // The umbrella-fab program as a user meets it: exit codes (0 ok, 1 usage, 2 bad input), help with
 // examples, --version, --quiet, and no output file created or damaged when a run fails.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -10,6 +9,7 @@
 #include <sstream>
 
 #include "umbrella/core/design_json.hpp"
+#include "umbrella_test/cli_outcome.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::cli {
@@ -19,28 +19,14 @@ namespace fs = std::filesystem;
 const std::string kDome = std::string(UMBRELLA_DATA_DIR) + "/hemisphere_5t.json.gz";
 const std::string kSaddle = std::string(UMBRELLA_DATA_DIR) + "/saddle_5t.json.gz";
 
-struct Outcome {
-  int code = -1;
-  std::string out, err;
-};
+using Outcome = test::CliOutcome;
 
 class Cli : public ::testing::Test {
  protected:
   test::TempDir tmp;
 
   /// Runs `umbrella-fab <args>` through the shell; stdout and stderr are kept apart.
-  Outcome run(const std::string& args) {
-    const std::string out = tmp.file(".stdout"), err = tmp.file(".stderr");
-    const std::string cmd = "'" + std::string(UMBRELLA_CLI) + "' " + args + " >'" + out + "' 2>'" + err + "'";
-    const int status = std::system(cmd.c_str());
-    Outcome r;
-    r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-    r.out = test::read_text(out);
-    r.err = test::read_text(err);
-    fs::remove(out);
-    fs::remove(err);
-    return r;
-  }
+  Outcome run(const std::string& args) { return test::run_umbrella_fab(tmp, args); }
   std::string q(const std::string& path) const { return "'" + path + "'"; }
   /// The command's output is everything it printed (spdlog and CLI11 use both streams).
   static std::string all(const Outcome& r) { return r.out + r.err; }

@@ -75,8 +75,9 @@ std::map<std::string, fs::file_time_type> mtimes(const fs::path& root) {
 }
 
 std::map<std::string, bool> skipped_stages(const std::string& run_json) {
+  const json run = read_json(run_json);
   std::map<std::string, bool> s;
-  for (const auto& st : read_json(run_json)["stages"]) s[st["stage"]] = st["skipped"].get<bool>();
+  for (const auto& st : run["stages"]) s[st["stage"]] = st["skipped"].get<bool>();
   return s;
 }
 
@@ -189,7 +190,9 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   // Analysis.
   const json an = read_json(f("validate/analysis.json"));
   EXPECT_EQ(an["plates"]["per_plate"].size(), 8u);
-  EXPECT_EQ(an["stiffness"]["eigenvalues"].size(), 4u);
+  EXPECT_EQ(an["stiffness"]["nonrigid_modes"], 4);  // quick_modes, besides the six rigid motions
+  EXPECT_EQ(an["stiffness"]["rigid_modes"], 6);
+  EXPECT_EQ(an["stiffness"]["eigenvalues"].size(), 10u);
   EXPECT_GE(an["deployment_path"]["samples"].size(), 5u);
   EXPECT_NE(slurp(f("validate/path.svg")).find("</svg>"), std::string::npos);
 
@@ -236,23 +239,106 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   ASSERT_EQ(
       run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "' --quick", tmp.file("log2")), 0)
       << slurp(tmp.file("log2"));
-  for (const auto& [stage, skipped] : skipped_stages(f("run.json")))
-    EXPECT_TRUE(skipped) << stage << " re-ran although nothing changed";
+  const auto s2 = skipped_stages(f("run.json"));
+  EXPECT_EQ(s2.size(), 8u);
+  for (const auto& [stage, skipped] : s2) EXPECT_TRUE(skipped) << stage << " re-ran although nothing changed";
   auto t2 = mtimes(out);
   t2.erase("run.json");
   for (const auto& [file, t] : t2) EXPECT_EQ(t, t1.at(file)) << file;
 
   // A changed analysis setting redoes the analysis and the report only.
   std::ofstream(cfg) << R"({"design": {"cells": 2, "anchor": "cell", "clip": "centroid"},
-    "optimize": {"quick_max_iterations": 6},
+    "optimize": {"quick_max_iterations": 6, "attraction_schedule": [0.01]},
     "analysis": {"quick_modes": 5, "quick_path_intervals": 4}})";
   ASSERT_EQ(
       run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "' --quick", tmp.file("log3")), 0)
       << slurp(tmp.file("log3"));
   const auto s3 = skipped_stages(f("run.json"));
+  EXPECT_EQ(s3.size(), 8u);
   for (const auto& [stage, skipped] : s3)
     EXPECT_EQ(skipped, stage != "analyze" && stage != "report") << stage;
-  EXPECT_EQ(read_json(f("validate/analysis.json"))["stiffness"]["eigenvalues"].size(), 5u);
+  EXPECT_EQ(read_json(f("validate/analysis.json"))["stiffness"]["nonrigid_modes"], 5);
+}
+
+// The small design's settings with `extra` merged in (one more top-level section).
+std::string small_config_with(const test::TempDir& tmp, const std::string& extra) {
+  const std::string cfg = tmp.file("config.json");
+  std::ofstream(cfg) << R"({"format": "umbrella-fab/run-config", "version": 1,
+    "design": {"cells": 2, "anchor": "cell", "clip": "centroid"},
+    "optimize": {"quick_max_iterations": 3},
+    "analysis": {"quick_modes": 2, "quick_path_intervals": 2}, )"
+                     << extra << "}";
+  return cfg;
+}
+
+std::map<std::string, json> stages_by_name(const std::string& run_json) {
+  const json run = read_json(run_json);  // kept: a range over read_json(...)["stages"] would dangle
+  std::map<std::string, json> s;
+  for (const auto& st : run["stages"]) s[st["stage"].get<std::string>()] = st;
+  return s;
+}
+
+// Issue 21: the preview is information. One that does not converge is recorded (its figures
+// marked, the reason in report.html) and the run goes on: the optimisation deploys the design
+// itself, and the run succeeds. Messages on stderr only.
+TEST(RunCli, APreviewThatDoesNotConvergeIsReportedAndTheRunGoesOn) {
+  test::TempDir tmp;
+  const std::string cfg = small_config_with(tmp, R"("preview": {"max_iterations": 1})");
+  const std::string out = tmp.file("out"), log = tmp.file("stderr");
+  auto f = [&](const std::string& rel) { return (fs::path(out) / rel).string(); };
+  const int code = sh("'" + std::string(UMBRELLA_CLI) + "' run '" + kTarget + "' -o '" + out +
+                      "' --config '" + cfg + "' --quick >'" + tmp.file("stdout") + "' 2>'" + log + "'");
+  ASSERT_EQ(code, 0) << slurp(log);
+  EXPECT_EQ(slurp(tmp.file("stdout")), "");
+  EXPECT_NE(slurp(log).find("[warning] [preview] did not converge"), std::string::npos) << slurp(log);
+
+  EXPECT_FALSE(read_json(f("preview/report.json"))["converged"].get<bool>());
+  EXPECT_FALSE(read_json(f("preview/deployed.json"))["converged"].get<bool>());
+  EXPECT_NE(read_json(f("optimize/report.json"))["start"].get<std::string>().find("preview did not converge"),
+            std::string::npos);
+  EXPECT_TRUE(read_json(f("validate/report.json"))["converged"].get<bool>());
+  const auto stages = stages_by_name(f("run.json"));
+  EXPECT_EQ(stages.at("preview")["status"], "not converged");
+  EXPECT_NE(stages.at("preview")["message"].get<std::string>().find("iteration limit"), std::string::npos);
+  for (const char* s : {"design", "optimize", "validate", "analyze", "export", "layout", "report"})
+    EXPECT_EQ(stages.at(s)["status"], "ran") << s;
+  EXPECT_EQ(read_json(f("run.json"))["exit_code"], 0);
+
+  const std::string html = slurp(f("report.html"));
+  EXPECT_NE(html.find("The preview deployment of the initial design did not converge"), std::string::npos);
+  EXPECT_NE(html.find("(not converged)"), std::string::npos) << "the preview's figures are marked";
+  EXPECT_NE(html.find("NOT CONVERGED"), std::string::npos) << "the preview's picture is marked";
+  EXPECT_NE(html.find("Lowest stiffness modes"), std::string::npos);
+}
+
+// A stage whose own result would be wrong stops the run with its exit code, and report.html is
+// still written with what ran.
+TEST(RunCli, AFailingStageStopsTheRunWithItsCodeAndTheReportSaysWhatRan) {
+  test::TempDir tmp;
+  const std::string cfg = small_config_with(tmp, R"("deploy": {"max_iterations": 1})");
+  const std::string out = tmp.file("out");
+  auto f = [&](const std::string& rel) { return (fs::path(out) / rel).string(); };
+  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "' --quick", tmp.file("log")),
+            3)
+      << slurp(tmp.file("log"));
+  const auto stages = stages_by_name(f("run.json"));
+  EXPECT_EQ(stages.at("design")["status"], "ran");
+  EXPECT_EQ(stages.at("preview")["status"], "not converged");
+  EXPECT_EQ(stages.at("optimize")["status"], "failed");
+  EXPECT_EQ(stages.at("optimize")["exit_code"], 3);
+  for (const char* s : {"validate", "analyze", "export", "layout"})
+    EXPECT_EQ(stages.at(s)["status"], "not run") << s;
+  EXPECT_EQ(stages.at("report")["status"], "ran");
+  EXPECT_EQ(read_json(f("run.json"))["exit_code"], 3);
+  EXPECT_FALSE(fs::exists(f("optimize/design.json")));
+
+  const std::string html = slurp(f("report.html"));
+  EXPECT_NE(html.find("Stage optimize failed"), std::string::npos);
+  EXPECT_NE(html.find("does not deploy"), std::string::npos) << "the reason is shown";
+  EXPECT_NE(html.find("not run"), std::string::npos);
+  EXPECT_NE(html.find("Deviation from the target"), std::string::npos) << "the preview ran";
+  EXPECT_EQ(html.find("Lowest stiffness modes"), std::string::npos) << "the analysis did not run";
+  EXPECT_EQ(html.find("Bill of materials"), std::string::npos);
 }
 
 TEST(RunCli, BadInputExitsWith2AndNamesTheProblem) {

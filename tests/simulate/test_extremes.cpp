@@ -120,7 +120,8 @@ TEST(PhysicalChecks, CatchNaNsCollapsedEdgesAndMissingReasons) {
   x[0] = std::nan("");
   m.set_x(x);
   EXPECT_FALSE(simulate::check_physical(m, rep, 1e-8).finite);
-  EXPECT_FALSE(io::find_non_finite(simulate::deployed_state_to_json(m)).empty());
+  EXPECT_FALSE(
+      io::find_non_finite(simulate::deployed_state_to_json(m, simulate::DeploymentOptions{})).empty());
 }
 
 }  // namespace

@@ -21,16 +21,39 @@ struct PlateForce {
 };
 std::vector<PlateForce> plate_forces(const Model& m);
 
+/// The six rigid motions of the structure at the model's state as variable vectors (columns:
+/// translations along x, y, z, then rotations about the axes through the joints' centroid), to
+/// first order: positions move by t + a × (p − c), joint rotations ω by a, each interior edge's
+/// material angle θ by a·t_e (its reference director is transported along the turning tangent,
+/// which leaves out the spin about the tangent), hinge angles and edge lengths not at all.
+/// The model must be at ω = 0, θ = 0 (reset_parametrization).
+Eigen::MatrixXd rigid_motion_basis(const Model& m);
+
 struct StiffnessModes {
   std::vector<double> eigenvalues;  ///< generalised eigenvalues of H v = λ M v, ascending
-  int rigid_modes = 6;              ///< leading near-zero modes (rigid motions) skipped
-  double lowest_nontrivial = 0;     ///< eigenvalues[rigid_modes]: the reported stiffness
+  /// Per mode: the share of its M-norm in the span of the six rigid motions (1: a rigid motion).
+  std::vector<double> rigid_share;
+  std::vector<bool> rigid;       ///< rigid_share > 1/2
+  int rigid_modes = 0;           ///< modes classified as rigid motions
+  int nonrigid_modes = 0;        ///< the others
+  double lowest_nontrivial = 0;  ///< the smallest non-rigid eigenvalue: the reported stiffness
   std::vector<Eigen::VectorXd> vectors;
 };
-/// Lowest `count` modes of the deployment Hessian without the attraction term, relative to the
+/// The lowest modes of the deployment Hessian without the attraction term, relative to the
 /// consistent mass matrix (shift-invert Lanczos, Spectra, with CHOLMOD solves; method-notes
-/// §2.11). Throws SolverError.
-StiffnessModes stiffness_modes(Model& m, const DeploymentOptions& scene, int count = 16);
+/// §2.11), until `nonrigid` modes that are not rigid motions are among them: at least
+/// nonrigid + 6. A mode is a rigid motion by its shape, not its place in the order (at an
+/// equilibrium the six have λ ≈ 0, and a very soft structure may have a λ below theirs).
+/// Throws SolverError.
+StiffnessModes stiffness_modes(Model& m, const DeploymentOptions& scene, int nonrigid = 10);
+
+/// How far the model's state is from an equilibrium of the energy the analyses use: |g| of
+/// rods + the scene's actuators (actuated umbrellas, their target separations, the last weight)
+/// + barrier + gravity, without the attraction, over the variables the scene's final check
+/// leaves free (its pins, or the central joint). A state deployed under another scene (another
+/// spacing factor, actuated set, gravity) or with the attraction still on has a large |g|, and
+/// every analysis of it (modes, forces, path) would be of the wrong problem.
+double analysed_gradient_norm(Model& m, const DeploymentOptions& scene);
 
 struct PathSample {
   double lambda = 0;  ///< 0 = deployed, 1 = rest; negative: past the deployed state

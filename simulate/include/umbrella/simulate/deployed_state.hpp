@@ -4,18 +4,27 @@
 
 #include "umbrella/simulate/analysis.hpp"
 #include "umbrella/simulate/deployment.hpp"
+#include "umbrella/simulate/scene.hpp"
 
 namespace umbrella::simulate {
 
 /// {"format": "umbrella-fab/deployed", "version": 1, "units": "mm", "joints": [...] (design
-/// joint order), "midsurface_points": [...], "segments": [[polyline]...], "design": {...}}.
-nlohmann::json deployed_state_to_json(const Model& m);
-/// Restores the design and the exact model state of a deployed.json document (throws
-/// InvalidInput naming what is missing).
+/// joint order), "midsurface_points": [...], "segments": [[polyline]...], "state": {...},
+/// "scene": {...}, "design": {...}}. "scene" is the scene the state is an equilibrium of
+/// (scene_to_json, its spacing factor written out), so that analyses, the optimisation and the
+/// spacers use the problem that was solved, not the design's defaults.
+nlohmann::json deployed_state_to_json(const Model& m, const DeploymentOptions& scene);
+/// Restores the design, the exact model state and the scene of a deployed.json document (throws
+/// InvalidInput naming what is missing or wrong).
 struct DeployedState {
   core::Design design;
   ModelOptions options;
   ModelState state;
+  /// The scene it was deployed with. A file written before scenes were recorded has none:
+  /// then the defaults (the design's spacing factor, every umbrella actuated) and
+  /// scene_recorded = false.
+  Scene scene;
+  bool scene_recorded = false;
 };
 DeployedState deployed_state_from_json(const nlohmann::json& j);
 /// The deployed beams and plate rods as closed rectangular tubes (width × thickness swept along
@@ -24,6 +33,9 @@ core::TriangleMesh deployed_mesh(const Model& m);
 /// Per-plate forces as written by `analyze` and `run`: {"tensile_count", "min_compressive_force",
 /// "per_plate": [{umbrella, plate, compressive_force, tangential_force, torque}]} (N, N·mm).
 nlohmann::json plate_forces_to_json(const std::vector<PlateForce>& forces);
+/// The stiffness modes as `analyze` and `run` write them: {"eigenvalues", "rigid" (per mode),
+/// "rigid_share", "rigid_modes", "nonrigid_modes", "lowest_nontrivial", "note"} (model units).
+nlohmann::json stiffness_modes_to_json(const StiffnessModes& modes);
 /// converged, newton_iterations, wall_time_s, dofs, terms, energy, gradient_norm, deviation, ...
 nlohmann::json deployment_report_to_json(const DeploymentReport& r);
 
