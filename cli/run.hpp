@@ -32,8 +32,8 @@ struct StageRecord {
   /// "ran", "up to date", "not converged" (a preview: information, the run goes on), "failed"
   /// (the run stops after it) or "not run" (a stage after a failure).
   std::string status = "ran";
-  std::string message;  ///< why it failed or did not converge
-  int exit_code = 0;    ///< of a failed stage
+  std::string message;       ///< why it failed or did not converge
+  int exit_code = 0;         ///< of a failed stage
   std::exception_ptr error;  ///< what a failed stage threw
   /// Its outputs are there and belong to this run (not left by an older one).
   bool usable() const { return status == "ran" || status == "up to date" || status == "not converged"; }

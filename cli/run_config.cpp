@@ -1,0 +1,154 @@
+// The settings of `run`: defaults, the --config merge, and the options they give (run_config.hpp).
+#include "run_config.hpp"
+
+#include <cmath>
+
+#include "run.hpp"
+#include "shared.hpp"
+#include "umbrella/core/error.hpp"
+
+namespace umbrella::cli::run {
+using json = nlohmann::json;
+
+nlohmann::json default_config() {
+  return {
+      {"format", "umbrella-fab/run-config"},
+      {"version", 1},
+      {"design",
+       {{"units", "mm"},
+        {"cells", 6},
+        {"cell_size_mm", 0.0},
+        {"rotation_deg", 0.0},
+        {"anchor", "vertex"},
+        {"clip", "corners"},
+        {"boundary_arms", "drop"},
+        {"flatten", "bff"},
+        {"scale_policy", "fit-min-height"},
+        {"plate_edge_mm", 30.0},
+        {"thickness_mm", 3.0},
+        {"width_mm", 5.0},
+        {"spacing_factor", 5.0},
+        {"min_height_mm", 32.0}}},
+      // Tolerance 1e-6: on the measured front (docs/study) for the dome, the saddle and a
+      // 348-umbrella hemisphere: the same joints as 1e-8; 1e-5 was enough on the small designs
+      // but left joints 3e-3 of the diagonal off on the large one (a soft mode's small force).
+      {"deploy",
+       {{"subdivisions", 10}, {"tolerance", 1e-6}, {"max_iterations", 300}, {"continuation", "authors"}}},
+      // The preview is information: its own Newton budget (0: deploy.max_iterations); when it
+      // runs out the preview is reported as not converged and the optimisation deploys the
+      // design itself.
+      {"preview", {{"max_iterations", 0}}},
+      {"optimize",
+       {{"max_iterations", 100},
+        {"quick_max_iterations", 15},
+        {"algorithm", "lbfgs"},
+        {"single_height", false},
+        {"fit_weight", 1e6},
+        {"energy_weight", 1.0},
+        {"force_weight", 0.0},
+        // Attraction continuation (optimize --attraction-schedule): one more optimisation stage
+        // per weight, each from the previous stage's best heights; empty: one stage at 0.1.
+        {"attraction_schedule", json::array()}}},
+      {"analysis", {{"modes", 10}, {"path_intervals", 16}, {"quick_modes", 6}, {"quick_path_intervals", 8}}},
+      {"fabrication",
+       {{"process", "sls-pa12"},
+        {"sheet", "1000x600"},
+        {"rotations", "0,90,180,270"},
+        {"bed", ""},
+        {"copies", 1}}}};
+}
+
+nlohmann::json merge_config(const json& base, const json& user, const std::string& where) {
+  UMBRELLA_REQUIRE(user.is_object(), where, ": expected a JSON object");
+  json out = base;
+  for (auto it = user.begin(); it != user.end(); ++it) {
+    const std::string key = where + "." + it.key();
+    UMBRELLA_REQUIRE(
+        base.contains(it.key()), key, ": unknown setting (known: ",
+        [&] {
+          std::string k;
+          for (auto b = base.begin(); b != base.end(); ++b) k += (k.empty() ? "" : ", ") + b.key();
+          return k;
+        }(),
+        ")");
+    const json& b = base[it.key()];
+    const json& u = it.value();
+    if (b.is_object()) {
+      out[it.key()] = merge_config(b, u, key);
+    } else if (b.is_number()) {
+      UMBRELLA_REQUIRE(u.is_number(), key, ": expected a number");
+      UMBRELLA_REQUIRE(std::isfinite(u.get<double>()), key, ": must be finite");
+      if (b.is_number_integer()) {
+        UMBRELLA_REQUIRE(u.is_number_integer(), key, ": expected an integer");
+      }
+      out[it.key()] = u;
+    } else if (b.is_array()) {
+      // List settings (optimize.attraction_schedule) hold weights: positive finite numbers.
+      UMBRELLA_REQUIRE(u.is_array(), key, ": expected a list of numbers, got ", u.type_name());
+      for (std::size_t i = 0; i < u.size(); ++i)
+        UMBRELLA_REQUIRE(u[i].is_number() && std::isfinite(u[i].get<double>()) && u[i].get<double>() > 0, key,
+                         "[", i, "]: expected a number > 0, got ", u[i].dump());
+      out[it.key()] = u;
+    } else {
+      UMBRELLA_REQUIRE(u.type() == b.type(), key, ": expected a ", b.type_name(), ", got ", u.type_name());
+      out[it.key()] = u;
+    }
+  }
+  return out;
+}
+
+design::DesignOptions design_options(const json& c, const std::string& name) {
+  design::DesignOptions opt;
+  opt.name = name;
+  opt.params.plate_edge = c["plate_edge_mm"].get<double>();
+  opt.params.thickness = c["thickness_mm"].get<double>();
+  opt.params.width = c["width_mm"].get<double>();
+  opt.params.target_spacing_factor = c["spacing_factor"].get<double>();
+  opt.params.min_height = c["min_height_mm"].get<double>();
+  if (c["cells"].get<int>() > 0) opt.grid.cells_across = c["cells"].get<int>();
+  if (c["cell_size_mm"].get<double>() != 0) opt.grid.cell_size = c["cell_size_mm"].get<double>();
+  opt.grid.rotation_deg = c["rotation_deg"].get<double>();
+  const std::string anchor = c["anchor"], clip = c["clip"];
+  UMBRELLA_REQUIRE(anchor == "vertex" || anchor == "cell", "design.anchor \"", anchor,
+                   "\": expected vertex or cell");
+  UMBRELLA_REQUIRE(clip == "corners" || clip == "centroid", "design.clip \"", clip,
+                   "\": expected corners or centroid");
+  if (anchor == "cell") opt.grid.anchor = design::GridOptions::Anchor::Cell;
+  if (clip == "centroid") opt.grid.clip = design::GridOptions::Clip::Centroid;
+  opt.flatten.method = design::flatten_method_from_string(c["flatten"]);
+  opt.boundary_arms = design::boundary_arms_from_string(c["boundary_arms"]);
+  opt.scale_policy = design::scale_policy_from_string(c["scale_policy"]);
+  return opt;
+}
+
+simulate::DeploymentOptions deployment_options(const json& c) {
+  simulate::DeploymentOptions opt;
+  opt.model.edges_per_segment = c["subdivisions"].get<int>();
+  opt.newton.gradient_tolerance = c["tolerance"].get<double>();
+  opt.newton.max_iterations = c["max_iterations"].get<int>();
+  UMBRELLA_REQUIRE(opt.model.edges_per_segment >= 5 && opt.model.edges_per_segment <= 200,
+                   "deploy.subdivisions must be in 5..200");
+  UMBRELLA_REQUIRE(opt.newton.gradient_tolerance > 0 && opt.newton.gradient_tolerance < 1,
+                   "deploy.tolerance must be in (0, 1)");
+  UMBRELLA_REQUIRE(opt.newton.max_iterations >= 1, "deploy.max_iterations must be >= 1");
+  const json& cont = c["continuation"];
+  UMBRELLA_REQUIRE(cont.is_string() && (cont == "authors" || cont == "fast"),
+                   "deploy.continuation must be \"authors\" or \"fast\", got ", cont.dump());
+  if (cont == "fast") simulate::use_fast_continuation(opt);
+  return opt;
+}
+
+// The preview's settings: the deploy section with the preview's own Newton budget.
+simulate::DeploymentOptions preview_options(const json& c) {
+  simulate::DeploymentOptions opt = deployment_options(c["deploy"]);
+  const int budget = c["preview"]["max_iterations"].get<int>();
+  UMBRELLA_REQUIRE(budget >= 0, "preview.max_iterations must be >= 0 (0: deploy.max_iterations)");
+  if (budget > 0) opt.newton.max_iterations = budget;
+  return opt;
+}
+
+bool is_design_file(const std::string& path) {
+  return ends_with(path, ".json") || ends_with(path, ".json.gz");
+}
+
+}  // namespace umbrella::cli::run

@@ -1,0 +1,55 @@
+// The layout stage of `run` (run_stages.hpp).
+#include "progress.hpp"
+#include "run_stages.hpp"
+#include "umbrella/core/design_json.hpp"
+#include "umbrella/core/error.hpp"
+#include "umbrella/fab/bed_layout.hpp"
+#include "umbrella/fab/layout.hpp"
+#include "umbrella/fab/parts.hpp"
+
+namespace umbrella::cli::run {
+using json = nlohmann::json;
+
+void stage_layout(const RunPaths& p, const fab::ProcessProfile& prof, const json& c) {
+  const core::Design d = core::read_design(p.path("optimize/design.json"));
+  const fab::PartSet parts = fab::build_parts(d, prof);
+  const json& fc = c["fabrication"];
+  if (prof.process == fab::Process::Cnc) {
+    fab::LayoutOptions opt;
+    const auto wh = fab::parse_dimensions(fc["sheet"], 2, "fabrication.sheet");
+    opt.sheet_width_mm = wh[0];
+    opt.sheet_height_mm = wh[1];
+    opt.rotations_deg = fab::parse_rotations(fc["rotations"]);
+    opt.validate();
+    Progress bar("layout");
+    bar.update(0.05, "nesting");
+    fab::LayoutReport rep = fab::nest_cnc_sheets(parts, prof, opt);
+    fab::write_layout(parts, prof, rep, p.path("layout"));
+    bar.finish(str_cat(rep.sheets.size(), " sheet(s), utilisation ", 100 * rep.utilisation, " %"));
+  } else {
+    // SLS: copies of the one-piece print and its spacers packed in height bands of the build
+    // volume (fab/bed_layout.hpp), re-checked by its validator.
+    fab::BedOptions opt;
+    const std::string bed = fc["bed"];
+    if (!bed.empty()) {
+      const auto whd = fab::parse_dimensions(bed, 3, "fabrication.bed");
+      opt.width_mm = whd[0];
+      opt.depth_mm = whd[1];
+      opt.height_mm = whd[2];
+    }
+    opt.copies = fc["copies"].get<int>();
+    UMBRELLA_REQUIRE(opt.copies >= 1 && opt.copies <= 1000, "fabrication.copies must be in 1..1000");
+    opt.validate();
+    Progress bar("layout");
+    bar.update(0.05, str_cat("packing ", opt.copies, " cop", opt.copies == 1 ? "y" : "ies"));
+    fab::BedLayout L = fab::arrange_sls_bed(parts, prof, opt);
+    fab::write_bed_layout(parts, prof, L, p.path("layout"));
+    bar.finish(str_cat(L.beds.size(), " bed(s), density ", 100 * L.density_used, " % of the used volume"));
+  }
+}
+
+std::string layout_output(const fab::ProcessProfile& prof) {
+  return prof.process == fab::Process::Cnc ? "layout/layout.json" : "layout/bed.json";
+}
+
+}  // namespace umbrella::cli::run

@@ -1,0 +1,90 @@
+// The optimisation stage of `run` (run_stages.hpp).
+#include <spdlog/spdlog.h>
+
+#include <cstdio>
+
+#include "deployed_input.hpp"
+#include "progress.hpp"
+#include "run_config.hpp"
+#include "run_stages.hpp"
+#include "umbrella/core/design_json.hpp"
+#include "umbrella/core/error.hpp"
+#include "umbrella/design/optimization.hpp"
+#include "umbrella/io/json_io.hpp"
+
+namespace umbrella::cli::run {
+using json = nlohmann::json;
+
+namespace {
+
+// The optimisation starts from the preview's equilibrium; when the preview did not converge,
+// from a deployment of the initial design with the deploy settings.
+simulate::Model optimisation_start(const RunPaths& p, const json& c, json& start) {
+  const std::string preview = p.path("preview/deployed.json");
+  if (io::read_json(preview).value("converged", true)) {
+    start = "preview";
+    return load_deployment(preview).model;
+  }
+  spdlog::warn(
+      "[optimize] the preview did not converge: deploying the initial design with the deploy settings");
+  const simulate::DeploymentOptions opt = deployment_options(c["deploy"]);
+  simulate::Model model(core::read_design(p.path("design/design.json")), opt.model);
+  const simulate::DeploymentReport rep = deploy_with_progress(model, opt, "optimize start");
+  if (!rep.converged)
+    throw SolverError(str_cat("the initial design does not deploy (", rep.reason,
+                              ", |g| = ", rep.gradient_norm, "): no equilibrium to optimise from"));
+  start = "initial design deployed with the deploy settings (the preview did not converge)";
+  return model;
+}
+
+}  // namespace
+
+void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
+  const json& oc = c["optimize"];
+  const core::Design d = core::read_design(p.path("design/design.json"));
+  json start;
+  simulate::Model model = optimisation_start(p, c, start);
+  design::OptimizationOptions opt;
+  opt.fit_weight = oc["fit_weight"].get<double>();
+  opt.energy_weight = oc["energy_weight"].get<double>();
+  opt.force_weight = oc["force_weight"].get<double>();  // ι of D̂ (1e10: no plate in tension, §5.2.3)
+  opt.single_height = oc["single_height"].get<bool>();
+  opt.attraction_schedule = oc["attraction_schedule"].get<std::vector<double>>();
+  opt.algorithm = design::optimization_algorithm_from_string(oc["algorithm"]);
+  opt.max_iterations = oc[o.quick ? "quick_max_iterations" : "max_iterations"].get<int>();
+  Progress bar("optimize");
+  opt.on_iteration = [&bar, &opt](const design::IterationRecord& r) {
+    char detail[160];
+    std::snprintf(detail, sizeof detail,
+                  "iteration %d/%d, J %.4e (energy %.3e + fit %.3e + force %.3e), deviation max %.3f %%",
+                  r.iteration, opt.max_iterations, r.terms.total, r.terms.energy, r.terms.fit, r.terms.force,
+                  100 * r.deviation_max_rel);
+    bar.update(static_cast<double>(r.iteration) / opt.max_iterations, detail);
+  };
+  opt.validate();
+  design::HeightOptimizer hopt(model, opt);
+  const design::OptimizationReport rep = design::run_height_optimization(hopt, opt);
+  bar.finish(
+      str_cat("NLopt ", rep.status, ", ", rep.iterations, " iterations, ", rep.evaluations, " equilibria"));
+  if (rep.rejected_evaluations > 0)
+    spdlog::warn("[optimize] {} equilibrium solve(s) failed and were rejected (first: {})",
+                 rep.rejected_evaluations,
+                 rep.rejection_reasons.empty() ? "?" : rep.rejection_reasons.front());
+  const core::Design out = design::design_with_heights(d, rep.top_mm, rep.bottom_mm);
+  json j = {
+      {"format", "umbrella-fab/optimize-report"},
+      {"version", 1},
+      {"units", "mm"},
+      {"algorithm", oc["algorithm"]},
+      {"objective", opt.force_weight > 0 ? "fit,energy,force" : "fit,energy"},
+      {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}, {"force", opt.force_weight}}},
+      {"single_height", opt.single_height},
+      {"attraction_schedule", opt.attraction_schedule},
+      {"max_iterations", opt.max_iterations},
+      {"start", start}};
+  j.update(design::optimization_report_to_json(rep));
+  core::write_design(out, p.path("optimize/design.json"));
+  io::write_json(p.path("optimize/report.json"), j);
+}
+
+}  // namespace umbrella::cli::run

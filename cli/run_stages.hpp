@@ -1,0 +1,38 @@
+#pragma once
+// The stages of `run` (run.hpp), one file each (run_stage_*.cpp): each reads the files of the
+// stages before it and writes into its own folder of the output directory.
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "run.hpp"
+#include "umbrella/fab/process_profile.hpp"
+#include "umbrella/simulate/deployment.hpp"
+
+namespace umbrella::cli::run {
+
+/// "stage_dir/file".
+std::string rel(const std::string& stage_dir, const std::string& file);
+/// simulate::deploy with a progress bar named `stage` on stderr.
+simulate::DeploymentReport deploy_with_progress(simulate::Model& model, simulate::DeploymentOptions opt,
+                                                const std::string& stage);
+
+/// design/: the design (from the target surface, or the input design copied), its summary and
+/// the flattening picture.
+void stage_design(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
+/// preview/ or validate/: a deployment of `design_file`, its report, state and mesh. Only the
+/// preview may end unconverged: it then returns why; the validation throws SolverError.
+std::string stage_deploy(const RunPaths& p, const std::string& design_file, const std::string& dir,
+                         const simulate::DeploymentOptions& opt);
+/// optimize/: the optimised heights and the optimisation report.
+void stage_optimize(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
+/// validate/analysis.json and path.svg: the analysis of the validated state.
+void stage_analyze(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
+/// fab/: the export's files for the process.
+std::vector<std::string> export_outputs(const fab::ProcessProfile& prof);
+void stage_export(const RunPaths& p, const fab::ProcessProfile& prof);
+/// layout/: CNC sheets or the SLS build volume; layout_output is the file it promises.
+void stage_layout(const RunPaths& p, const fab::ProcessProfile& prof, const nlohmann::json& c);
+std::string layout_output(const fab::ProcessProfile& prof);
+
+}  // namespace umbrella::cli::run
