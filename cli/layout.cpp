@@ -3,6 +3,7 @@
 #include <spdlog/spdlog.h>
 
 #include "commands.hpp"
+#include "fab_options.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/fab/bed_layout.hpp"
@@ -78,12 +79,7 @@ void register_layout(CLI::App& app, Action& action) {
       const core::Design d = core::read_design(o->design);
       if (sls) {
         fab::BedOptions opt;
-        if (!o->bed.empty()) {
-          const auto whd = fab::parse_dimensions(o->bed, 3, "--bed");
-          opt.width_mm = whd[0];
-          opt.depth_mm = whd[1];
-          opt.height_mm = whd[2];
-        }
+        set_bed_size(opt, o->bed, "--bed");
         opt.gap_mm = o->gap;
         opt.margin_mm = o->margin == -1 ? 0.0 : o->margin;  // -1: not given (the CNC default marker)
         opt.copies = o->copies;
@@ -104,9 +100,7 @@ void register_layout(CLI::App& app, Action& action) {
         return static_cast<int>(kOk);
       }
       fab::LayoutOptions opt;
-      const auto wh = fab::parse_dimensions(o->sheet, 2, "--sheet");
-      opt.sheet_width_mm = wh[0];
-      opt.sheet_height_mm = wh[1];
+      set_sheet_size(opt, o->sheet, "--sheet");
       opt.margin_mm = o->margin;
       opt.spacing_mm = o->spacing;
       opt.rotations_deg = fab::parse_rotations(o->rotations);

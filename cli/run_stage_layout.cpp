@@ -1,4 +1,5 @@
 // The layout stage of `run` (run_stages.hpp).
+#include "fab_options.hpp"
 #include "progress.hpp"
 #include "run_stages.hpp"
 #include "umbrella/core/design_json.hpp"
@@ -16,9 +17,7 @@ void stage_layout(const RunPaths& p, const fab::ProcessProfile& prof, const json
   const json& fc = c["fabrication"];
   if (prof.process == fab::Process::Cnc) {
     fab::LayoutOptions opt;
-    const auto wh = fab::parse_dimensions(fc["sheet"], 2, "fabrication.sheet");
-    opt.sheet_width_mm = wh[0];
-    opt.sheet_height_mm = wh[1];
+    set_sheet_size(opt, fc["sheet"], "fabrication.sheet");
     opt.rotations_deg = fab::parse_rotations(fc["rotations"]);
     opt.validate();
     Progress bar("layout");
@@ -30,13 +29,7 @@ void stage_layout(const RunPaths& p, const fab::ProcessProfile& prof, const json
     // SLS: copies of the one-piece print and its spacers packed in height bands of the build
     // volume (fab/bed_layout.hpp), re-checked by its validator.
     fab::BedOptions opt;
-    const std::string bed = fc["bed"];
-    if (!bed.empty()) {
-      const auto whd = fab::parse_dimensions(bed, 3, "fabrication.bed");
-      opt.width_mm = whd[0];
-      opt.depth_mm = whd[1];
-      opt.height_mm = whd[2];
-    }
+    set_bed_size(opt, fc["bed"], "fabrication.bed");
     opt.copies = fc["copies"].get<int>();
     UMBRELLA_REQUIRE(opt.copies >= 1 && opt.copies <= 1000, "fabrication.copies must be in 1..1000");
     opt.validate();
