@@ -16,7 +16,7 @@
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
 #include "umbrella/fab/scan_bench.hpp"
-#include "umbrella/fab/synthetic_scan.hpp"
+#include "umbrella/fab/scan/synthetic_scan.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/mesh_io.hpp"
 

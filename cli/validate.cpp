@@ -7,7 +7,7 @@
 #include "commands.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
-#include "umbrella/fab/scan_validation.hpp"
+#include "umbrella/fab/scan/scan_validation.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/mesh_io.hpp"
 #include "umbrella/io/point_cloud_io.hpp"

@@ -1,5 +1,9 @@
 # fab never runs the solver (architecture.md): it depends on export and core only.
+# Sources by trade: scan/ (scan validation); the rest in src/ for now.
+file(GLOB UMBRELLA_FAB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/scan/*.cpp)
 umbrella_add_module(fab
+  SOURCES ${UMBRELLA_FAB_SOURCES}
   PUBLIC_DEPS umbrella::core umbrella::io
   PRIVATE_DEPS umbrella_deps::clipper umbrella_deps::nest2d CGAL::CGAL spdlog::spdlog
     TKernel TKMath TKG2d TKG3d TKGeomBase TKGeomAlgo TKBRep TKTopAlgo TKPrim TKBO TKBool TKShHealing

@@ -7,7 +7,7 @@
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/fab/scan_bench.hpp"
-#include "umbrella/fab/synthetic_scan.hpp"
+#include "umbrella/fab/scan/synthetic_scan.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella {

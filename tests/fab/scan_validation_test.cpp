@@ -4,7 +4,7 @@
 #include "scan_test_support.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/reference_import.hpp"
-#include "umbrella/fab/scan_validation.hpp"
+#include "umbrella/fab/scan/scan_validation.hpp"
 
 namespace umbrella {
 namespace {

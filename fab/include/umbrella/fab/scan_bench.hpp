@@ -20,8 +20,8 @@
 #include <string>
 
 #include "umbrella/core/geometry.hpp"
-#include "umbrella/fab/scan_validation.hpp"
-#include "umbrella/fab/synthetic_scan.hpp"
+#include "umbrella/fab/scan/scan_validation.hpp"
+#include "umbrella/fab/scan/synthetic_scan.hpp"
 
 namespace umbrella::fab {
 

@@ -1,4 +1,4 @@
-#include "umbrella/fab/scan_validation.hpp"
+#include "umbrella/fab/scan/scan_validation.hpp"
 
 #include <algorithm>
 #include <chrono>

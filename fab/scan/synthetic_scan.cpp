@@ -1,5 +1,5 @@
 // Synthetic scans with a known truth (see synthetic_scan.hpp for the recipe).
-#include "umbrella/fab/synthetic_scan.hpp"
+#include "umbrella/fab/scan/synthetic_scan.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -16,7 +16,7 @@
 #include <cstddef>
 
 #include "umbrella/core/geometry.hpp"
-#include "umbrella/fab/scan_validation.hpp"
+#include "umbrella/fab/scan/scan_validation.hpp"
 
 namespace umbrella::fab {
 

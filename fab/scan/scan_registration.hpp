@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "scan_target_surface.hpp"
-#include "umbrella/fab/scan_validation.hpp"
+#include "umbrella/fab/scan/scan_validation.hpp"
 
 namespace umbrella::fab::detail {
 
