@@ -8,7 +8,7 @@
 
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/fab/exporter.hpp"
-#include "umbrella/fab/process_profile.hpp"
+#include "umbrella/fab/parts/process_profile.hpp"
 
 using namespace umbrella;
 

@@ -3,9 +3,9 @@
 
 #include "commands.hpp"
 #include "umbrella/core/design_json.hpp"
+#include "umbrella/fab/cnc/gcode.hpp"
 #include "umbrella/fab/exporter.hpp"
-#include "umbrella/fab/gcode.hpp"
-#include "umbrella/fab/process_profile.hpp"
+#include "umbrella/fab/parts/process_profile.hpp"
 #include "umbrella/io/dxf.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/step_solid.hpp"

@@ -1,7 +1,12 @@
-# fab never runs the solver (architecture.md): it depends on export and core only.
-# Sources by trade: scan/ (scan validation); the rest in src/ for now.
-file(GLOB UMBRELLA_FAB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/scan/*.cpp)
+# fab never runs the solver (docs/architecture.md): it depends on export and core only.
+# One target, sources by trade: parts/ (part outlines and solids, profiles, design rules, BOM),
+# cnc/ (DXF sheets, toolpaths, G-code), layout/ (nesting on sheets and beds), scan/ (scan
+# validation); exporter.cpp ties parts and cnc into `export`. libnest2d is included by layout/ only,
+# OpenCASCADE through io::Solid by parts/ and exporter.cpp.
+file(GLOB UMBRELLA_FAB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/parts/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cnc/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/layout/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/scan/*.cpp
+     ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
 umbrella_add_module(fab
   SOURCES ${UMBRELLA_FAB_SOURCES}
   PUBLIC_DEPS umbrella::core umbrella::io

@@ -7,7 +7,7 @@
 #include <functional>
 
 #include "umbrella/core/error.hpp"
-#include "umbrella/fab/parts.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 
 namespace umbrella::fab {
 

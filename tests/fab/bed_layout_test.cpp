@@ -20,7 +20,7 @@
 #include "layout_test_geometry.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
-#include "umbrella/fab/bed_layout.hpp"
+#include "umbrella/fab/layout/bed_layout.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/stl_io.hpp"
 #include "umbrella/io/threemf.hpp"

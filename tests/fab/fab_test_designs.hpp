@@ -6,8 +6,8 @@
 #include "umbrella/design/from_target.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/design/sample_surfaces.hpp"
-#include "umbrella/fab/parts.hpp"
-#include "umbrella/fab/process_profile.hpp"
+#include "umbrella/fab/parts/parts.hpp"
+#include "umbrella/fab/parts/process_profile.hpp"
 
 namespace umbrella::test {
 

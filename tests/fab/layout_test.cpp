@@ -18,7 +18,7 @@
 #include "layout_test_geometry.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
-#include "umbrella/fab/layout.hpp"
+#include "umbrella/fab/layout/layout.hpp"
 #include "umbrella/io/dxf.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella_test/run_command.hpp"

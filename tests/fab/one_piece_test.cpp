@@ -12,7 +12,7 @@
 #include "umbrella/design/from_target.hpp"
 #include "umbrella/design/sample_surfaces.hpp"
 #include "umbrella/fab/exporter.hpp"
-#include "umbrella/fab/one_piece.hpp"
+#include "umbrella/fab/parts/one_piece.hpp"
 #include "umbrella/io/step_writer.hpp"
 #include "umbrella/io/stl_io.hpp"
 #include "umbrella_test/temp_dir.hpp"

@@ -6,10 +6,10 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "umbrella/fab/design_rules.hpp"
-#include "umbrella/fab/one_piece.hpp"
-#include "umbrella/fab/parts.hpp"
-#include "umbrella/fab/toolpaths.hpp"
+#include "umbrella/fab/cnc/toolpaths.hpp"
+#include "umbrella/fab/parts/design_rules.hpp"
+#include "umbrella/fab/parts/one_piece.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 #include "umbrella/io/step_writer.hpp"
 
 namespace umbrella::fab {

@@ -17,9 +17,9 @@
 #include <vector>
 
 #include "umbrella/core/design.hpp"
-#include "umbrella/fab/bed_layout.hpp"
-#include "umbrella/fab/layout.hpp"
-#include "umbrella/fab/process_profile.hpp"
+#include "umbrella/fab/layout/bed_layout.hpp"
+#include "umbrella/fab/layout/layout.hpp"
+#include "umbrella/fab/parts/process_profile.hpp"
 
 namespace umbrella::fab {
 

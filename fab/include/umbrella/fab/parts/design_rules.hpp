@@ -6,7 +6,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "umbrella/fab/parts.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 
 namespace umbrella::fab {
 

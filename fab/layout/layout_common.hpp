@@ -1,5 +1,5 @@
 #pragma once
-// Private to fab/src: helpers shared by the CNC sheet nesting (layout.cpp) and the SLS build-volume
+// Private to fab/layout/: helpers shared by the CNC sheet nesting (layout.cpp) and the SLS build-volume
 // arrangement (bed_layout.cpp): convex hulls, the inflated convex footprints fed to libnest2d, and
 // the conversion to libnest2d items (integer nanometres).
 #include <libnest2d/libnest2d.hpp>

@@ -5,7 +5,7 @@
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
-#include "umbrella/fab/layout.hpp"
+#include "umbrella/fab/layout/layout.hpp"
 #include "umbrella/io/json_io.hpp"
 
 namespace umbrella::fab {

@@ -1,4 +1,4 @@
-#include "umbrella/fab/design_rules.hpp"
+#include "umbrella/fab/parts/design_rules.hpp"
 
 #include <algorithm>
 #include <cmath>

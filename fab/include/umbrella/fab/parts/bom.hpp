@@ -5,7 +5,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "umbrella/fab/parts.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 #include "umbrella/io/csv.hpp"
 
 namespace umbrella::fab {

@@ -1,7 +1,7 @@
 // CNC stock-sheet nesting with libnest2d (issue #7). See layout.hpp for the layout rules.
-#include "umbrella/fab/layout.hpp"
+#include "umbrella/fab/layout/layout.hpp"
 
-#include "umbrella/fab/toolpaths.hpp"
+#include "umbrella/fab/cnc/toolpaths.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -13,8 +13,8 @@
 #include <sstream>
 #include <tuple>
 
+#include "../parts/polygon_ops.hpp"
 #include "layout_common.hpp"
-#include "polygon_ops.hpp"
 #include "umbrella/core/error.hpp"
 
 namespace umbrella::fab {

@@ -1,4 +1,4 @@
-#include "umbrella/fab/toolpaths.hpp"
+#include "umbrella/fab/cnc/toolpaths.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,9 @@
 #include <filesystem>
 #include <map>
 
-#include "polygon_ops.hpp"
+#include "../parts/polygon_ops.hpp"
 #include "umbrella/core/error.hpp"
-#include "umbrella/fab/gcode.hpp"
+#include "umbrella/fab/cnc/gcode.hpp"
 
 namespace umbrella::fab {
 

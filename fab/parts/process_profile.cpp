@@ -1,4 +1,4 @@
-#include "umbrella/fab/process_profile.hpp"
+#include "umbrella/fab/parts/process_profile.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -16,7 +16,7 @@
 #include <string>
 #include <vector>
 
-#include "umbrella/fab/toolpaths.hpp"
+#include "umbrella/fab/cnc/toolpaths.hpp"
 
 namespace umbrella::fab {
 

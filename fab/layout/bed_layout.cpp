@@ -1,6 +1,6 @@
 // SLS build-volume arrangement (issue #7). See bed_layout.hpp for the bodies, the placement
 // convention and the layout rules.
-#include "umbrella/fab/bed_layout.hpp"
+#include "umbrella/fab/layout/bed_layout.hpp"
 
 #include <spdlog/spdlog.h>
 
@@ -10,8 +10,8 @@
 #include <map>
 #include <sstream>
 
+#include "../parts/polygon_ops.hpp"
 #include "layout_common.hpp"
-#include "polygon_ops.hpp"
 #include "umbrella/core/error.hpp"
 
 namespace umbrella::fab {

@@ -5,8 +5,8 @@
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
-#include "umbrella/fab/bed_layout.hpp"
 #include "umbrella/fab/exporter.hpp"
+#include "umbrella/fab/layout/bed_layout.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/stl_io.hpp"
 #include "umbrella/io/threemf.hpp"

@@ -5,7 +5,7 @@
 #include <nlohmann/json.hpp>
 
 #include "umbrella/core/error.hpp"
-#include "umbrella/fab/bom.hpp"
+#include "umbrella/fab/parts/bom.hpp"
 #include "umbrella/io/stl_io.hpp"
 #include "umbrella/io/threemf.hpp"
 

@@ -21,7 +21,7 @@
 #include <string>
 #include <vector>
 
-#include "umbrella/fab/parts.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 #include "umbrella/io/dxf.hpp"
 
 namespace umbrella::fab {

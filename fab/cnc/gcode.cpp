@@ -1,4 +1,4 @@
-#include "umbrella/fab/gcode.hpp"
+#include "umbrella/fab/cnc/gcode.hpp"
 
 #include <algorithm>
 #include <cctype>

@@ -1,5 +1,5 @@
 #pragma once
-// Private to fab/src: 2-D Boolean and offset operations on io::Region2 through Clipper
+// Private to fab/ (parts/, cnc/, layout/): 2-D Boolean and offset operations on io::Region2 through Clipper
 // (integer coordinates: 1 unit = 1 nm, so mm-scale parts keep sub-micrometre precision).
 #include <vector>
 

@@ -1,4 +1,4 @@
-#include "umbrella/fab/bom.hpp"
+#include "umbrella/fab/parts/bom.hpp"
 
 #include <filesystem>
 #include <map>

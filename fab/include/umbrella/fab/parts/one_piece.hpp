@@ -13,7 +13,7 @@
 
 #include <nlohmann/json_fwd.hpp>
 
-#include "umbrella/fab/parts.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 #include "umbrella/io/step_solid.hpp"
 
 namespace umbrella::fab {

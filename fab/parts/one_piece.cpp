@@ -1,4 +1,4 @@
-#include "umbrella/fab/one_piece.hpp"
+#include "umbrella/fab/parts/one_piece.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -1,4 +1,4 @@
-#include "umbrella/fab/parts.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 
 #include <cmath>
 #include <cstdio>
