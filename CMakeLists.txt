@@ -31,6 +31,8 @@ add_subdirectory(export)
 add_subdirectory(simulate)
 add_subdirectory(design)
 add_subdirectory(fab)
+# The studies library (not the benchmark programs): `umbrella-fab bench` needs it.
+add_subdirectory(bench/studies)
 add_subdirectory(cli)
 add_subdirectory(samples)
 

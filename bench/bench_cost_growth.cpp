@@ -25,15 +25,12 @@
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/io/mesh_io.hpp"
 #include "umbrella/simulate/deployment.hpp"
+#include "umbrella/studies/study.hpp"
 
 using namespace umbrella;
-using Clock = std::chrono::steady_clock;
+using studies::Clock;
 
 namespace {
-double since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
 struct Row {
   std::string name;
   int umbrellas = 0, dofs = 0, iterations = 0, factorizations = 0;
@@ -63,7 +60,7 @@ void solver_ratio(const simulate::Model& model, Row& r) {
     g.setZero();
     t0 = Clock::now();
     probe.elastic_energy(&g, &t);
-    r.one_assembly = std::min(r.one_assembly, since(t0));
+    r.one_assembly = std::min(r.one_assembly, studies::seconds_since(t0));
   }
   simulate::Triplets mt;
   probe.mass_metric(mt);
@@ -101,26 +98,26 @@ void solver_ratio(const simulate::Model& model, Row& r) {
   super.cholmod().print = newton.cholmod().print = 0;
   t0 = Clock::now();
   super.analyzePattern(K);
-  r.super_analyze = since(t0);
+  r.super_analyze = studies::seconds_since(t0);
   t0 = Clock::now();
   newton.analyzePattern(K);
-  r.chol_analyze = since(t0);
+  r.chol_analyze = studies::seconds_since(t0);
   t0 = Clock::now();
   ldlt.analyzePattern(K);
-  r.ldlt_analyze = since(t0);
+  r.ldlt_analyze = studies::seconds_since(t0);
   r.fill = newton.cholmod().lnz;
   r.flops = newton.cholmod().fl;
   r.super_factor = r.chol_factor = r.ldlt_factor = 1e300;
   for (int k = 0; k < 3; ++k) {
     t0 = Clock::now();
     super.factorize(K);
-    r.super_factor = std::min(r.super_factor, since(t0));
+    r.super_factor = std::min(r.super_factor, studies::seconds_since(t0));
     t0 = Clock::now();
     newton.factorize(K);
-    r.chol_factor = std::min(r.chol_factor, since(t0));
+    r.chol_factor = std::min(r.chol_factor, studies::seconds_since(t0));
     t0 = Clock::now();
     ldlt.factorize(K);
-    r.ldlt_factor = std::min(r.ldlt_factor, since(t0));
+    r.ldlt_factor = std::min(r.ldlt_factor, studies::seconds_since(t0));
   }
   if (super.info() != Eigen::Success || newton.info() != Eigen::Success || ldlt.info() != Eigen::Success)
     std::fprintf(stderr, "  (probe Hessian not positive definite: ratio meaningless)\n");
@@ -139,7 +136,7 @@ Row run(const std::string& name, const core::Design& d) {
   const auto t0 = Clock::now();
   const std::clock_t c0 = std::clock();
   const simulate::DeploymentReport rep = simulate::deploy(m, simulate::DeploymentOptions{});
-  r.wall = since(t0);
+  r.wall = studies::seconds_since(t0);
   r.cpu = static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
   r.iterations = rep.newton_iterations;
   for (const auto& round : rep.rounds) r.factorizations += round.factorizations;

@@ -16,15 +16,12 @@
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/simulate/deployment.hpp"
+#include "umbrella/studies/study.hpp"
 
 using namespace umbrella;
-using Clock = std::chrono::steady_clock;
+using studies::Clock;
 
 namespace {
-double since(Clock::time_point t) {
-  return std::chrono::duration<double>(Clock::now() - t).count();
-}
-
 core::Design load(const std::string& path) {
   if (path.find(".json.gz") != std::string::npos || path.find("_5t") != std::string::npos)
     return design::import_reference_file(path);
@@ -57,7 +54,7 @@ Row run(const std::string& path, bool fast) {
     Eigen::VectorXd g = Eigen::VectorXd::Zero(probe.num_dofs());
     auto t0 = Clock::now();
     probe.elastic_energy(&g, &t);
-    r.one_assembly = since(t0);
+    r.one_assembly = studies::seconds_since(t0);
     simulate::Triplets mt;
     probe.mass_metric(mt);
     Eigen::SparseMatrix<double> H(probe.num_dofs(), probe.num_dofs()), M = H;
@@ -76,13 +73,13 @@ Row run(const std::string& path, bool fast) {
     chol.factorize(K);
     t0 = Clock::now();
     chol.factorize(K);
-    r.one_factorization = since(t0);
+    r.one_factorization = studies::seconds_since(t0);
   }
   const auto t0 = Clock::now();
   simulate::DeploymentOptions opt;
   if (fast) simulate::use_fast_continuation(opt);
   const simulate::DeploymentReport rep = simulate::deploy(m, opt);
-  r.wall = since(t0);
+  r.wall = studies::seconds_since(t0);
   // The authors' figures count the weight-continuation rounds only; their validation without
   // attraction (our final check) is a separate solve, so both are reported apart.
   for (std::size_t k = 0; k < rep.rounds.size(); ++k) {

@@ -1,7 +1,6 @@
 // Export benchmark (issue 6): time per umbrella for the part solids, STEP and STL, for both
 // process profiles, on the bundled dome and saddle. Ratios are against the first row (baseline
 // run in this process). Writes into a temporary folder.
-#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -9,6 +8,7 @@
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/fab/exporter.hpp"
 #include "umbrella/fab/parts/process_profile.hpp"
+#include "umbrella/studies/study.hpp"
 
 using namespace umbrella;
 
@@ -25,9 +25,9 @@ int main() {
       fab::ExportOptions o;
       o.step_path = (dir / "bench.step").string();
       o.stl_path = (dir / "bench.stl").string();
-      const auto t0 = std::chrono::steady_clock::now();
+      const auto t0 = studies::Clock::now();
       const fab::ExportReport r = fab::export_design(d, fab::load_profile(prof), o);
-      const double total = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const double total = studies::seconds_since(t0);
       if (baseline == 0) baseline = total / r.umbrellas;
       std::printf("%-20s %-12s %5zu %9.3f %9.3f %9.3f %9.1f %7.2f\n", name, prof, r.umbrellas,
                   r.seconds_solids, r.seconds_step, r.seconds_stl, 1000 * total / r.umbrellas,

@@ -5,8 +5,7 @@
 # OpenCASCADE through io::Solid by parts/ and exporter.cpp.
 file(GLOB UMBRELLA_FAB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cpp
      ${CMAKE_CURRENT_SOURCE_DIR}/parts/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/cnc/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/layout/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/scan/*.cpp
-     ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
+     ${CMAKE_CURRENT_SOURCE_DIR}/layout/*.cpp ${CMAKE_CURRENT_SOURCE_DIR}/scan/*.cpp)
 umbrella_add_module(fab
   SOURCES ${UMBRELLA_FAB_SOURCES}
   PUBLIC_DEPS umbrella::core umbrella::io

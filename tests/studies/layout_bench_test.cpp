@@ -6,7 +6,7 @@
 #include <cmath>
 
 #include "fab_test_designs.hpp"
-#include "umbrella/fab/layout_bench.hpp"
+#include "umbrella/studies/layout_bench.hpp"
 
 namespace umbrella {
 namespace {
@@ -15,7 +15,7 @@ const core::Design& small_cap() {
   return test::fab_small_cap();
 }
 
-void expect_finite_run(const fab::LayoutBenchRun& r, const std::string& container) {
+void expect_finite_run(const studies::LayoutBenchRun& r, const std::string& container) {
   ASSERT_TRUE(r.ok()) << r.method << ": " << r.error;
   EXPECT_TRUE(std::isfinite(r.seconds) && r.seconds > 0) << r.method;
   EXPECT_TRUE(std::isfinite(r.arrange_seconds) && r.arrange_seconds > 0) << r.method;
@@ -39,7 +39,7 @@ void expect_finite_run(const fab::LayoutBenchRun& r, const std::string& containe
 }
 
 TEST(FabLayoutBench, SmallCapReportsFiniteFiguresAndBeatsTheShelfBaseline) {
-  fab::LayoutBenchOptions o;
+  studies::LayoutBenchOptions o;
   // Sheets small enough that the cap needs several per material: the sheet counts then differ
   // (2 against 3).
   o.sheet.sheet_width_mm = 200;
@@ -50,7 +50,7 @@ TEST(FabLayoutBench, SmallCapReportsFiniteFiguresAndBeatsTheShelfBaseline) {
   o.bed.width_mm = 120;
   o.bed.depth_mm = 200;
   for (const fab::ProcessProfile* prof : {&test::cnc_profile(), &test::sls_profile()}) {
-    const fab::LayoutBenchRow row = fab::bench_layout(small_cap(), "cap-small", *prof, o);
+    const studies::LayoutBenchRow row = studies::bench_layout(small_cap(), "cap-small", *prof, o);
     SCOPED_TRACE(prof->name);
     EXPECT_EQ(row.design, "cap-small");
     EXPECT_EQ(row.process, prof->name);
@@ -72,10 +72,10 @@ TEST(FabLayoutBench, SmallCapReportsFiniteFiguresAndBeatsTheShelfBaseline) {
 }
 
 TEST(FabLayoutBench, ABodyThatFitsNoBedIsRecordedNotThrown) {
-  fab::LayoutBenchOptions o;
+  studies::LayoutBenchOptions o;
   o.bed.width_mm = 50;
   o.bed.depth_mm = 50;
-  const fab::LayoutBenchRow row = fab::bench_layout(small_cap(), "cap-small", test::sls_profile(), o);
+  const studies::LayoutBenchRow row = studies::bench_layout(small_cap(), "cap-small", test::sls_profile(), o);
   EXPECT_FALSE(row.layout.ok());
   EXPECT_FALSE(row.baseline.ok());
   EXPECT_TRUE(row.layout.input_error);

@@ -21,13 +21,13 @@
 #include "umbrella/fab/layout/layout.hpp"
 #include "umbrella/fab/parts/process_profile.hpp"
 
-namespace umbrella::fab {
+namespace umbrella::studies {
 
 inline constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 struct LayoutBenchOptions {
-  LayoutOptions sheet;  ///< CNC: sheet size, margin, spacing, rotations (default 1000 × 600 mm)
-  BedOptions bed;       ///< SLS: bed (default the profile's), gap, copies
+  fab::LayoutOptions sheet;  ///< CNC: sheet size, margin, spacing, rotations (default 1000 × 600 mm)
+  fab::BedOptions bed;       ///< SLS: bed (default the profile's), gap, copies
 };
 
 /// One sheet or bed of a layout.
@@ -74,6 +74,6 @@ struct LayoutBenchRow {
 /// Failures of either run are recorded in the row (LayoutBenchRun::error), not thrown; a failure of
 /// build_parts is thrown.
 LayoutBenchRow bench_layout(const core::Design& design, const std::string& label,
-                            const ProcessProfile& profile, const LayoutBenchOptions& options);
+                            const fab::ProcessProfile& profile, const LayoutBenchOptions& options);
 
-}  // namespace umbrella::fab
+}  // namespace umbrella::studies

@@ -1,21 +1,23 @@
 // `bench layout` core (issue #7): the layout against the shelf baseline on one design and process.
 // See layout_bench.hpp for the definitions of the reported figures.
-#include "umbrella/fab/layout_bench.hpp"
+#include "umbrella/studies/layout_bench.hpp"
 
-#include <chrono>
 #include <cstdio>
 #include <functional>
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/fab/parts/parts.hpp"
+#include "umbrella/studies/study.hpp"
 
-namespace umbrella::fab {
+namespace umbrella::studies {
+
+using fab::BedLayout;
+using fab::LayoutReport;
+using fab::PartSet;
+using fab::Process;
+using fab::ProcessProfile;
 
 namespace {
-
-double seconds_since(std::chrono::steady_clock::time_point t0) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-}
 
 LayoutBenchRun summarise(const std::string& method, const LayoutReport& L, double seconds) {
   LayoutBenchRun r;
@@ -103,7 +105,7 @@ LayoutBenchRow bench_layout(const core::Design& d, const std::string& label, con
     row.width_mm = opt.sheet.sheet_width_mm;
     row.height_mm = opt.sheet.sheet_height_mm;
   }
-  const auto tp = std::chrono::steady_clock::now();
+  const auto tp = Clock::now();
   const PartSet parts = build_parts(d, prof);
   row.parts_seconds = seconds_since(tp);
 
@@ -111,7 +113,7 @@ LayoutBenchRow bench_layout(const core::Design& d, const std::string& label, con
   // One timed, guarded run of a layout method (its time excludes building the parts).
   auto timed = [&](const char* method, const auto& layout_parts) {
     return guarded(method, [&] {
-      const auto t0 = std::chrono::steady_clock::now();
+      const auto t0 = Clock::now();
       const auto L = layout_parts();
       return summarise(method, L, seconds_since(t0));
     });
@@ -132,4 +134,4 @@ LayoutBenchRow bench_layout(const core::Design& d, const std::string& label, con
   return row;
 }
 
-}  // namespace umbrella::fab
+}  // namespace umbrella::studies

@@ -1,6 +1,6 @@
 // `bench validate` core (issue #8): one scan size through the `validate` code path, timed by stage.
 // See scan_bench.hpp for the definitions of the reported figures.
-#include "umbrella/fab/scan_bench.hpp"
+#include "umbrella/studies/scan_bench.hpp"
 
 #include <sys/resource.h>
 #include <unistd.h>
@@ -23,16 +23,18 @@
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/mesh_io.hpp"
 #include "umbrella/io/point_cloud_io.hpp"
+#include "umbrella/studies/study.hpp"
 
-namespace umbrella::fab {
+namespace umbrella::studies {
+
+using fab::rotation_angle_deg;
+using fab::ScanValidationReport;
+using fab::Similarity;
+using fab::SyntheticScan;
+using fab::SyntheticScanRecipe;
+
 namespace {
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
-
-double seconds_since(Clock::time_point t0) {
-  return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
 // Peak resident set size of the process so far, MiB (Linux and BSD report ru_maxrss in KiB).
 double getrusage_peak_mb() {
   rusage u{};
@@ -239,4 +241,4 @@ ScanBenchRow bench_scan_validation(const core::TriangleMesh& target, const std::
   return row;
 }
 
-}  // namespace umbrella::fab
+}  // namespace umbrella::studies

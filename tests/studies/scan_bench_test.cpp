@@ -6,8 +6,8 @@
 #include <filesystem>
 
 #include "umbrella/core/error.hpp"
-#include "umbrella/fab/scan_bench.hpp"
 #include "umbrella/fab/scan/synthetic_scan.hpp"
+#include "umbrella/studies/scan_bench.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella {
@@ -15,9 +15,10 @@ namespace {
 
 TEST(ScanBench, SmallScanThroughTheValidatePath) {
   test::TempDir tmp;
-  fab::ScanBenchOptions opt;
+  studies::ScanBenchOptions opt;
   opt.work_dir = tmp.path().string();
-  const fab::ScanBenchRow r = fab::bench_scan_validation(fab::analytic_saddle(), "saddle", 20000, opt);
+  const studies::ScanBenchRow r =
+      studies::bench_scan_validation(fab::analytic_saddle(), "saddle", 20000, opt);
   ASSERT_TRUE(r.ok()) << r.error;
   EXPECT_EQ(r.points, r.inliers + r.outliers);
   EXPECT_NEAR(static_cast<double>(r.points), 20000, 2);
@@ -57,9 +58,9 @@ TEST(ScanBench, SmallScanThroughTheValidatePath) {
 
 TEST(ScanBench, RegistrationFailureIsRecordedNotThrown) {
   // 5 % outliers but 99 % overlap required: registration fails, which the row records.
-  fab::ScanBenchOptions opt;
+  studies::ScanBenchOptions opt;
   opt.validation.min_overlap = 0.99;
-  const fab::ScanBenchRow r = fab::bench_scan_validation(fab::analytic_saddle(), "saddle", 5000, opt);
+  const studies::ScanBenchRow r = studies::bench_scan_validation(fab::analytic_saddle(), "saddle", 5000, opt);
   EXPECT_FALSE(r.ok());
   EXPECT_FALSE(std::isfinite(r.total_seconds));
   EXPECT_FALSE(std::isfinite(r.scale_error));

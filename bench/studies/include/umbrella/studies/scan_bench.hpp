@@ -6,7 +6,7 @@
 // `umbrella-fab validate scan.ply --target target.obj --report … --heatmap … --histogram …` runs on
 // those files and every stage is timed (wall clock, this thread):
 //   read      io::read_point_cloud of the scan PLY (plus io::read_triangle_mesh of the target);
-//   validate  fab::validate_scan, split by ScanValidationTimings: input checks, target AABB tree,
+//   validate  fab::validate_scan, split by fab::ScanValidationTimings: input checks, target AABB tree,
 //             downsampling, global registration (PCA candidates + coarse ICP), ICP refinement,
 //             distances of every point, statistics, coverage;
 //   write     report JSON (io::write_json), heatmap PLY (write_heatmap), histogram SVG.
@@ -23,14 +23,14 @@
 #include "umbrella/fab/scan/scan_validation.hpp"
 #include "umbrella/fab/scan/synthetic_scan.hpp"
 
-namespace umbrella::fab {
+namespace umbrella::studies {
 
 struct ScanBenchOptions {
   /// Noise, outliers, coverage and pose range of the synthetic scan (the tests' recipe by default:
   /// 0.2 % noise, 5 % outliers, 60 % coverage, scale 0.1..10). `inliers` is overwritten from the size.
-  SyntheticScanRecipe recipe;
-  unsigned seed = 1;                 ///< of the synthetic scan; default 1
-  ScanValidationOptions validation;  ///< as `validate` with its defaults
+  fab::SyntheticScanRecipe recipe;
+  unsigned seed = 1;                      ///< of the synthetic scan; default 1
+  fab::ScanValidationOptions validation;  ///< as `validate` with its defaults
   /// Folder for the scan, target, report, heatmap and histogram files. Empty (default): a fresh
   /// folder under the system temporary folder. The files are removed afterwards unless keep_files.
   std::string work_dir;
@@ -49,7 +49,7 @@ struct ScanBenchRow {
   // The validate code path, s (NaN when it failed before the stage).
   double read_seconds = kNaN;         ///< io::read_point_cloud of the scan
   double target_read_seconds = kNaN;  ///< io::read_triangle_mesh of the target OBJ
-  ScanValidationTimings stages;       ///< the stages of validate_scan
+  fab::ScanValidationTimings stages;  ///< the stages of validate_scan
   double validate_seconds = kNaN;     ///< wall time of validate_scan
   double report_seconds = kNaN, heatmap_seconds = kNaN, histogram_seconds = kNaN;
   double total_seconds = kNaN;  ///< wall time of the whole path
@@ -94,4 +94,4 @@ struct ScanBenchRow {
 ScanBenchRow bench_scan_validation(const core::TriangleMesh& target, const std::string& label,
                                    std::size_t points, const ScanBenchOptions& options = {});
 
-}  // namespace umbrella::fab
+}  // namespace umbrella::studies
