@@ -1,0 +1,228 @@
+// run_height_optimization: the outer loop of the design optimisation. NLopt's gradient algorithms
+// (L-BFGS, MMA, SLSQP, TNewton) with restarts after line-search failures, or our Newton-CG
+// (newton_cg.cpp); the best iterate is kept and reported.
+#include <spdlog/spdlog.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <nlopt.hpp>
+#include <tuple>
+
+#include "newton_cg.hpp"
+#include "umbrella/core/error.hpp"
+
+namespace umbrella::design {
+
+using Eigen::VectorXd;
+using SpMat = Eigen::SparseMatrix<double>;
+
+namespace {
+
+std::string nlopt_status(nlopt::result r) {
+  switch (r) {
+    case nlopt::SUCCESS:
+      return "SUCCESS";
+    case nlopt::STOPVAL_REACHED:
+      return "STOPVAL_REACHED";
+    case nlopt::FTOL_REACHED:
+      return "FTOL_REACHED";
+    case nlopt::XTOL_REACHED:
+      return "XTOL_REACHED";
+    case nlopt::MAXEVAL_REACHED:
+      return "MAXEVAL_REACHED";
+    case nlopt::MAXTIME_REACHED:
+      return "MAXTIME_REACHED";
+    case nlopt::FAILURE:
+      return "FAILURE";
+    case nlopt::INVALID_ARGS:
+      return "INVALID_ARGS";
+    case nlopt::OUT_OF_MEMORY:
+      return "OUT_OF_MEMORY";
+    case nlopt::ROUNDOFF_LIMITED:
+      return "ROUNDOFF_LIMITED";
+    case nlopt::FORCED_STOP:
+      return "FORCED_STOP";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+nlopt::algorithm nlopt_algorithm(OptimizationAlgorithm a) {
+  switch (a) {
+    case OptimizationAlgorithm::Lbfgs:
+      return nlopt::LD_LBFGS;
+    case OptimizationAlgorithm::Mma:
+      return nlopt::LD_MMA;
+    case OptimizationAlgorithm::Slsqp:
+      return nlopt::LD_SLSQP;
+    case OptimizationAlgorithm::TNewton:
+      return nlopt::LD_TNEWTON_PRECOND_RESTART;
+    case OptimizationAlgorithm::NewtonCg:
+      break;  // our own (newton_cg below), not NLopt
+  }
+  return nlopt::LD_LBFGS;
+}
+
+}  // namespace
+
+OptimizationReport run_height_optimization(HeightOptimizer& hopt, const OptimizationOptions& options) {
+  options.validate();
+  const auto t0 = std::chrono::steady_clock::now();
+  OptimizationReport rep;
+  const int nv = hopt.num_variables();
+  const VectorXd lower = hopt.lower_bounds();
+  VectorXd p = hopt.initial_parameters();
+  const int newton0 = hopt.newton_iterations();
+
+  std::string why;
+  rep.before = hopt.evaluate(p, &why);
+  if (!std::isfinite(rep.before.total)) throw SolverError("optimize: the initial equilibrium failed: " + why);
+  hopt.remember_best();
+  VectorXd g = hopt.gradient();
+  rep.gradient_norm_before = g.norm();
+  VectorXd best_p = p;
+  double best_J = rep.before.total;
+  {
+    IterationRecord rec{0, 1, rep.before, rep.gradient_norm_before, hopt.deviation().max_rel};
+    rep.history.push_back(rec);
+    if (options.on_iteration) options.on_iteration(rec);
+  }
+
+  // Leave the optimizer at the best equilibrium (warm start from it: zero or one Newton step) and
+  // complete the report.
+  auto finish = [&]() {
+    hopt.restore_best();
+    rep.after = hopt.evaluate(best_p, &why);
+    if (!std::isfinite(rep.after.total))
+      throw SolverError("optimize: re-solving the best heights failed: " + why);
+    rep.gradient_norm_after = hopt.gradient().norm();
+    rep.deviation_after = hopt.deviation();
+    std::tie(rep.top_mm, rep.bottom_mm) = hopt.heights_mm(best_p);
+    rep.newton_iterations = hopt.newton_iterations() - newton0;
+    rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return rep;
+  };
+  if (options.algorithm == OptimizationAlgorithm::NewtonCg) {
+    double J = best_J;
+    run_newton_cg(hopt, options, rep, best_p, J, g);
+    best_J = J;
+    return finish();
+  }
+  const int max_evaluations =
+      options.max_evaluations > 0 ? options.max_evaluations : 5 * options.max_iterations;
+  const double upper = 10 * p.maxCoeff();
+  bool hit_max_iterations = false;
+  struct Ctx {
+    HeightOptimizer* h;
+    nlopt::opt* o;
+    const OptimizationOptions* options;
+    OptimizationReport* rep;
+    VectorXd* best_p;
+    double* best_J;
+    bool* hit_max;
+    int evaluations = 1;
+    int stage_iterations0 = 0;  // budgets apply per attraction stage
+  } ctx{&hopt, nullptr, &options, &rep, &best_p, &best_J, &hit_max_iterations};
+  auto objective = [](const std::vector<double>& xv, std::vector<double>& grad, void* data) -> double {
+    auto& c = *static_cast<Ctx*>(data);
+    const VectorXd x = Eigen::Map<const VectorXd>(xv.data(), static_cast<int>(xv.size()));
+    ++c.evaluations;
+    std::string reason;
+    const ObjectiveTerms t = c.h->evaluate(x, &reason);
+    if (!std::isfinite(t.total)) {
+      // Rejected: +∞ makes NLopt's line search back off; never accepted as an iterate.
+      ++c.rep->rejected_evaluations;
+      c.rep->rejection_reasons.push_back(reason);
+      spdlog::warn("optimize: evaluation {} rejected: {}", c.evaluations, reason);
+      std::fill(grad.begin(), grad.end(), 0.0);
+      return HUGE_VAL;
+    }
+    double gnorm = 0;
+    if (!grad.empty()) {
+      const VectorXd gp = c.h->gradient();
+      std::copy(gp.data(), gp.data() + gp.size(), grad.begin());
+      gnorm = gp.norm();
+    }
+    if (t.total < *c.best_J) {
+      *c.best_J = t.total;
+      *c.best_p = x;
+      c.h->remember_best();
+      ++c.rep->iterations;
+      IterationRecord rec{c.rep->iterations, c.evaluations, t, gnorm, c.h->deviation().max_rel};
+      c.rep->history.push_back(rec);
+      if (c.options->on_iteration) c.options->on_iteration(rec);
+      if (c.rep->iterations - c.stage_iterations0 >= c.options->max_iterations) {
+        *c.hit_max = true;
+        c.o->force_stop();
+      }
+    }
+    return t.total;
+  };
+  // NLopt's L-BFGS ends with FAILURE when a line search cannot decrease J (a gradient that is
+  // off where the equilibrium is soft, as on saddles). After progress, restart it from the best
+  // point with a fresh memory, at most max_restarts times, within the same budgets.
+  for (std::size_t stage = 0; stage <= options.attraction_schedule.size(); ++stage) {
+    hit_max_iterations = false;
+    ctx.stage_iterations0 = rep.iterations;
+    const int stage_evaluations0 = ctx.evaluations;
+    if (stage > 0) {
+      // Next attraction weight (method-notes §3.6): the best equilibrium re-solved in the new scene.
+      hopt.restore_best();
+      hopt.set_simulation_attraction(options.attraction_schedule[stage - 1]);
+      const ObjectiveTerms t = hopt.evaluate(best_p, &why);
+      if (!std::isfinite(t.total)) throw SolverError("optimize: the next attraction stage failed: " + why);
+      hopt.remember_best();
+      best_J = t.total;
+      spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %",
+                   hopt.simulation_attraction(), t.total, 100 * hopt.deviation().max_rel);
+    }
+    for (int run = 0;; ++run) {
+      const int iterations_before = rep.iterations;
+      const double best_before = best_J;
+      nlopt::opt o(nlopt_algorithm(options.algorithm), static_cast<unsigned>(nv));
+      o.set_lower_bounds(std::vector<double>(lower.data(), lower.data() + nv));
+      // No upper bound in the authors' problem; MMA/SLSQP need a finite box, so 10× the largest start.
+      o.set_upper_bounds(std::vector<double>(nv, upper));
+      o.set_ftol_rel(options.relative_objective_tolerance);
+      o.set_xtol_rel(options.relative_parameter_tolerance);
+      o.set_maxeval(std::max(1, max_evaluations - (ctx.evaluations - stage_evaluations0)));
+      ctx.o = &o;
+      o.set_min_objective(objective, &ctx);
+      hopt.restore_best();
+      std::vector<double> xv(best_p.data(), best_p.data() + nv);
+      double fmin = 0;
+      try {
+        const nlopt::result r = o.optimize(xv, fmin);
+        rep.status = nlopt_status(r);
+        rep.success = r > 0;
+      } catch (const nlopt::forced_stop&) {
+        rep.status = hit_max_iterations ? "MAX_ITERATIONS" : "FORCED_STOP";
+        rep.success = hit_max_iterations;  // our own stopping rule on accepted iterations
+      } catch (const nlopt::roundoff_limited&) {
+        rep.status = "ROUNDOFF_LIMITED";  // a failure code of NLopt, reported as such
+        rep.success = false;
+      } catch (const std::invalid_argument& e) {
+        rep.status = std::string("INVALID_ARGS: ") + e.what();
+      } catch (const std::bad_alloc&) {
+        rep.status = "OUT_OF_MEMORY";
+      } catch (const std::runtime_error& e) {
+        rep.status = std::string("FAILURE: ") + e.what();
+      }
+      const bool line_search_failure =
+          rep.status == "ROUNDOFF_LIMITED" || rep.status.rfind("FAILURE", 0) == 0;
+      const bool progressed = rep.iterations > iterations_before && best_J < best_before;
+      if (!line_search_failure || !progressed || run >= options.max_restarts ||
+          ctx.evaluations - stage_evaluations0 >= max_evaluations)
+        break;
+      ++rep.restarts;
+      spdlog::info("optimize: NLopt stopped with {} after {} iterations; restart {} from the best point",
+                   rep.status, rep.iterations, rep.restarts);
+    }
+  }
+  rep.evaluations = ctx.evaluations;
+
+  return finish();
+}
+
+}  // namespace umbrella::design

@@ -1,0 +1,75 @@
+// The options of the height optimisation: algorithm names, defaults and their checks.
+#include <cmath>
+
+#include "umbrella/core/error.hpp"
+#include "umbrella/design/optimization.hpp"
+
+namespace umbrella::design {
+
+const char* to_string(OptimizationAlgorithm a) {
+  switch (a) {
+    case OptimizationAlgorithm::Lbfgs:
+      return "lbfgs";
+    case OptimizationAlgorithm::Mma:
+      return "mma";
+    case OptimizationAlgorithm::Slsqp:
+      return "slsqp";
+    case OptimizationAlgorithm::TNewton:
+      return "tnewton";
+    case OptimizationAlgorithm::NewtonCg:
+      return "newton-cg";
+  }
+  return "?";
+}
+
+OptimizationAlgorithm optimization_algorithm_from_string(const std::string& s) {
+  for (auto a : {OptimizationAlgorithm::Lbfgs, OptimizationAlgorithm::Mma, OptimizationAlgorithm::Slsqp,
+                 OptimizationAlgorithm::TNewton, OptimizationAlgorithm::NewtonCg})
+    if (s == to_string(a)) return a;
+  throw InvalidInput(str_cat("--algorithm: \"", s, "\" is not one of lbfgs, mma, slsqp, tnewton, newton-cg"));
+}
+
+simulate::NewtonOptions OptimizationOptions::default_equilibrium() {
+  simulate::NewtonOptions n;
+  n.max_iterations = 50;  // method-notes §3.5: design evaluations allow 50 iterations
+  n.energy_increase_limit = 2.5;
+  n.gradient_tolerance = 1e-8;
+  return n;
+}
+
+void OptimizationOptions::validate() const {
+  UMBRELLA_REQUIRE(std::isfinite(energy_weight) && energy_weight >= 0,
+                   "optimize: energy weight must be >= 0, got ", energy_weight);
+  UMBRELLA_REQUIRE(std::isfinite(fit_weight) && fit_weight >= 0, "optimize: fit weight must be >= 0, got ",
+                   fit_weight);
+  UMBRELLA_REQUIRE(std::isfinite(force_weight) && force_weight >= 0,
+                   "optimize: force weight must be >= 0, got ", force_weight);
+  UMBRELLA_REQUIRE(std::isfinite(force_normal_weight) && force_normal_weight >= 0 &&
+                       std::isfinite(force_tangential_weight) && force_tangential_weight >= 0 &&
+                       std::isfinite(force_torque_weight) && force_torque_weight >= 0,
+                   "optimize: the force term's normal, tangential and torque weights must be >= 0");
+  UMBRELLA_REQUIRE(std::isnan(force_threshold_n) || std::isfinite(force_threshold_n),
+                   "optimize: the force threshold must be finite (or NaN for automatic)");
+  UMBRELLA_REQUIRE(energy_weight > 0 || fit_weight > 0 || force_weight > 0,
+                   "optimize: every objective term is switched off");
+  UMBRELLA_REQUIRE(fit_rest_share >= 0 && fit_rest_share <= 1, "optimize: fit jp must lie in [0, 1]");
+  UMBRELLA_REQUIRE(simulation_rest_share >= 0 && simulation_rest_share <= 1,
+                   "optimize: simulation jp must lie in [0, 1]");
+  UMBRELLA_REQUIRE(std::isfinite(simulation_attraction) && simulation_attraction > 0,
+                   "optimize: simulation attraction must be > 0 (it fixes the rigid motion), got ",
+                   simulation_attraction);
+  UMBRELLA_REQUIRE(std::isfinite(max_height_step), "optimize: max_height_step must be finite");
+  for (double w : attraction_schedule)
+    UMBRELLA_REQUIRE(std::isfinite(w) && w > 0, "optimize: attraction schedule weights must be > 0, got ", w);
+  UMBRELLA_REQUIRE(std::isfinite(trust_radius) && trust_radius > 0, "optimize: trust_radius must be > 0");
+  UMBRELLA_REQUIRE(std::isfinite(gradient_tolerance) && gradient_tolerance >= 0,
+                   "optimize: gradient_tolerance must be >= 0");
+  UMBRELLA_REQUIRE(max_restarts >= 0 && max_restarts <= 1000, "optimize: max_restarts must lie in [0, 1000]");
+  UMBRELLA_REQUIRE(max_iterations >= 1 && max_iterations <= 100000,
+                   "optimize: --max-iters must lie in [1, 100000], got ", max_iterations);
+  UMBRELLA_REQUIRE(relative_objective_tolerance >= 0 && relative_parameter_tolerance >= 0,
+                   "optimize: tolerances must be >= 0");
+  equilibrium.validate();
+}
+
+}  // namespace umbrella::design
