@@ -6,6 +6,7 @@
 #include <fstream>
 #include <set>
 #include <sstream>
+#include <tuple>
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
@@ -63,6 +64,53 @@ core::BoundingBox extents(const DxfDocument& doc) {
   return b;
 }
 
+void begin_section(GroupWriter& g, const char* name) {
+  g.code(0, "SECTION");
+  g.code(2, name);
+}
+
+// $EXTMIN/$EXTMAX of the header: the drawing's extents.
+void header_extents(GroupWriter& g, const DxfDocument& doc) {
+  const core::BoundingBox b = extents(doc);
+  g.code(9, "$EXTMIN");
+  g.point(10, b.lo.x(), b.lo.y(), b.lo.z());
+  g.code(9, "$EXTMAX");
+  g.point(10, b.hi.x(), b.hi.y(), b.hi.z());
+}
+
+// $INSUNITS/$MEASUREMENT of the header: the drawing's units (millimetres, metric).
+void header_units(GroupWriter& g, const DxfDocument& doc) {
+  g.code(9, "$INSUNITS");
+  g.code(70, doc.insunits);
+  g.code(9, "$MEASUREMENT");
+  g.code(70, 1);  // metric
+}
+
+// The fields of a solid line type after its name (the same in both versions).
+void ltype_fields(GroupWriter& g, const std::string& name, const std::string& description) {
+  g.code(2, name);
+  g.code(70, 0);
+  g.code(3, description);
+  g.code(72, 65);
+  g.code(73, 0);
+  g.real(40, 0.0);
+}
+
+// The fields of a layer record after its head (the same in both versions).
+void layer_fields(GroupWriter& g, const std::string& name, int color, const char* ltype) {
+  g.code(2, name);
+  g.code(70, 0);
+  g.code(62, color);
+  g.code(6, ltype);
+}
+
+// The geometry and text of a TEXT entity (after its layer or subclass marker).
+void text_fields(GroupWriter& g, const DxfText& t) {
+  g.point(10, t.position.x(), t.position.y(), 0.0);
+  g.real(40, t.height);
+  g.code(1, t.text);
+}
+
 void validate(const DxfDocument& doc) {
   std::set<std::string> declared;
   for (const auto& l : doc.layers) {
@@ -84,45 +132,28 @@ void validate(const DxfDocument& doc) {
 // R12
 
 void write_header_r12(GroupWriter& g, const DxfDocument& doc) {
-  const core::BoundingBox b = extents(doc);
-  g.code(0, "SECTION");
-  g.code(2, "HEADER");
+  begin_section(g, "HEADER");
   g.code(9, "$ACADVER");
   g.code(1, "AC1009");
-  g.code(9, "$INSUNITS");
-  g.code(70, doc.insunits);
-  g.code(9, "$MEASUREMENT");
-  g.code(70, 1);  // metric
-  g.code(9, "$EXTMIN");
-  g.point(10, b.lo.x(), b.lo.y(), b.lo.z());
-  g.code(9, "$EXTMAX");
-  g.point(10, b.hi.x(), b.hi.y(), b.hi.z());
+  header_units(g, doc);
+  header_extents(g, doc);
   g.code(0, "ENDSEC");
 }
 
 void write_tables_r12(GroupWriter& g, const DxfDocument& doc) {
-  g.code(0, "SECTION");
-  g.code(2, "TABLES");
+  begin_section(g, "TABLES");
   g.code(0, "TABLE");
   g.code(2, "LTYPE");
   g.code(70, 1);
   g.code(0, "LTYPE");
-  g.code(2, "CONTINUOUS");
-  g.code(70, 0);
-  g.code(3, "Solid line");
-  g.code(72, 65);
-  g.code(73, 0);
-  g.real(40, 0.0);
+  ltype_fields(g, "CONTINUOUS", "Solid line");
   g.code(0, "ENDTAB");
   g.code(0, "TABLE");
   g.code(2, "LAYER");
   g.code(70, static_cast<int>(doc.layers.size()));
   for (const auto& l : doc.layers) {
     g.code(0, "LAYER");
-    g.code(2, l.name);
-    g.code(70, 0);
-    g.code(62, l.color);
-    g.code(6, "CONTINUOUS");
+    layer_fields(g, l.name, l.color, "CONTINUOUS");
   }
   g.code(0, "ENDTAB");
   g.code(0, "ENDSEC");
@@ -146,17 +177,14 @@ void write_polyline_r12(GroupWriter& g, const DxfPolyline& p) {
 void write_text_r12(GroupWriter& g, const DxfText& t) {
   g.code(0, "TEXT");
   g.code(8, t.layer);
-  g.point(10, t.position.x(), t.position.y(), 0.0);
-  g.real(40, t.height);
-  g.code(1, t.text);
+  text_fields(g, t);
 }
 
 void write_r12(std::ostream& os, const DxfDocument& doc) {
   GroupWriter g(os);
   write_header_r12(g, doc);
   write_tables_r12(g, doc);
-  g.code(0, "SECTION");
-  g.code(2, "ENTITIES");
+  begin_section(g, "ENTITIES");
   for (const auto& p : doc.polylines) write_polyline_r12(g, p);
   for (const auto& t : doc.texts) write_text_r12(g, t);
   g.code(0, "ENDSEC");
@@ -206,60 +234,55 @@ void begin_record(GroupWriter& g, Handles& h, const char* type, const std::strin
   g.code(100, subclass);
 }
 
+// Common head of an entity: type, handle, owner, subclass, (paper space,) layer.
+void entity_head(GroupWriter& g, Handles& h, const char* type, const std::string& owner,
+                 const std::string& layer, bool paper = false) {
+  g.code(0, type);
+  g.code(5, h.next());
+  g.code(330, owner);
+  g.code(100, "AcDbEntity");
+  if (paper) g.code(67, 1);
+  g.code(8, layer);
+}
+
 struct R2000Owners {
   std::string model_space, paper_space;  ///< BLOCK_RECORD handles (entity owners)
 };
 
 R2000Owners write_tables_r2000(GroupWriter& g, Handles& h, const DxfDocument& doc) {
   const core::BoundingBox b = extents(doc);
-  g.code(0, "SECTION");
-  g.code(2, "TABLES");
+  begin_section(g, "TABLES");
 
   // VPORT *Active, centred on the drawing so it opens showing everything.
   std::string t = begin_table(g, h, "VPORT", 1);
   begin_record(g, h, "VPORT", t, "AcDbViewportTableRecord");
   g.code(2, "*Active");
   g.code(70, 0);
-  g.real(10, 0.0);
-  g.real(20, 0.0);
-  g.real(11, 1.0);
-  g.real(21, 1.0);
-  g.real(12, 0.5 * (b.lo.x() + b.hi.x()));
-  g.real(22, 0.5 * (b.lo.y() + b.hi.y()));
-  g.real(13, 0.0);
-  g.real(23, 0.0);
-  g.real(14, 1.0);
-  g.real(24, 1.0);
-  g.real(15, 10.0);
-  g.real(25, 10.0);
+  // Corners, centre, snap base/spacing, grid (2-D points as x/y group pairs).
+  const double cx = 0.5 * (b.lo.x() + b.hi.x()), cy = 0.5 * (b.lo.y() + b.hi.y());
+  for (const auto& [c, x, y] :
+       {std::tuple{10, 0.0, 0.0}, std::tuple{11, 1.0, 1.0}, std::tuple{12, cx, cy}, std::tuple{13, 0.0, 0.0},
+        std::tuple{14, 1.0, 1.0}, std::tuple{15, 10.0, 10.0}}) {
+    g.real(c, x);
+    g.real(c + 10, y);
+  }
   g.point(16, 0.0, 0.0, 1.0);  // view direction
   g.point(17, 0.0, 0.0, 0.0);  // target
-  g.real(40, std::max(1.1 * std::max(b.hi.y() - b.lo.y(), 0.75 * (b.hi.x() - b.lo.x())), 1.0));
-  g.real(41, 1.34);
-  g.real(42, 50.0);
-  g.real(43, 0.0);
-  g.real(44, 0.0);
-  g.real(50, 0.0);
-  g.real(51, 0.0);
-  g.code(71, 0);
-  g.code(72, 100);
-  g.code(73, 1);
-  g.code(74, 3);
-  g.code(75, 0);
-  g.code(76, 0);
-  g.code(77, 0);
-  g.code(78, 0);
+  const double view_height = std::max(1.1 * std::max(b.hi.y() - b.lo.y(), 0.75 * (b.hi.x() - b.lo.x())), 1.0);
+  // View height, aspect, lens, clipping planes, snap and twist angles.
+  for (const auto& [c, v] : {std::pair{40, view_height}, std::pair{41, 1.34}, std::pair{42, 50.0},
+                             std::pair{43, 0.0}, std::pair{44, 0.0}, std::pair{50, 0.0}, std::pair{51, 0.0}})
+    g.real(c, v);
+  // View mode, circle zoom, fast zoom, UCS icon, snap, grid, snap style and isopair.
+  for (const auto& [c, v] : {std::pair{71, 0}, std::pair{72, 100}, std::pair{73, 1}, std::pair{74, 3},
+                             std::pair{75, 0}, std::pair{76, 0}, std::pair{77, 0}, std::pair{78, 0}})
+    g.code(c, v);
   g.code(0, "ENDTAB");
 
   t = begin_table(g, h, "LTYPE", 3);
   for (const char* name : {"ByBlock", "ByLayer", "Continuous"}) {
     begin_record(g, h, "LTYPE", t, "AcDbLinetypeTableRecord");
-    g.code(2, name);
-    g.code(70, 0);
-    g.code(3, std::string(name) == "Continuous" ? "Solid line" : "");
-    g.code(72, 65);
-    g.code(73, 0);
-    g.real(40, 0.0);
+    ltype_fields(g, name, std::string(name) == "Continuous" ? "Solid line" : "");
   }
   g.code(0, "ENDTAB");
 
@@ -267,10 +290,7 @@ R2000Owners write_tables_r2000(GroupWriter& g, Handles& h, const DxfDocument& do
   t = begin_table(g, h, "LAYER", static_cast<int>(doc.layers.size()) + (has_zero ? 0 : 1));
   auto layer = [&](const std::string& name, int color) {
     begin_record(g, h, "LAYER", t, "AcDbLayerTableRecord");
-    g.code(2, name);
-    g.code(70, 0);
-    g.code(62, color);
-    g.code(6, "Continuous");
+    layer_fields(g, name, color, "Continuous");
   };
   if (!has_zero) layer("0", 7);
   for (const auto& l : doc.layers) layer(l.name, l.color);
@@ -325,43 +345,27 @@ R2000Owners write_tables_r2000(GroupWriter& g, Handles& h, const DxfDocument& do
 }
 
 void write_blocks_r2000(GroupWriter& g, Handles& h, const R2000Owners& o) {
-  g.code(0, "SECTION");
-  g.code(2, "BLOCKS");
+  begin_section(g, "BLOCKS");
   for (int paper = 0; paper < 2; ++paper) {
     const std::string& owner = paper ? o.paper_space : o.model_space;
     const char* name = paper ? "*Paper_Space" : "*Model_Space";
-    g.code(0, "BLOCK");
-    g.code(5, h.next());
-    g.code(330, owner);
-    g.code(100, "AcDbEntity");
-    if (paper) g.code(67, 1);
-    g.code(8, "0");
+    entity_head(g, h, "BLOCK", owner, "0", paper);
     g.code(100, "AcDbBlockBegin");
     g.code(2, name);
     g.code(70, 0);
     g.point(10, 0.0, 0.0, 0.0);
     g.code(3, name);
     g.code(1, "");
-    g.code(0, "ENDBLK");
-    g.code(5, h.next());
-    g.code(330, owner);
-    g.code(100, "AcDbEntity");
-    if (paper) g.code(67, 1);
-    g.code(8, "0");
+    entity_head(g, h, "ENDBLK", owner, "0", paper);
     g.code(100, "AcDbBlockEnd");
   }
   g.code(0, "ENDSEC");
 }
 
 void write_entities_r2000(GroupWriter& g, Handles& h, const DxfDocument& doc, const std::string& owner) {
-  g.code(0, "SECTION");
-  g.code(2, "ENTITIES");
+  begin_section(g, "ENTITIES");
   for (const auto& p : doc.polylines) {
-    g.code(0, "LWPOLYLINE");
-    g.code(5, h.next());
-    g.code(330, owner);
-    g.code(100, "AcDbEntity");
-    g.code(8, p.layer);
+    entity_head(g, h, "LWPOLYLINE", owner, p.layer);
     g.code(100, "AcDbPolyline");
     g.code(90, static_cast<int>(p.points.size()));
     g.code(70, p.closed ? 1 : 0);
@@ -372,15 +376,9 @@ void write_entities_r2000(GroupWriter& g, Handles& h, const DxfDocument& doc, co
     }
   }
   for (const auto& t : doc.texts) {
-    g.code(0, "TEXT");
-    g.code(5, h.next());
-    g.code(330, owner);
-    g.code(100, "AcDbEntity");
-    g.code(8, t.layer);
+    entity_head(g, h, "TEXT", owner, t.layer);
     g.code(100, "AcDbText");
-    g.point(10, t.position.x(), t.position.y(), 0.0);
-    g.real(40, t.height);
-    g.code(1, t.text);
+    text_fields(g, t);
     g.code(100, "AcDbText");
   }
   g.code(0, "ENDSEC");
@@ -388,8 +386,7 @@ void write_entities_r2000(GroupWriter& g, Handles& h, const DxfDocument& doc, co
 
 void write_objects_r2000(GroupWriter& g, Handles& h) {
   const std::string root = h.next(), group = h.next();
-  g.code(0, "SECTION");
-  g.code(2, "OBJECTS");
+  begin_section(g, "OBJECTS");
   g.code(0, "DICTIONARY");
   g.code(5, root);
   g.code(330, "0");
@@ -409,8 +406,7 @@ void write_r2000(std::ostream& os, const DxfDocument& doc) {
   Handles h;
   std::ostringstream body;
   GroupWriter gb(body);
-  gb.code(0, "SECTION");
-  gb.code(2, "CLASSES");
+  begin_section(gb, "CLASSES");
   gb.code(0, "ENDSEC");
   const R2000Owners owners = write_tables_r2000(gb, h, doc);
   write_blocks_r2000(gb, h, owners);
@@ -418,24 +414,16 @@ void write_r2000(std::ostream& os, const DxfDocument& doc) {
   write_objects_r2000(gb, h);
   gb.code(0, "EOF");
 
-  const core::BoundingBox b = extents(doc);
   GroupWriter g(os);
-  g.code(0, "SECTION");
-  g.code(2, "HEADER");
+  begin_section(g, "HEADER");
   g.code(9, "$ACADVER");
   g.code(1, "AC1015");
   g.code(9, "$DWGCODEPAGE");
   g.code(3, "ANSI_1252");
   g.code(9, "$INSBASE");
   g.point(10, 0.0, 0.0, 0.0);
-  g.code(9, "$EXTMIN");
-  g.point(10, b.lo.x(), b.lo.y(), b.lo.z());
-  g.code(9, "$EXTMAX");
-  g.point(10, b.hi.x(), b.hi.y(), b.hi.z());
-  g.code(9, "$INSUNITS");
-  g.code(70, doc.insunits);
-  g.code(9, "$MEASUREMENT");
-  g.code(70, 1);  // metric
+  header_extents(g, doc);
+  header_units(g, doc);
   g.code(9, "$HANDSEED");
   g.code(5, h.seed());
   g.code(0, "ENDSEC");
