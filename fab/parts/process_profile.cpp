@@ -3,8 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <initializer_list>
 #include <nlohmann/json.hpp>
 #include <set>
+#include <utility>
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/io/json_io.hpp"
@@ -44,8 +46,8 @@ std::string builtin_profile_dir() {
 
 namespace {
 
-// Reads fields of one JSON object, remembering which keys were used so unknown keys (typos) are
-// reported instead of silently ignored.
+// Reads fields of one JSON object, remembering which keys were used so unknown
+// keys (typos) are reported instead of silently ignored.
 class Fields {
  public:
   Fields(const json& j, std::string where) : j_(j), where_(std::move(where)) {
@@ -53,34 +55,20 @@ class Fields {
   }
   std::string path(const std::string& key) const { return where_ + key; }
   void number(const char* key, double& v) {
-    used_.insert(key);
-    if (!j_.contains(key)) return;
-    UMBRELLA_REQUIRE(j_.at(key).is_number(), path(key), ": expected a number");
-    v = j_.at(key).get<double>();
-    UMBRELLA_REQUIRE(std::isfinite(v), path(key), ": must be finite");
+    if (read(key, v, &json::is_number, "a number"))
+      UMBRELLA_REQUIRE(std::isfinite(v), path(key), ": must be finite");
   }
-  void integer(const char* key, int& v) {
-    used_.insert(key);
-    if (!j_.contains(key)) return;
-    UMBRELLA_REQUIRE(j_.at(key).is_number_integer(), path(key), ": expected an integer");
-    v = j_.at(key).get<int>();
+  /// number() for each (key, field) in order.
+  void numbers(std::initializer_list<std::pair<const char*, double*>> fields) {
+    for (const auto& [key, v] : fields) number(key, *v);
   }
-  void boolean(const char* key, bool& v) {
-    used_.insert(key);
-    if (!j_.contains(key)) return;
-    UMBRELLA_REQUIRE(j_.at(key).is_boolean(), path(key), ": expected true or false");
-    v = j_.at(key).get<bool>();
-  }
-  void string(const char* key, std::string& v) {
-    used_.insert(key);
-    if (!j_.contains(key)) return;
-    UMBRELLA_REQUIRE(j_.at(key).is_string(), path(key), ": expected a string");
-    v = j_.at(key).get<std::string>();
-  }
+  void integer(const char* key, int& v) { read(key, v, &json::is_number_integer, "an integer"); }
+  void boolean(const char* key, bool& v) { read(key, v, &json::is_boolean, "true or false"); }
+  void string(const char* key, std::string& v) { read(key, v, &json::is_string, "a string"); }
   void color(const char* key, std::array<double, 3>& c) {
-    used_.insert(key);
-    if (!j_.contains(key)) return;
-    const json& a = j_.at(key);
+    const json* field = object(key);
+    if (!field) return;
+    const json& a = *field;
     UMBRELLA_REQUIRE(a.is_array() && a.size() == 3, path(key), ": expected [r, g, b]");
     for (int k = 0; k < 3; ++k) {
       UMBRELLA_REQUIRE(a[k].is_number() && a[k].get<double>() >= 0 && a[k].get<double>() <= 1, path(key),
@@ -93,26 +81,46 @@ class Fields {
     return j_.contains(key) ? &j_.at(key) : nullptr;
   }
   void ignore(const char* key) { used_.insert(key); }
+  /// The object `key` read by `fields` (a callable taking Fields&), its unknown
+  /// keys refused.
+  template <class ReadFields>
+  void nested(const char* key, ReadFields&& fields) {
+    if (const json* o = object(key)) {
+      Fields f(*o, where_ + key + ".");
+      fields(f);
+      f.reject_unknown();
+    }
+  }
   void reject_unknown() const {
     for (auto it = j_.begin(); it != j_.end(); ++it)
       UMBRELLA_REQUIRE(used_.count(it.key()), path(it.key()), ": unknown field");
   }
 
  private:
+  // Marks `key` used; when present, checks its type (`is_type`, else "<key>:
+  // expected <what>") and reads it into v. Returns whether it was present.
+  template <class T>
+  bool read(const char* key, T& v, bool (json::*is_type)() const noexcept, const char* what) {
+    const json* field = object(key);
+    if (!field) return false;
+    UMBRELLA_REQUIRE(((*field).*is_type)(), path(key), ": expected ", what);
+    v = field->get<T>();
+    return true;
+  }
+
   const json& j_;
   std::string where_;
   std::set<std::string> used_;
 };
 
-void read_material(const json& j, const std::string& where, MaterialSpec& m) {
-  Fields f(j, where);
+void read_material(Fields& f, MaterialSpec& m) {
   f.string("name", m.name);
   f.color("color", m.color);
   f.number("density_kg_m3", m.density_kg_m3);
-  f.reject_unknown();
 }
 
-// `grain.<key>`: one of the GrainDirection names; anything else is refused naming the field.
+// `grain.<key>`: one of the GrainDirection names; anything else is refused
+// naming the field.
 void read_grain(Fields& f, const char* key, GrainDirection& g) {
   std::string v = to_string(g);
   f.string(key, v);
@@ -172,62 +180,46 @@ ProcessProfile profile_from_json(const json& j, const std::string& source) {
   f.number("bed_height_mm", p.bed_height_mm);
   f.number("bed_gap_mm", p.bed_gap_mm);
   f.boolean("dogbones", p.dogbones);
-  if (const json* m = f.object("materials")) {
-    Fields fm(*m, source + ": materials.");
-    if (const json* a = fm.object("arm")) read_material(*a, source + ": materials.arm.", p.arm_material);
-    if (const json* a = fm.object("plate"))
-      read_material(*a, source + ": materials.plate.", p.plate_material);
-    if (const json* a = fm.object("spacer"))
-      read_material(*a, source + ": materials.spacer.", p.spacer_material);
-    fm.reject_unknown();
-  }
-  if (const json* t = f.object("tool")) {
-    Fields ft(*t, source + ": tool.");
-    ft.number("diameter_mm", p.tool.diameter_mm);
-    ft.number("step_down_mm", p.tool.step_down_mm);
-    ft.number("stepover_fraction", p.tool.stepover_fraction);
-    ft.number("feed_mm_min", p.tool.feed_mm_min);
-    ft.number("plunge_mm_min", p.tool.plunge_mm_min);
-    ft.number("spindle_rpm", p.tool.spindle_rpm);
-    ft.reject_unknown();
-  }
-  if (const json* t = f.object("tabs")) {
-    Fields ft(*t, source + ": tabs.");
+  f.nested("materials", [&](Fields& fm) {
+    fm.nested("arm", [&](Fields& m) { read_material(m, p.arm_material); });
+    fm.nested("plate", [&](Fields& m) { read_material(m, p.plate_material); });
+    fm.nested("spacer", [&](Fields& m) { read_material(m, p.spacer_material); });
+  });
+  f.nested("tool", [&](Fields& ft) {
+    ft.numbers({{"diameter_mm", &p.tool.diameter_mm},
+                {"step_down_mm", &p.tool.step_down_mm},
+                {"stepover_fraction", &p.tool.stepover_fraction},
+                {"feed_mm_min", &p.tool.feed_mm_min},
+                {"plunge_mm_min", &p.tool.plunge_mm_min},
+                {"spindle_rpm", &p.tool.spindle_rpm}});
+  });
+  f.nested("tabs", [&](Fields& ft) {
     ft.boolean("enabled", p.tabs.enabled);
     ft.integer("count", p.tabs.count);
     ft.number("width_mm", p.tabs.width_mm);
     ft.number("height_mm", p.tabs.height_mm);
-    ft.reject_unknown();
-  }
-  if (const json* g = f.object("gcode")) {
-    Fields fg(*g, source + ": gcode.");
-    fg.number("safe_z_mm", p.gcode.safe_z_mm);
-    fg.number("breakthrough_mm", p.gcode.breakthrough_mm);
-    fg.number("spindle_dwell_s", p.gcode.spindle_dwell_s);
-    fg.reject_unknown();
-  }
-  if (const json* g = f.object("grain")) {
-    Fields fg(*g, source + ": grain.");
+  });
+  f.nested("gcode", [&](Fields& fg) {
+    fg.numbers({{"safe_z_mm", &p.gcode.safe_z_mm},
+                {"breakthrough_mm", &p.gcode.breakthrough_mm},
+                {"spindle_dwell_s", &p.gcode.spindle_dwell_s}});
+  });
+  f.nested("grain", [&](Fields& fg) {
     read_grain(fg, "arm", p.grain.arm);
     read_grain(fg, "plate", p.grain.plate);
-    fg.reject_unknown();
-  }
-  if (const json* r = f.object("rules")) {
-    Fields fr(*r, source + ": rules.");
-    fr.number("min_wall_mm", p.rules.min_wall_mm);
-    fr.number("hinge_min_mm", p.rules.hinge_min_mm);
-    fr.number("hinge_max_mm", p.rules.hinge_max_mm);
-    fr.number("clearance_min_mm", p.rules.clearance_min_mm);
-    fr.number("clearance_max_mm", p.rules.clearance_max_mm);
-    fr.number("tolerance_mm", p.rules.tolerance_mm);
-    fr.reject_unknown();
-  }
-  if (const json* m = f.object("mesh")) {
-    Fields fm(*m, source + ": mesh.");
+  });
+  f.nested("rules", [&](Fields& fr) {
+    fr.numbers({{"min_wall_mm", &p.rules.min_wall_mm},
+                {"hinge_min_mm", &p.rules.hinge_min_mm},
+                {"hinge_max_mm", &p.rules.hinge_max_mm},
+                {"clearance_min_mm", &p.rules.clearance_min_mm},
+                {"clearance_max_mm", &p.rules.clearance_max_mm},
+                {"tolerance_mm", &p.rules.tolerance_mm}});
+  });
+  f.nested("mesh", [&](Fields& fm) {
     fm.number("linear_deflection_mm", p.mesh.linear_deflection_mm);
     fm.number("angular_deflection_rad", p.mesh.angular_deflection_rad);
-    fm.reject_unknown();
-  }
+  });
   f.reject_unknown();
   p.validate();
   return p;
@@ -328,7 +320,8 @@ void ProcessProfile::validate_for(const core::Design& d) const {
   }
   UMBRELLA_REQUIRE(hinge_thickness_mm < t, field(*this, "hinge_thickness_mm"), ": flexure (",
                    hinge_thickness_mm, " mm) must be thinner than the arm (", t, " mm)");
-  // The clip window in a beam is w − 2·slot_wall (+ fit) wide and plate thickness (+ fit) high.
+  // The clip window in a beam is w − 2·slot_wall (+ fit) wide and plate
+  // thickness (+ fit) high.
   const double window = min_w - 2.0 * slot_wall_mm + slot_fit_mm;
   UMBRELLA_REQUIRE(window > 0.5, field(*this, "slot_wall_mm"), ": ", slot_wall_mm,
                    " mm walls leave no clip window in a ", min_w, " mm wide arm");
