@@ -27,6 +27,7 @@ include(UmbrellaDependencies)
 include(UmbrellaModule)
 
 add_subdirectory(core)
+add_subdirectory(spatial)
 add_subdirectory(export)
 add_subdirectory(simulate)
 add_subdirectory(design)

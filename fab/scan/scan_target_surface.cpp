@@ -1,33 +1,15 @@
 #include "scan_target_surface.hpp"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Simple_cartesian.h>
-
 #include <algorithm>
 #include <cmath>
 #include <random>
 #include <unordered_map>
 
 #include "umbrella/core/error.hpp"
+#include "umbrella/spatial/triangle_tree.hpp"
 
 namespace umbrella::fab::detail {
 namespace {
-using K = CGAL::Simple_cartesian<double>;
-using Point = K::Point_3;
-using Triangle = K::Triangle_3;
-using Iterator = std::vector<Triangle>::const_iterator;
-using Primitive = CGAL::AABB_triangle_primitive<K, Iterator>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
-
-core::Vec3 to_vec(const Point& p) {
-  return {p.x(), p.y(), p.z()};
-}
-Point to_point(const core::Vec3& v) {
-  return {v.x(), v.y(), v.z()};
-}
-
 std::uint64_t edge_key(int a, int b) {
   if (a > b) std::swap(a, b);
   return (static_cast<std::uint64_t>(a) << 32) | static_cast<std::uint32_t>(b);
@@ -36,14 +18,13 @@ std::uint64_t edge_key(int a, int b) {
 
 struct TargetSurface::Impl {
   core::TriangleMesh mesh;
-  std::vector<Triangle> triangles;
   std::vector<core::Vec3> face_normals;
   std::vector<core::Vec3> vertex_normals;               // angle-weighted pseudo-normals
   std::vector<std::array<core::Vec3, 3>> edge_normals;  // per face, edge k = (v_k, v_k+1)
   std::vector<std::array<bool, 3>> edge_on_boundary;    // per face: edge k has one face
   std::vector<bool> vertex_on_boundary;
   std::vector<double> cumulative_area;
-  Tree tree;
+  spatial::TriangleTree tree;
 };
 
 TargetSurface::TargetSurface(const core::TriangleMesh& mesh) : impl_(std::make_unique<Impl>()) {
@@ -66,7 +47,6 @@ TargetSurface::TargetSurface(const core::TriangleMesh& mesh) : impl_(std::make_u
     const double twice_area = cr.norm();
     const core::Vec3 n = twice_area > 0 ? core::Vec3(cr / twice_area) : core::Vec3::Zero();
     m.face_normals.push_back(n);
-    m.triangles.emplace_back(to_point(a), to_point(b), to_point(c));
     area += 0.5 * twice_area;
     m.cumulative_area.push_back(area);
     // Angle-weighted vertex pseudo-normal (Bærentzen & Aanæs): Σ α_i n_i over incident faces.
@@ -92,22 +72,18 @@ TargetSurface::TargetSurface(const core::TriangleMesh& mesh) : impl_(std::make_u
       m.edge_on_boundary[f][k] = edge_faces[edge_key(a, b)] == 1;
       if (m.edge_on_boundary[f][k]) m.vertex_on_boundary[a] = m.vertex_on_boundary[b] = true;
     }
-  m.tree.insert(m.triangles.cbegin(), m.triangles.cend());
-  m.tree.build();
-  m.tree.accelerate_distance_queries();
+  m.tree = spatial::TriangleTree(mesh.vertices, mesh.faces);
 }
 
 TargetSurface::~TargetSurface() = default;
 
 TargetSurface::Hit TargetSurface::closest(const core::Vec3& p, const Hit* hint) const {
   const Impl& m = *impl_;
-  const auto [cp, id] =
-      hint ? m.tree.closest_point_and_primitive(
-                 to_point(p), std::make_pair(to_point(hint->point), m.triangles.cbegin() + hint->face))
-           : m.tree.closest_point_and_primitive(to_point(p));
-  const auto f = static_cast<std::size_t>(id - m.triangles.cbegin());
+  const spatial::TriangleTree::Hit hit =
+      hint ? m.tree.closest(p, hint->face, hint->point) : m.tree.closest(p);
+  const auto f = static_cast<std::size_t>(hit.face);
   Hit h;
-  h.point = to_vec(cp);
+  h.point = hit.point;
   h.face_normal = m.face_normals[f];
   h.face = static_cast<int>(f);
   const core::Vec3 d = p - h.point;

@@ -1,6 +1,6 @@
 #pragma once
-// Private to fab/: the target surface as a closest-point oracle (CGAL AABB tree behind a pimpl,
-// so CGAL stays inside scan_target_surface.cpp).
+// Private to fab/scan/: the target surface as a closest-point oracle with signed distances (the
+// closest points come from spatial::TriangleTree, the project's one CGAL AABB tree).
 #include <memory>
 #include <vector>
 

@@ -1,28 +1,15 @@
 #include "umbrella/simulate/target_surface.hpp"
 
-#include <CGAL/AABB_traits.h>
-#include <CGAL/AABB_tree.h>
-#include <CGAL/AABB_triangle_primitive.h>
-#include <CGAL/Simple_cartesian.h>
-
 #include <map>
 
 #include "umbrella/core/error.hpp"
+#include "umbrella/spatial/triangle_tree.hpp"
 
 namespace umbrella::simulate {
 using core::Mat3;
 using core::Vec3;
 
 namespace {
-using K = CGAL::Simple_cartesian<double>;
-using Triangle = K::Triangle_3;
-using Iterator = std::vector<Triangle>::const_iterator;
-using Primitive = CGAL::AABB_triangle_primitive<K, Iterator>;
-using Tree = CGAL::AABB_tree<CGAL::AABB_traits<K, Primitive>>;
-
-Vec3 to_vec(const K::Point_3& p) {
-  return {p.x(), p.y(), p.z()};
-}
 
 // Closest point on segment [a, b] with the projection's Jacobian (eeᵀ inside, 0 at the ends).
 ClosestPoint closest_on_segment(const Vec3& q, const Vec3& a, const Vec3& b) {
@@ -46,8 +33,7 @@ ClosestPoint closest_on_segment(const Vec3& q, const Vec3& a, const Vec3& b) {
 struct TargetSurface::Impl {
   std::vector<Vec3> V;
   std::vector<std::array<int, 3>> F;
-  std::vector<Triangle> triangles;
-  Tree tree;
+  spatial::TriangleTree tree;
   std::vector<std::array<int, 2>> boundary_edges;
   double diag = 0;
 };
@@ -56,15 +42,7 @@ TargetSurface::TargetSurface(const core::TriangleMesh& mesh) : impl_(std::make_u
   UMBRELLA_REQUIRE(!mesh.empty(), "the design has no target surface");
   impl_->V = mesh.vertices;
   impl_->F = mesh.faces;
-  impl_->triangles.reserve(mesh.faces.size());
-  for (const auto& f : mesh.faces) {
-    const Vec3 &a = mesh.vertices[f[0]], &b = mesh.vertices[f[1]], &c = mesh.vertices[f[2]];
-    impl_->triangles.emplace_back(K::Point_3(a.x(), a.y(), a.z()), K::Point_3(b.x(), b.y(), b.z()),
-                                  K::Point_3(c.x(), c.y(), c.z()));
-  }
-  impl_->tree.insert(impl_->triangles.begin(), impl_->triangles.end());
-  impl_->tree.build();
-  impl_->tree.accelerate_distance_queries();
+  impl_->tree = spatial::TriangleTree(mesh.vertices, mesh.faces);
   std::map<std::pair<int, int>, int> count;
   for (const auto& f : mesh.faces)
     for (int k = 0; k < 3; ++k) {
@@ -88,22 +66,17 @@ double TargetSurface::bbox_diagonal() const {
 }
 
 ClosestPoint TargetSurface::closest(const Vec3& q, int* face_hint) const {
-  const K::Point_3 query(q.x(), q.y(), q.z());
-  Tree::Point_and_primitive_id res;
-  const int nf = static_cast<int>(impl_->triangles.size());
-  if (face_hint && *face_hint >= 0 && *face_hint < nf) {
-    const Iterator hinted = impl_->triangles.begin() + *face_hint;
-    const K::Point_3 on_hinted = K().construct_projected_point_3_object()(*hinted, query);
-    res = impl_->tree.closest_point_and_primitive(query, Tree::Point_and_primitive_id(on_hinted, hinted));
-  } else {
-    res = impl_->tree.closest_point_and_primitive(query);
-  }
-  const int f = static_cast<int>(res.second - impl_->triangles.begin());
+  const spatial::TriangleTree& tree = impl_->tree;
+  const spatial::TriangleTree::Hit res =
+      face_hint && *face_hint >= 0 && *face_hint < tree.faces()
+          ? tree.closest(q, *face_hint, tree.closest_on_face(*face_hint, q))
+          : tree.closest(q);
+  const int f = res.face;
   if (face_hint) *face_hint = f;
   const auto& tri = impl_->F[f];
   const Vec3 &a = impl_->V[tri[0]], &b = impl_->V[tri[1]], &c = impl_->V[tri[2]];
   ClosestPoint cp;
-  cp.point = to_vec(res.first);
+  cp.point = res.point;
   // Classify the closest feature from barycentric coordinates to get ∂P/∂Q.
   const Vec3 n = (b - a).cross(c - a);
   const double area2 = n.norm();
