@@ -1,5 +1,7 @@
 // SLS build-volume arrangement (issue #7). See bed_layout.hpp for the bodies, the placement
-// convention and the layout rules.
+// convention and the layout rules. Longer than most files on purpose: it is one algorithm (bodies
+// → height bands → nested footprints → stacked bands → beds, with its independent validator and
+// the shelf baseline it is measured against), whose steps share the band and footprint types.
 #include "umbrella/fab/layout/bed_layout.hpp"
 
 #include <spdlog/spdlog.h>
