@@ -134,6 +134,7 @@ DxfDocument read_dxf(const std::string& path) {
         if (gs[i].code == 20) t.position.y() = to_real(gs[i], path);
         if (gs[i].code == 40) t.height = to_real(gs[i], path);
         if (gs[i].code == 1) t.text = gs[i].value;
+        if (gs[i].code == 50) t.rotation_deg = to_real(gs[i], path);
       }
       doc.texts.push_back(std::move(t));
       continue;

@@ -109,13 +109,22 @@ void text_fields(GroupWriter& g, const DxfText& t) {
   g.point(10, t.position.x(), t.position.y(), 0.0);
   g.real(40, t.height);
   g.code(1, t.text);
+  if (t.rotation_deg != 0) g.real(50, t.rotation_deg);
+}
+
+// The R12 rule for symbol names (A–Z, 0–9, '_', '-', '$'), kept in R2000 files too so that both
+// versions name their layers alike.
+bool r12_name(const std::string& s) {
+  return !s.empty() && std::all_of(s.begin(), s.end(), [](char c) {
+    return (c >= 'A' && c <= 'Z') || (c >= '0' && c <= '9') || c == '_' || c == '-' || c == '$';
+  });
 }
 
 void validate(const DxfDocument& doc) {
   std::set<std::string> declared;
   for (const auto& l : doc.layers) {
-    UMBRELLA_REQUIRE(!l.name.empty() && l.name.find_first_of(" \n") == std::string::npos, "DXF layer name '",
-                     l.name, "' is empty or contains blanks");
+    UMBRELLA_REQUIRE(r12_name(l.name), "DXF layer name '", l.name,
+                     "' is not a valid R12 name (A-Z, 0-9, '_', '-', '$')");
     UMBRELLA_REQUIRE(l.color >= 1 && l.color <= 255, "DXF layer ", l.name, ": colour ", l.color,
                      " not in 1..255");
     declared.insert(l.name);

@@ -23,11 +23,12 @@ namespace {
 
 io::DxfDocument sample_document() {
   io::DxfDocument doc;
-  doc.layers = {{"CUT_OUTSIDE_T3.0", 1}, {"POCKET_D2.60", 3}, {"ENGRAVE_LABEL", 2}};
-  doc.polylines.push_back({"CUT_OUTSIDE_T3.0", {{0, 0}, {10, 0}, {10, 5}, {0, 5}}, -3.0, true});
-  doc.polylines.push_back({"POCKET_D2.60", {{1, 1}, {2, 1}, {2.123456789, 2}}, -2.6, true});
-  doc.polylines.push_back({"CUT_OUTSIDE_T3.0", {{20, 0}, {30, 1}}, 0.0, false});
+  doc.layers = {{"CUT_OUTSIDE_T3_0", 1}, {"POCKET_D2_60", 3}, {"ENGRAVE_LABEL", 2}};
+  doc.polylines.push_back({"CUT_OUTSIDE_T3_0", {{0, 0}, {10, 0}, {10, 5}, {0, 5}}, -3.0, true});
+  doc.polylines.push_back({"POCKET_D2_60", {{1, 1}, {2, 1}, {2.123456789, 2}}, -2.6, true});
+  doc.polylines.push_back({"CUT_OUTSIDE_T3_0", {{20, 0}, {30, 1}}, 0.0, false});
   doc.texts.push_back({"ENGRAVE_LABEL", {5, 2.5}, 1.5, "X001/arm-pair"});
+  doc.texts.push_back({"ENGRAVE_LABEL", {25, 2.5}, 1.2, "U000T", 33.5});
   return doc;
 }
 
@@ -58,6 +59,7 @@ void expect_same_geometry(const io::DxfDocument& a, const io::DxfDocument& b, co
   for (std::size_t i = 0; i < a.texts.size(); ++i) {
     EXPECT_EQ(a.texts[i].text, b.texts[i].text) << what;
     EXPECT_EQ(a.texts[i].layer, b.texts[i].layer) << what;
+    EXPECT_NEAR(a.texts[i].rotation_deg, b.texts[i].rotation_deg, 1e-6) << what;
     EXPECT_LT((a.texts[i].position - b.texts[i].position).norm(), 1e-9) << what;
   }
 }
@@ -225,6 +227,27 @@ TEST(Io3mf, BadInputAndUnwritablePathAreErrors) {
   EXPECT_THROW(io::write_3mf(tmp.file("f/a.3mf"), {{"ok", box({0, 0, 0}, {1, 1, 1})}}), IoError);
   EXPECT_THROW(io::read_3mf(tmp.file("missing.3mf")), IoError);
   EXPECT_EQ(tmp.entries(), std::vector<std::string>{"f"});
+}
+
+TEST(Dxf, LayerNamesMustFollowTheR12RuleInBothVersions) {
+  test::TempDir tmp;
+  for (io::DxfVersion v : {io::DxfVersion::R12, io::DxfVersion::R2000}) {
+    for (const char* bad : {"CUT_OUTSIDE_T3.0", "engrave", "TWO WORDS"}) {
+      io::DxfDocument doc = sample_document();
+      doc.layers.push_back({bad, 4});
+      try {
+        io::write_dxf(tmp.file("bad.dxf"), doc, v);
+        FAIL() << bad;
+      } catch (const InvalidInput& e) {
+        EXPECT_EQ(std::string(e.what()), std::string("DXF layer name '") + bad +
+                                             "' is not a valid R12 name (A-Z, 0-9, '_', '-', '$')");
+      }
+      EXPECT_FALSE(std::filesystem::exists(tmp.file("bad.dxf"))) << "nothing written";
+    }
+    io::DxfDocument ok = sample_document();
+    ok.layers.push_back({"TABS_H1_0-$", 8});
+    EXPECT_NO_THROW(io::write_dxf(tmp.file("ok.dxf"), ok, v));
+  }
 }
 
 }  // namespace

@@ -156,9 +156,9 @@ TEST(IoStl, CheckFindsHolesAndFlippedTriangles) {
 TEST(IoDxf, R12RoundTripKeepsLayersColoursClosedPolylinesAndText) {
   test::TempDir tmp;
   io::DxfDocument doc;
-  doc.layers = {{"CUT_OUTSIDE_T3.0", 1}, {"POCKET_D2.60", 3}, {"ENGRAVE_LABEL", 2}};
-  doc.polylines.push_back({"CUT_OUTSIDE_T3.0", {{0, 0}, {10, 0}, {10, 5}, {0, 5}}, -3.0, true});
-  doc.polylines.push_back({"POCKET_D2.60", {{1, 1}, {2, 1}, {2, 2}}, -2.6, true});
+  doc.layers = {{"CUT_OUTSIDE_T3_0", 1}, {"POCKET_D2_60", 3}, {"ENGRAVE_LABEL", 2}};
+  doc.polylines.push_back({"CUT_OUTSIDE_T3_0", {{0, 0}, {10, 0}, {10, 5}, {0, 5}}, -3.0, true});
+  doc.polylines.push_back({"POCKET_D2_60", {{1, 1}, {2, 1}, {2, 2}}, -2.6, true});
   doc.texts.push_back({"ENGRAVE_LABEL", {5, 2.5}, 1.5, "X001/arm-pair"});
   const std::string path = tmp.file("a.dxf");
   io::write_dxf_r12(path, doc);
@@ -169,12 +169,12 @@ TEST(IoDxf, R12RoundTripKeepsLayersColoursClosedPolylinesAndText) {
   const io::DxfDocument back = io::read_dxf(path);
   EXPECT_EQ(back.insunits, 4);
   ASSERT_EQ(back.layers.size(), 3u);
-  EXPECT_EQ(back.find_layer("POCKET_D2.60")->color, 3);
+  EXPECT_EQ(back.find_layer("POCKET_D2_60")->color, 3);
   ASSERT_EQ(back.polylines.size(), 2u);
   EXPECT_TRUE(back.polylines[0].closed);
   EXPECT_EQ(back.polylines[0].points.size(), 4u);
   EXPECT_DOUBLE_EQ(back.polylines[1].z, -2.6);
-  EXPECT_EQ(back.polylines[1].layer, "POCKET_D2.60");
+  EXPECT_EQ(back.polylines[1].layer, "POCKET_D2_60");
   ASSERT_EQ(back.texts.size(), 1u);
   EXPECT_EQ(back.texts[0].text, "X001/arm-pair");
 }

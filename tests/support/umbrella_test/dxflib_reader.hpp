@@ -4,6 +4,7 @@
 #include <dl_creationadapter.h>
 #include <dl_dxf.h>
 
+#include <cmath>
 #include <stdexcept>
 #include <string>
 
@@ -35,7 +36,9 @@ class DxflibCollector : public DL_CreationAdapter {
     if (v.z != 0) doc.polylines.back().z = v.z;  // R12 keeps the elevation on each vertex too
   }
   void addText(const DL_TextData& t) override {
-    doc.texts.push_back({getAttributes().getLayer(), core::Vec2(t.ipx, t.ipy), t.height, t.text});
+    // dxflib gives the rotation (group 50, degrees) in radians.
+    doc.texts.push_back(
+        {getAttributes().getLayer(), core::Vec2(t.ipx, t.ipy), t.height, t.text, t.angle * 180.0 / M_PI});
   }
   void setVariableInt(const std::string& key, int value, int) override {
     if (key == "$INSUNITS") doc.insunits = value;

@@ -9,7 +9,8 @@
 //     OBJECTS with the root dictionary and ACAD_GROUP), every entity with a handle (5), its owner
 //     (330) and subclass markers (100); polylines as LWPOLYLINE. Layer "0" is added when the document
 //     does not declare it (R13+ requires it).
-// Both: the same layers and colours, no splines, units millimetres ($INSUNITS = 4).
+// Both: the same layers and colours, no splines, units millimetres ($INSUNITS = 4). Layer names
+// follow the R12 rule in both versions (A–Z, 0–9, '_', '-', '$'; the writer refuses others).
 #include <string>
 #include <vector>
 
@@ -40,9 +41,10 @@ struct DxfPolyline {
 
 struct DxfText {
   std::string layer;
-  core::Vec2 position = core::Vec2::Zero();
-  double height = 2.0;  ///< mm
+  core::Vec2 position = core::Vec2::Zero();  ///< insertion point: left end of the baseline
+  double height = 2.0;                       ///< mm
   std::string text;
+  double rotation_deg = 0;  ///< counter-clockwise from +x (group 50, written when not 0)
 };
 
 struct DxfDocument {
@@ -54,13 +56,15 @@ struct DxfDocument {
   const DxfLayer* find_layer(const std::string& name) const;
 };
 
-/// Writes ASCII DXF of `version` atomically. Throws InvalidInput when an entity names an undeclared
-/// layer or a polyline has fewer than 2 points, IoError on write failure.
+/// Writes ASCII DXF of `version` atomically. Throws InvalidInput when a layer name breaks the R12
+/// rule, an entity names an undeclared layer or a polyline has fewer than 2 points, IoError on
+/// write failure.
 void write_dxf(const std::string& path, const DxfDocument& doc, DxfVersion version = DxfVersion::R12);
 /// write_dxf(path, doc, DxfVersion::R12).
 void write_dxf_r12(const std::string& path, const DxfDocument& doc);
 /// Reads the subset write_dxf produces in either version (layers, POLYLINE/VERTEX/SEQEND,
-/// LWPOLYLINE, TEXT, $INSUNITS, $ACADVER). Throws IoError / InvalidInput naming the line.
+/// LWPOLYLINE, TEXT with its rotation, $INSUNITS, $ACADVER). Throws IoError / InvalidInput naming
+/// the line.
 DxfDocument read_dxf(const std::string& path);
 
 }  // namespace umbrella::io
