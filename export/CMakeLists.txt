@@ -6,3 +6,5 @@ umbrella_add_module(export ALIAS io
     TKernel TKMath TKG2d TKG3d TKGeomBase TKGeomAlgo TKBRep TKTopAlgo TKPrim TKBO TKBool TKShHealing
     TKMesh TKSTL TKXSBase TKSTEP TKSTEPBase TKSTEPAttr TKSTEP209 TKXDESTEP TKXCAF TKLCAF TKCAF TKCDF TKVCAF TKService TKV3d)
 target_include_directories(umbrella_io SYSTEM PRIVATE ${OpenCASCADE_INCLUDE_DIR})
+# The STEP header names the program and its version (FILE_NAME originating system).
+target_compile_definitions(umbrella_io PRIVATE UMBRELLA_VERSION="${PROJECT_VERSION}")

@@ -1,6 +1,7 @@
 // STEP through XCAF: one product per part (name + colour), an assembly on top, unit mm.
 #include "umbrella/io/step_writer.hpp"
 
+#include <APIHeaderSection_MakeHeader.hxx>
 #include <IFSelect_ReturnStatus.hxx>
 #include <Interface_Static.hxx>
 #include <Quantity_Color.hxx>
@@ -12,6 +13,7 @@
 #include <TColStd_SequenceOfAsciiString.hxx>
 #include <TCollection_AsciiString.hxx>
 #include <TCollection_ExtendedString.hxx>
+#include <TCollection_HAsciiString.hxx>
 #include <TDF_Label.hxx>
 #include <TDF_LabelSequence.hxx>
 #include <TDataStd_Name.hxx>
@@ -26,6 +28,10 @@
 #include "step_solid_impl.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
+
+#ifndef UMBRELLA_VERSION
+#define UMBRELLA_VERSION "unknown"
+#endif
 
 namespace umbrella::io {
 
@@ -107,6 +113,13 @@ StepReport write_step(const std::string& path, const std::vector<StepPart>& part
     // carry nothing a reader cannot recompute.
     Interface_Static::SetIVal("write.surfacecurve.mode", options.write_pcurves ? 1 : 0);
     UMBRELLA_REQUIRE_AS(IoError, writer.Transfer(doc, STEPControl_AsIs), "STEP transfer failed for ", path);
+    // FILE_NAME names the design and the program instead of OCCT's defaults ("Open CASCADE Shape
+    // Model", author "Author"): CAD packages show it as the file's title and origin.
+    APIHeaderSection_MakeHeader header(writer.ChangeWriter().Model());
+    header.SetName(new TCollection_HAsciiString(options.assembly_name.c_str()));
+    header.SetAuthorValue(1, new TCollection_HAsciiString(""));
+    header.SetOrganizationValue(1, new TCollection_HAsciiString(""));
+    header.SetOriginatingSystem(new TCollection_HAsciiString("umbrella-fab " UMBRELLA_VERSION));
     core::write_path_atomically(path, [&](const std::string& tmp) {
       const IFSelect_ReturnStatus st = writer.Write(tmp.c_str());
       UMBRELLA_REQUIRE_AS(IoError, st == IFSelect_RetDone, "STEP write failed for ", path, " (status ",

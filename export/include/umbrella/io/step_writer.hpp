@@ -21,7 +21,8 @@ struct StepPart {
 struct StepOptions {
   /// Application protocol; "AP214" (default, AP214IS), "AP203" or "AP242".
   std::string schema = "AP214";
-  /// Name of the root assembly product.
+  /// Name of the root assembly product, also the FILE_NAME of the header (whose originating
+  /// system is "umbrella-fab <version>").
   std::string assembly_name = "umbrella-mesh";
   /// Write 2-D parameter curves of edges on faces (write.surfacecurve.mode). Off by default: the
   /// parts are planar-faced, readers recompute them, and the file is half the size.
