@@ -68,13 +68,16 @@ find_library(POLYCLIPPING_LIBRARY polyclipping)
 umbrella_require(LIBNEST2D_INCLUDE_DIR libnest2d-dev "libnest2d")
 umbrella_require(POLYCLIPPING_LIBRARY libpolyclipping-dev "Clipper (polyclipping)")
 if(NOT TARGET umbrella_deps::clipper)
+  # Third-party headers are SYSTEM includes: a build prints only the project's own warnings.
   add_library(umbrella_deps::clipper INTERFACE IMPORTED)
-  target_include_directories(umbrella_deps::clipper INTERFACE ${POLYCLIPPING_INCLUDE_DIR})
+  target_include_directories(umbrella_deps::clipper SYSTEM INTERFACE ${POLYCLIPPING_INCLUDE_DIR})
   target_link_libraries(umbrella_deps::clipper INTERFACE ${POLYCLIPPING_LIBRARY})
   add_library(umbrella_deps::nest2d INTERFACE IMPORTED)
-  target_include_directories(umbrella_deps::nest2d INTERFACE ${LIBNEST2D_INCLUDE_DIR})
+  target_include_directories(umbrella_deps::nest2d SYSTEM INTERFACE ${LIBNEST2D_INCLUDE_DIR})
+  # libnest2d includes Boost headers that Boost 1.74 marks deprecated; their #pragma message notes
+  # (printed even for system headers) are silenced by Boost's own switch.
   target_compile_definitions(umbrella_deps::nest2d INTERFACE LIBNEST2D_GEOMETRIES_clipper
-                             LIBNEST2D_OPTIMIZER_nlopt LIBNEST2D_THREADING_std)
+                             LIBNEST2D_OPTIMIZER_nlopt LIBNEST2D_THREADING_std BOOST_ALLOW_DEPRECATED_HEADERS)
   target_link_libraries(umbrella_deps::nest2d INTERFACE umbrella_deps::clipper NLopt::nlopt Threads::Threads)
 endif()
 
