@@ -36,16 +36,28 @@ std::string num(double v) {
   return b;
 }
 
-// Emits moves, keeping the modal feed and the current Z so nothing redundant is written.
+// Longest comment line, parentheses included: some grbl senders cap lines at 127 characters.
+constexpr std::size_t kMaxCommentLine = 120;
+
+// Emits moves, keeping the modal feed and the current position so nothing redundant is written
+// (no move to where the tool already is).
 class Program {
  public:
   explicit Program(GcodeReport& rep) : rep_(rep) {}
   void line(const std::string& s) { os_ << s << "\n"; }
-  // Parenthesised comments nest in neither dialect: brackets instead.
+  // Parenthesised comments nest in neither dialect: brackets instead. A long comment is wrapped at
+  // blanks into several comment lines of at most kMaxCommentLine characters.
   void comment(std::string s) {
     for (char& c : s) {
       if (c == '(') c = '[';
       if (c == ')') c = ']';
+    }
+    const std::size_t width = kMaxCommentLine - 2;
+    while (s.size() > width) {
+      std::size_t cut = s.rfind(' ', width);
+      if (cut == std::string::npos || cut == 0) cut = width;
+      os_ << "(" << s.substr(0, cut) << ")\n";
+      s = s.substr(s[cut] == ' ' ? cut + 1 : cut);
     }
     os_ << "(" << s << ")\n";
   }
@@ -54,14 +66,24 @@ class Program {
     line("G0 Z" + num(z));
     z_ = z;
   }
-  void rapid_xy(const Vec2& p) { line("G0 X" + num(p.x()) + " Y" + num(p.y())); }
+  void rapid_xy(const Vec2& p) {
+    const std::string xy = "X" + num(p.x()) + " Y" + num(p.y());
+    if (xy == xy_) return;
+    line("G0 " + xy);
+    xy_ = xy;
+  }
   void feed_z(double z, double f) {
     if (z == z_) return;
     line("G1 Z" + num(z) + feed(f));
     z_ = z;
     rep_.deepest_z_mm = std::min(rep_.deepest_z_mm, z);
   }
-  void feed_xy(const Vec2& p, double f) { line("G1 X" + num(p.x()) + " Y" + num(p.y()) + feed(f)); }
+  void feed_xy(const Vec2& p, double f) {
+    const std::string xy = "X" + num(p.x()) + " Y" + num(p.y());
+    if (xy == xy_) return;
+    line("G1 " + xy + feed(f));
+    xy_ = xy;
+  }
   double z() const { return z_; }
   std::string str() const { return os_.str(); }
 
@@ -77,6 +99,7 @@ class Program {
   GcodeReport& rep_;
   double z_ = std::nan("");
   double f_ = -1;
+  std::string xy_;  ///< the current X Y as written ("" before the first XY move)
 };
 
 int order(CutOperation op) {

@@ -15,10 +15,17 @@ namespace umbrella::fab {
 using core::Vec2;
 
 namespace {
+// Tolerance below which two consecutive points of a written polyline count as one, mm.
+constexpr double kRepeatTolerance = 1e-4;
+
+// "<prefix><v>" with `digits` decimals and '_' for the decimal point: the R12 layer-name rule
+// (A–Z, 0–9, '_', '-', '$') allows no '.', and R2000 gets the same names ("CUT_OUTSIDE_T3_0").
 std::string fmt(const char* prefix, double v, int digits) {
   char b[64];
   std::snprintf(b, sizeof b, "%s%.*f", prefix, digits, v);
-  return b;
+  std::string s = b;
+  std::replace(s.begin(), s.end(), '.', '_');
+  return s;
 }
 const Part& part_named(const PartSet& s, const std::string& n) {
   const Part* p = s.find(n);
@@ -114,8 +121,12 @@ void build_sheet(const PartSet& set, const ProcessProfile& prof, const CncSheet&
     }
     return name;
   };
-  auto add = [&](const std::string& l, const io::Polygon2& p, double z) {
-    d.polylines.push_back({l, p.points, z, true});
+  // Every polyline without repeated points, outside contours counter-clockwise and holes
+  // clockwise (what CAM importers and controllers accept); a contour is exactly its polyline.
+  auto add = [&](const std::string& l, const io::Polygon2& p, double z, bool ccw = true) {
+    const io::Polygon2 q = poly::cleaned(p, kRepeatTolerance, ccw);
+    d.polylines.push_back({l, q.points, z, true});
+    return q;
   };
   auto contour = [&](CutOperation op, const std::string& part, const io::Polygon2& p, double depth) {
     if (!contours) return static_cast<ToolpathContour*>(nullptr);
@@ -132,16 +143,16 @@ void build_sheet(const PartSet& set, const ProcessProfile& prof, const CncSheet&
     const Part& p = part_named(set, sp.part);
     const io::Region2 outline = transform(p.outline, sp);
     add(cut_out, outline.outer, -T);
-    for (const auto& h : outline.holes) add(cut_in, h, -T);
+    for (const auto& h : outline.holes) add(cut_in, h, -T, false);
     // Tool-centre paths: outside grows by r, each hole shrinks by r.
     for (const auto& o : poly::offset(io::Region2{outline.outer, {}}, r)) {
-      add(tp_out, o.outer, -T);
-      ToolpathContour* c = contour(CutOperation::Outside, sp.part, o.outer, T);
+      const io::Polygon2 path = add(tp_out, o.outer, -T);
+      ToolpathContour* c = contour(CutOperation::Outside, sp.part, path, T);
       if (prof.tabs.enabled) {
-        const double L = perimeter(o.outer);
+        const double L = perimeter(path);
         for (int k = 0; k < prof.tabs.count; ++k) {
           const double s = L * (k + 0.5) / prof.tabs.count;
-          const auto [at, dir] = point_at(o.outer, s);
+          const auto [at, dir] = point_at(path, s);
           const Vec2 n(-dir.y(), dir.x());
           add(tabs, poly::oriented_rect(at, dir, 0.5 * prof.tabs.width_mm, n, r), -T + prof.tabs.height_mm);
           if (c)
@@ -152,9 +163,7 @@ void build_sheet(const PartSet& set, const ProcessProfile& prof, const CncSheet&
     }
     for (const auto& h : outline.holes)
       for (const auto& o : poly::offset(io::Region2{poly::reversed(h), {}}, -r)) {
-        const io::Polygon2 path = poly::reversed(o.outer);
-        add(tp_in, path, -T);
-        contour(CutOperation::Inside, sp.part, path, T);
+        contour(CutOperation::Inside, sp.part, add(tp_in, o.outer, -T, false), T);
       }
     // The mirrored layout puts the face the X pocket is milled from on top.
     for (const auto& pk : p.pockets) {
@@ -170,14 +179,16 @@ void build_sheet(const PartSet& set, const ProcessProfile& prof, const CncSheet&
       for (int ring = 0; ring < 200; ++ring) {
         const auto rings = poly::offset(clear, -(r + ring * step));
         if (rings.empty()) break;
-        for (const auto& o : rings) {
-          add(tl, o.outer, -pk.depth_mm);
-          contour(top ? CutOperation::Pocket : CutOperation::PocketBack, sp.part, o.outer, pk.depth_mm);
-        }
+        for (const auto& o : rings)
+          contour(top ? CutOperation::Pocket : CutOperation::PocketBack, sp.part,
+                  add(tl, o.outer, -pk.depth_mm), pk.depth_mm);
       }
     }
-    const Vec2 at = Vec2(0, 0) + sp.offset;
-    d.texts.push_back({label, at, 1.5, sp.part});
+    // The engraved ID where parts.cpp placed it (clear of edges, holes, pockets), moved with the part.
+    if (p.label.placed()) {
+      const PartLabel l = placed_label(p.label, sp.mirrored, 0, sp.offset);
+      d.texts.push_back({label, l.insertion(), l.height_mm, l.text, l.angle_deg()});
+    }
   }
 }
 

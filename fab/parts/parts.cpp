@@ -498,7 +498,10 @@ class Builder {
 }  // namespace
 
 PartSet build_parts(const core::Design& d, const ProcessProfile& profile, const PartOptions& options) {
-  return Builder(d, profile, options).run();
+  PartSet set = Builder(d, profile, options).run();
+  // Milled parts carry their engraved ID a tool radius clear of what the tool cuts.
+  if (profile.process == Process::Cnc) label_parts(set, 0.5 * profile.tool.diameter_mm);
+  return set;
 }
 
 std::vector<io::Solid> build_solids(const PartSet& set) {

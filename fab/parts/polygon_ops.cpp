@@ -84,6 +84,28 @@ Polygon2 regular_polygon(const core::Vec2& c, double r, int n, double phase) {
   return p;
 }
 
+Polygon2 cleaned(const Polygon2& p, double tolerance, bool ccw) {
+  std::vector<core::Vec2> out;
+  for (const core::Vec2& q : p.points)
+    if (out.empty() || (q - out.back()).norm() > tolerance) out.push_back(q);
+  while (out.size() > 1 && (out.front() - out.back()).norm() <= tolerance) out.pop_back();
+  for (bool changed = true; changed && out.size() > 3;) {
+    changed = false;
+    for (std::size_t i = 0; i < out.size() && out.size() > 3; ++i) {
+      const std::size_t n = out.size(), prev = (i + n - 1) % n, next = (i + 1) % n;
+      if ((out[prev] - out[next]).norm() > tolerance) continue;
+      // prev → i → next comes back where it started: drop the excursion and the duplicate.
+      const std::size_t hi = std::max(i, next), lo = std::min(i, next);
+      out.erase(out.begin() + static_cast<std::ptrdiff_t>(hi));
+      out.erase(out.begin() + static_cast<std::ptrdiff_t>(lo));
+      changed = true;
+    }
+  }
+  Polygon2 r{out};
+  if ((io::signed_area(r) > 0) != ccw) r = reversed(std::move(r));
+  return r;
+}
+
 Polygon2 reversed(Polygon2 p) {
   std::reverse(p.points.begin(), p.points.end());
   return p;

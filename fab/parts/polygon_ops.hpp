@@ -17,6 +17,10 @@ Polygon2 oriented_rect(const core::Vec2& c, const core::Vec2& u, double hu, cons
 /// Regular polygon with n sides and circumradius r centred at c, CCW.
 Polygon2 regular_polygon(const core::Vec2& c, double r, int n, double phase = 0);
 Polygon2 reversed(Polygon2 p);
+/// `p` without repeated points (issue 19): a point within `tolerance` of the one kept before it is
+/// dropped (the closing pair too), and so is a zero-width spike (a point whose neighbours
+/// coincide). Then turned counter-clockwise when `ccw`, else clockwise.
+Polygon2 cleaned(const Polygon2& p, double tolerance, bool ccw);
 
 /// Union of (CCW) polygons; result regions have CCW outers and CW holes.
 std::vector<Region2> unite(const std::vector<Polygon2>& polys);

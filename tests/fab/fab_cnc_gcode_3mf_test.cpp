@@ -11,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cnc_file_checks.hpp"
 #include "fab_test_designs.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
@@ -32,91 +33,14 @@ using test::fab_dome;
 using test::fab_saddle;
 using test::sls_profile;
 
-// ------------------------------------------------------------------------------------------
-// A tiny G-code reader: modal G0/G1 with X Y Z F, and our "(contour N: op part, ...)" comments.
-
-struct Move {
-  bool rapid = false;
-  bool has_xy = false, has_z = false;
-  double x = 0, y = 0, z = 0;  ///< position after the move
-};
-struct Contour {
-  std::string op, part;
-  std::vector<Move> moves;
-};
-struct Program {
-  std::vector<std::string> lines, comments;
-  std::vector<Contour> contours;
-  std::vector<Move> moves;  ///< all moves
-};
-
-Program parse_gcode(const std::string& path) {
-  Program p;
-  std::istringstream in(test::read_text(path));
-  std::string line;
-  double x = 0, y = 0, z = 0;
-  int motion = -1;
-  while (std::getline(in, line)) {
-    p.lines.push_back(line);
-    if (line.empty()) continue;
-    if (line.front() == '(') {
-      const std::string c = line.substr(1, line.size() - 2);
-      p.comments.push_back(c);
-      if (c.rfind("contour ", 0) == 0) {
-        std::istringstream cs(c);
-        std::string word, number;
-        Contour k;
-        cs >> word >> number >> k.op >> k.part;
-        if (!k.part.empty() && k.part.back() == ',') k.part.pop_back();
-        p.contours.push_back(k);
-      }
-      continue;
-    }
-    std::istringstream ws(line);
-    std::string w;
-    Move m;
-    bool moved = false;
-    while (ws >> w) {
-      const char c = w[0];
-      const double v = w.size() > 1 ? std::stod(w.substr(1)) : 0;
-      if (c == 'G' && (w == "G0" || w == "G1")) motion = w == "G0" ? 0 : 1;
-      if (c == 'X') x = v, m.has_xy = moved = true;
-      if (c == 'Y') y = v, m.has_xy = moved = true;
-      if (c == 'Z') z = v, m.has_z = moved = true;
-    }
-    if (!moved) continue;
-    EXPECT_GE(motion, 0) << "move without G0/G1: " << line;
-    m.rapid = motion == 0;
-    m.x = x, m.y = y, m.z = z;
-    p.moves.push_back(m);
-    if (!p.contours.empty()) p.contours.back().moves.push_back(m);
-  }
-  return p;
-}
-
-double segment_distance(const Vec2& p, const Vec2& a, const Vec2& b) {
-  const double t = std::clamp((p - a).dot(b - a) / std::max((b - a).squaredNorm(), 1e-300), 0.0, 1.0);
-  return (a + t * (b - a) - p).norm();
-}
-double distance_to_closed(const Vec2& p, const std::vector<Vec2>& poly) {
-  double d = 1e300;
-  for (std::size_t i = 0; i < poly.size(); ++i)
-    d = std::min(d, segment_distance(p, poly[i], poly[(i + 1) % poly.size()]));
-  return d;
-}
-bool inside(const Vec2& p, const std::vector<Vec2>& poly) {
-  bool in = false;
-  for (std::size_t i = 0, j = poly.size() - 1; i < poly.size(); j = i++) {
-    const Vec2 a = poly[i], b = poly[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) &&
-        p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
-      in = !in;
-  }
-  return in;
-}
+using test::distance_to_closed;
+using test::GcodeMove;
+using test::GcodeProgram;
+using test::inside;
+using test::parse_gcode;
 
 std::string toolpath_layer(const std::string& op, const std::string& T) {
-  if (op == "pocket") return "TOOLPATH_POCKET_D2.60";
+  if (op == "pocket") return "TOOLPATH_POCKET_D2_60";
   return (op == "inside" ? "TOOLPATH_INSIDE_T" : "TOOLPATH_OUTSIDE_T") + T;
 }
 
@@ -135,9 +59,10 @@ TEST(FabGcode, ProgramsFollowTheDxfToolpathsWithinTheDepthLimitsAndLiftOverTabs)
     SCOPED_TRACE(sheet.gcode_file);
     ASSERT_EQ(std::filesystem::path(sheet.gcode_file).stem(), std::filesystem::path(sheet.file).stem());
     const double T = sheet.thickness_mm, floor_z = -(T + breakthrough), tab_z = -(T - prof.tabs.height_mm);
-    const std::string Ts = T == 3.0 ? "3.0" : "6.0";
+    const std::string Ts = T == 3.0 ? "3_0" : "6_0";
     const io::DxfDocument dxf = io::read_dxf(sheet.file);
-    const Program g = parse_gcode(sheet.gcode_file);
+    const GcodeProgram g = parse_gcode(sheet.gcode_file);
+    test::expect_clean_program(g);
     EXPECT_NE(std::find(g.lines.begin(), g.lines.end(), "G21 G90"), g.lines.end());
     EXPECT_NE(std::find(g.lines.begin(), g.lines.end(), "M3 S18000"), g.lines.end());
     ASSERT_GE(g.lines.size(), 2u);
@@ -158,7 +83,7 @@ TEST(FabGcode, ProgramsFollowTheDxfToolpathsWithinTheDepthLimitsAndLiftOverTabs)
     for (const auto& l : dxf.polylines) ++dxf_count[l.layer];
     std::vector<std::vector<Vec2>> tabs;
     for (const auto& l : dxf.polylines)
-      if (l.layer == "TABS_H1.0") tabs.push_back(l.points);
+      if (l.layer == "TABS_H1_0") tabs.push_back(l.points);
     auto rank = [](const std::string& op) { return op == "pocket" ? 0 : op == "inside" ? 1 : 2; };
     int previous_rank = 0;
     for (const auto& c : g.contours) {
@@ -178,7 +103,7 @@ TEST(FabGcode, ProgramsFollowTheDxfToolpathsWithinTheDepthLimitsAndLiftOverTabs)
       std::vector<Vec2> pass{Vec2(c.moves[k].x, c.moves[k].y)};
       int lifts_final = 0;
       for (std::size_t j = k + 1; j < c.moves.size() && !c.moves[j].rapid; ++j) {
-        const Move& m = c.moves[j];
+        const GcodeMove& m = c.moves[j];
         if (m.has_xy) {
           const Vec2 a = pass.back(), b(m.x, m.y);
           if (std::abs(m.z - tab_z) < 1e-9) {
@@ -208,21 +133,8 @@ TEST(FabGcode, ProgramsFollowTheDxfToolpathsWithinTheDepthLimitsAndLiftOverTabs)
         EXPECT_EQ(lifts_all, 0);
       }
       // The final pass's XY path is the DXF tool-centre polyline (both ways within 1e-3 mm).
-      const io::DxfPolyline* match = nullptr;
-      for (const auto& l : dxf.polylines) {
-        if (l.layer != layer || (l.points.front() - pass.front()).norm() > 1e-3) continue;
-        bool ok = true;
-        for (const auto& q : pass) ok = ok && distance_to_closed(q, l.points) < 1e-3;
-        for (const auto& v : l.points) {
-          double d = 1e300;
-          for (const auto& q : pass) d = std::min(d, (q - v).norm());
-          ok = ok && d < 1e-3;
-        }
-        if (ok) {
-          match = &l;
-          break;
-        }
-      }
+      const io::DxfPolyline* match =
+          test::matching_polyline(pass, dxf, [&](const std::string& l) { return l == layer; });
       EXPECT_NE(match, nullptr) << "final pass matches no " << layer << " polyline";
       EXPECT_LT((pass.back() - pass.front()).norm(), 1e-9) << "the pass closes the contour";
     }
@@ -249,7 +161,8 @@ TEST(FabGcode, LinuxCncWithoutTabsAndWithoutDxf) {
   for (const auto& sheet : rep.toolpaths.sheets) {
     SCOPED_TRACE(sheet.gcode_file);
     EXPECT_TRUE(sheet.file.empty());
-    const Program g = parse_gcode(sheet.gcode_file);
+    const GcodeProgram g = parse_gcode(sheet.gcode_file);
+    test::expect_clean_program(g);
     EXPECT_NE(std::find(g.lines.begin(), g.lines.end(), "G21 G90 G17 G40 G49 G80 G64 P0.01"), g.lines.end());
     EXPECT_EQ(g.lines.back(), "M2");
     double lowest = 1e300;

@@ -135,7 +135,7 @@ TEST(FabExport, DxfSheetsHaveClosedOrientedOutlinesToolOffsetAndPocketDepth) {
     files.insert(std::filesystem::path(sheet.file).filename().string());
     const io::DxfDocument doc = io::read_dxf(sheet.file);
     EXPECT_EQ(doc.insunits, 4);
-    const std::string T = sheet.thickness_mm == 3.0 ? "3.0" : "6.0";
+    const std::string T = sheet.thickness_mm == 3.0 ? "3_0" : "6_0";
     std::set<int> colours;
     for (const auto& l : doc.layers)
       EXPECT_TRUE(colours.insert(l.color).second) << "colour reused by " << l.name;
@@ -154,7 +154,7 @@ TEST(FabExport, DxfSheetsHaveClosedOrientedOutlinesToolOffsetAndPocketDepth) {
         inside.push_back(&l);
       }
       if (l.layer.rfind("POCKET_", 0) == 0) {
-        EXPECT_EQ(l.layer, "POCKET_D2.60");
+        EXPECT_EQ(l.layer, "POCKET_D2_60");
         EXPECT_NEAR(l.z, -2.6, 1e-9);
         ++pockets;
       }

@@ -3,17 +3,24 @@
 // stock sheets, with part geometry and tool-compensated toolpaths (hobby controllers cannot
 // compensate the tool radius themselves).
 //
-// Layer convention (one colour per layer; T = sheet thickness, D = pocket depth, H = tab height):
-//   CUT_OUTSIDE_T3.0        red (1)      part outlines, closed, counter-clockwise, cut through
-//   CUT_INSIDE_T3.0         blue (5)     holes/slots (with dogbones), closed, clockwise, cut through
-//   POCKET_D2.60            green (3)    pocket areas milled D deep from the top face (z = −D)
-//   POCKET_BACK_D2.60       (84)         pockets milled from the other face (part flipped)
-//   ENGRAVE_LABEL           yellow (2)   part names (TEXT)
-//   TOOLPATH_OUTSIDE_T3.0   magenta (6)  tool-centre path: outline offset outward by the tool radius
-//   TOOLPATH_INSIDE_T3.0    cyan (4)     tool-centre path: holes offset inward by the tool radius
-//   TOOLPATH_POCKET_D2.60   orange (30)  pocket clearing rings, first one at the tool radius
-//   TABS_H1.0               grey (8)     holding tabs on the outside toolpath (H left standing)
+// Layer convention (one colour per layer; T = sheet thickness, D = pocket depth, H = tab height;
+// '_' stands for the decimal point, which the R12 name rule A–Z 0–9 _ - $ does not allow; R2000
+// files use the same names):
+//   CUT_OUTSIDE_T3_0        red (1)      part outlines, closed, counter-clockwise, cut through
+//   CUT_INSIDE_T3_0         blue (5)     holes/slots (with dogbones), closed, clockwise, cut through
+//   POCKET_D2_60            green (3)    pocket areas milled D deep from the top face (z = −D)
+//   POCKET_BACK_D2_60       (84)         pockets milled from the other face (part flipped)
+//   ENGRAVE_LABEL           yellow (2)   part IDs (TEXT, left-aligned, rotated with the part, inside
+//                                        it and a tool radius clear of edges, holes, pockets, tabs;
+//                                        part_label.hpp)
+//   TOOLPATH_OUTSIDE_T3_0   magenta (6)  tool-centre path: outline offset outward by the tool radius
+//   TOOLPATH_INSIDE_T3_0    cyan (4)     tool-centre path: holes offset inward by the tool radius
+//   TOOLPATH_POCKET_D2_60   orange (30)  pocket clearing rings, first one at the tool radius
+//   TOOLPATH_POCKET_BACK_D2_60 (94)      pocket rings on the other face
+//   TABS_H1_0               grey (8)     holding tabs on the outside toolpath (H left standing)
 //   SHEET                   (9)          the stock sheet outline
+// Every polyline: no two consecutive points within 1e-4 mm, outside contours counter-clockwise,
+// holes clockwise.
 // Parts are placed row by row (shelf packing; nesting belongs to the nesting issue).
 // Version: R12 ASCII by default, R2000 (LWPOLYLINE, handles) with CncOutputOptions::dxf_version;
 // the same layers, colours and geometry either way. G-code (gcode.hpp) is generated from the same
@@ -85,7 +92,7 @@ struct CncOutputOptions {
   GcodeDialect gcode_dialect = GcodeDialect::Grbl;
 };
 
-/// Layer names for a thickness / depth / tab height ("CUT_OUTSIDE_T3.0", "POCKET_D2.60", ...).
+/// Layer names for a thickness / depth / tab height ("CUT_OUTSIDE_T3_0", "POCKET_D2_60", ...).
 std::string layer_cut_outside(double t);
 std::string layer_cut_inside(double t);
 std::string layer_pocket(double d);

@@ -36,6 +36,7 @@
 #include <vector>
 
 #include "umbrella/core/design.hpp"
+#include "umbrella/fab/parts/part_label.hpp"
 #include "umbrella/fab/parts/process_profile.hpp"
 #include "umbrella/io/step_solid.hpp"
 
@@ -67,6 +68,9 @@ struct Part {
   io::Placement placement;  ///< local -> world (rest state)
   double z0 = 0, z1 = 0;    ///< local extrusion range; thickness = z1 − z0
   std::vector<Pocket> pockets;
+  /// Engraved ID in local coordinates (CNC profiles: label_parts; empty text when it does not fit
+  /// or for SLS profiles).
+  PartLabel label;
   double thickness() const { return z1 - z0; }
   /// area(outline)·thickness − Σ removed area·depth, mm³ (exact for these prismatic parts).
   double analytic_volume() const;
