@@ -6,6 +6,7 @@
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/fab/bed_layout.hpp"
+#include "umbrella/fab/cnc/gcode.hpp"
 #include "umbrella/fab/layout.hpp"
 #include "umbrella/fab/parts.hpp"
 #include "umbrella/fab/process_profile.hpp"
@@ -16,6 +17,7 @@ namespace {
 void register_layout(CLI::App& app, Action& action) {
   struct Opts {
     std::string design, process = "cnc-pp-pmma", sheet = "1000x600", bed, rotations = "0,90,180,270", output;
+    std::string gcode, gcode_dialect = "grbl";
     double margin = -1, spacing = -1, gap = -1, accuracy = 0.3;
     unsigned seed = 0;
     int copies = 1;
@@ -66,12 +68,15 @@ void register_layout(CLI::App& app, Action& action) {
   sub->add_option("--accuracy", o->accuracy, "libnest2d search quality in (0, 1] (slower when higher)")
       ->capture_default_str();
   sub->add_option("-o,--output", o->output, "output folder")->required();
-  sub->callback([o, &action, sheet, bed, spacing, gap, copies, keep, nosp, seed] {
-    action = [o, sheet, bed, spacing, gap, copies, keep, nosp, seed] {
+  CLI::Option* gcode = sub->add_option(
+      "--gcode", o->gcode, "CNC: folder for one G-code program per sheet (<sheet>.nc, the DXF's toolpaths)");
+  sub->add_option("--gcode-dialect", o->gcode_dialect, "CNC: grbl or linuxcnc")->capture_default_str();
+  sub->callback([o, &action, sheet, bed, spacing, gap, copies, keep, nosp, seed, gcode] {
+    action = [o, sheet, bed, spacing, gap, copies, keep, nosp, seed, gcode] {
       const fab::ProcessProfile prof = fab::load_profile(o->process);
       const bool sls = prof.process == fab::Process::Sls;
       // Options of the other process are refused rather than silently ignored.
-      for (CLI::Option* opt : sls ? std::vector<CLI::Option*>{sheet, spacing, seed}
+      for (CLI::Option* opt : sls ? std::vector<CLI::Option*>{sheet, spacing, seed, gcode}
                                   : std::vector<CLI::Option*>{bed, gap, copies, keep, nosp})
         UMBRELLA_REQUIRE(opt->count() == 0, opt->get_name(), ": only for ", sls ? "cnc" : "sls",
                          " profiles (--process ", prof.name, " is ", fab::to_string(prof.process), ")");
@@ -114,7 +119,9 @@ void register_layout(CLI::App& app, Action& action) {
       opt.accuracy = o->accuracy;
       opt.validate();
       const fab::PartSet parts = fab::build_parts(d, prof);
+      const fab::GcodeDialect dialect = fab::parse_gcode_dialect(o->gcode_dialect);
       fab::LayoutReport rep = fab::nest_cnc_sheets(parts, prof, opt);
+      if (!o->gcode.empty()) fab::write_layout_gcode(parts, prof, rep, o->gcode, dialect);
       fab::write_layout(parts, prof, rep, o->output);
       for (std::size_t s = 0; s < rep.sheets.size(); ++s)
         spdlog::info(

@@ -471,16 +471,27 @@ void validate_layout(const PartSet& set, const LayoutReport& L) {
 // ---------------------------------------------------------------------------------------------
 // Outputs
 
-io::DxfDocument layout_sheet_document(const PartSet& set, const ProcessProfile& prof, const LayoutReport& L,
-                                      int sheet) {
-  // Pre-transform every part of the sheet (mirror + rotation) and let the project's sheet writer
-  // translate it: its layers, toolpath offsets, tabs and pocket rings stay in one place.
-  PartSet local;
+namespace {
+
+// One nested sheet as the project's sheet writer sees it: every part pre-transformed (mirror +
+// rotation, its label too) and only translated by the writer, so that the layers, toolpath
+// offsets, tabs, pocket rings and labels of export's sheets and of layout's come from one place.
+struct LocalSheet {
+  PartSet parts;
+  CncSheet sheet;
+  ProcessProfile profile;  ///< with the layout's sheet size
+};
+
+LocalSheet local_sheet(const PartSet& set, const ProcessProfile& prof, const LayoutReport& L, int sheet) {
+  LocalSheet out;
+  PartSet& local = out.parts;
   local.design_name = set.design_name;
   local.process = set.process;
-  CncSheet cs;
+  CncSheet& cs = out.sheet;
   cs.material = L.sheets[sheet].material;
   cs.thickness_mm = L.sheets[sheet].thickness_mm;
+  cs.gcode_file = L.sheets[sheet].gcode;
+  cs.file = L.sheets[sheet].dxf;
   for (int idx : L.sheets[sheet].parts) {
     const PlacedPart& pp = L.placed[idx];
     Part p = *set.find(pp.part);
@@ -490,16 +501,37 @@ io::DxfDocument layout_sheet_document(const PartSet& set, const ProcessProfile& 
       pk.machining_region = apply(pk.machining_region, pp.mirrored, pp.rotation_deg, Vec2::Zero());
       pk.from_positive_face = pk.from_positive_face != pp.mirrored;
     }
+    p.label = placed_label(p.label, pp.mirrored, pp.rotation_deg, Vec2::Zero());
     local.parts.push_back(p);
     SheetPart sp;
     sp.part = pp.part;
     sp.offset = pp.offset;
     cs.parts.push_back(sp);
   }
-  ProcessProfile sized = prof;
-  sized.sheet_width_mm = L.sheet_width_mm;
-  sized.sheet_height_mm = L.sheet_height_mm;
-  return sheet_document(local, sized, cs);
+  out.profile = prof;
+  out.profile.sheet_width_mm = L.sheet_width_mm;
+  out.profile.sheet_height_mm = L.sheet_height_mm;
+  return out;
+}
+
+}  // namespace
+
+io::DxfDocument layout_sheet_document(const PartSet& set, const ProcessProfile& prof, const LayoutReport& L,
+                                      int sheet) {
+  const LocalSheet s = local_sheet(set, prof, L, sheet);
+  return sheet_document(s.parts, s.profile, s.sheet);
+}
+
+std::vector<ToolpathContour> layout_sheet_toolpaths(const PartSet& set, const ProcessProfile& prof,
+                                                    const LayoutReport& L, int sheet) {
+  const LocalSheet s = local_sheet(set, prof, L, sheet);
+  return sheet_toolpaths(s.parts, s.profile, s.sheet);
+}
+
+std::string layout_sheet_gcode(const PartSet& set, const ProcessProfile& prof, const LayoutReport& L,
+                               int sheet, GcodeDialect dialect, GcodeReport* report) {
+  const LocalSheet s = local_sheet(set, prof, L, sheet);
+  return sheet_gcode(sheet_toolpaths(s.parts, s.profile, s.sheet), s.profile, s.sheet, dialect, report);
 }
 
 std::string layout_sheet_svg(const PartSet& set, const LayoutReport& L, int sheet) {
@@ -532,12 +564,17 @@ std::string layout_sheet_svg(const PartSet& set, const LayoutReport& L, int shee
       << "\" fill=\"#8fb3d9\" fill-rule=\"evenodd\" stroke=\"#c00\" stroke-width=\"0.2\"/>\n"
       << "<polygon points=\"" << pts(placed_footprint(p, pp, L.tool_radius_mm))
       << "\" fill=\"none\" stroke=\"#c0c\" stroke-width=\"0.1\"/>\n";
-    core::BoundingBox b;
-    for (const auto& q : r.outer.points) b.extend({q.x(), q.y(), 0});
-    const Vec2 c(0.5 * (b.lo.x() + b.hi.x()), 0.5 * (b.lo.y() + b.hi.y()));
-    o << "<text x=\"" << fmt_num(c.x(), 3) << "\" y=\"" << fmt_num(H - c.y(), 3)
-      << "\" font-size=\"3\" text-anchor=\"middle\" font-family=\"sans-serif\">" << xml_escape(pp.part)
-      << "</text>\n</g>\n";
+    // The part ID as engraved (the DXF's ENGRAVE_LABEL text: same text, insertion point and
+    // rotation; the font size gives a cap height of about the text height).
+    if (p.label.placed()) {
+      const PartLabel l = placed_label(p.label, pp.mirrored, pp.rotation_deg, pp.offset);
+      const Vec2 at = l.insertion();
+      const std::string x = fmt_num(at.x(), 3), y = fmt_num(H - at.y(), 3);
+      o << "<text x=\"" << x << "\" y=\"" << y << "\" font-size=\"" << fmt_num(1.4 * l.height_mm, 3)
+        << "\" font-family=\"sans-serif\" transform=\"rotate(" << fmt_num(-l.angle_deg(), 3) << " " << x
+        << " " << y << ")\">" << xml_escape(l.text) << "</text>\n";
+    }
+    o << "</g>\n";
   }
   o << "</svg>\n";
   return o.str();

@@ -251,8 +251,7 @@ TEST(FabLayout, WrittenFilesParseBack) {
     EXPECT_NEAR(j["sheets"][s]["pile_utilisation"].get<double>(), S.pile_utilisation, 1e-12);
     const io::DxfDocument doc = io::read_dxf(S.dxf);
     EXPECT_EQ(doc.insunits, 4);
-    char layer[64];
-    std::snprintf(layer, sizeof layer, "CUT_OUTSIDE_T%.1f", S.thickness_mm);
+    const std::string layer = fab::layer_cut_outside(S.thickness_mm);
     int outlines = 0, labels = 0;
     for (const auto& pl : doc.polylines) {
       if (pl.layer != layer) continue;
@@ -265,14 +264,19 @@ TEST(FabLayout, WrittenFilesParseBack) {
     for (const auto& t : doc.texts) labels += t.layer == "ENGRAVE_LABEL";
     EXPECT_EQ(outlines, static_cast<int>(S.parts.size())) << S.dxf;
     EXPECT_EQ(labels, static_cast<int>(S.parts.size())) << S.dxf;
-    EXPECT_NE(doc.find_layer(std::string("TOOLPATH_OUTSIDE_T") + (layer + 13)), nullptr);
+    EXPECT_NE(doc.find_layer(fab::layer_toolpath_outside(S.thickness_mm)), nullptr);
     std::ifstream in(S.svg);
     std::stringstream ss;
     ss << in.rdbuf();
     const std::string svg = ss.str();
     EXPECT_NE(svg.find("units: mm"), std::string::npos);
     EXPECT_NE(svg.find("</svg>"), std::string::npos);
-    for (int i : S.parts) EXPECT_NE(svg.find(">" + L.placed[i].part + "</text>"), std::string::npos);
+    // The SVG marks each part with its engraved label (the full name, or its abbreviation).
+    for (int i : S.parts) {
+      const fab::PartLabel& label = dome_parts().find(L.placed[i].part)->label;
+      ASSERT_TRUE(label.placed()) << L.placed[i].part;
+      EXPECT_NE(svg.find(">" + label.text + "</text>"), std::string::npos) << L.placed[i].part;
+    }
   }
 }
 
@@ -476,6 +480,37 @@ TEST(FabLayoutCli, TooSmallSheetExits2NamingPartThenRunsAndWritesFiles) {
     EXPECT_TRUE(std::filesystem::exists(tmp.file("out/" + s.at("dxf").get<std::string>())));
     EXPECT_TRUE(std::filesystem::exists(tmp.file("out/" + s.at("svg").get<std::string>())));
   }
+}
+
+TEST(FabLayoutCli, GcodeWritesOneProgramPerSheetNamedInLayoutJson) {
+  test::TempDir tmp;
+  const std::string design = tmp.file("cap.json");
+  core::write_design(test::fab_small_cap(), design);
+  int rc = 0;
+  std::string out = run_layout_cli(design + " --process cnc-pp-pmma --sheet 600x400 --gcode " +
+                                       tmp.file("nc") + " --gcode-dialect linuxcnc -o " + tmp.file("out"),
+                                   rc);
+  ASSERT_EQ(rc, 0) << out;
+  const nlohmann::json j = io::read_json(tmp.file("out/layout.json"));
+  ASSERT_FALSE(j.at("sheets").empty());
+  for (const auto& s : j.at("sheets")) {
+    const std::string nc = tmp.file("nc/" + s.at("gcode").get<std::string>());
+    ASSERT_TRUE(std::filesystem::exists(nc)) << nc;
+    EXPECT_EQ(std::filesystem::path(nc).stem(), std::filesystem::path(s.at("dxf").get<std::string>()).stem());
+    const std::string text = test::read_text(nc);
+    EXPECT_NE(text.find("G21 G90 G17 G40 G49 G80 G64 P0.01"), std::string::npos);
+    EXPECT_EQ(text.substr(text.size() - 3), "M2\n");
+  }
+  // G-code is for CNC profiles only, and the dialect is checked.
+  out = run_layout_cli(design + " --process sls-pa12 --gcode " + tmp.file("nc2") + " -o " + tmp.file("bed"),
+                       rc);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("--gcode: only for cnc profiles"), std::string::npos) << out;
+  out = run_layout_cli(design + " --gcode " + tmp.file("nc3") + " --gcode-dialect fanuc -o " + tmp.file("o3"),
+                       rc);
+  EXPECT_EQ(rc, 2) << out;
+  EXPECT_NE(out.find("--gcode-dialect: expected grbl or linuxcnc (got 'fanuc')"), std::string::npos) << out;
+  EXPECT_FALSE(std::filesystem::exists(tmp.file("o3/layout.json")));
 }
 
 }  // namespace

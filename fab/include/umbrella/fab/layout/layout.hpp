@@ -21,6 +21,7 @@
 #include <string>
 #include <vector>
 
+#include "umbrella/fab/cnc/gcode.hpp"
 #include "umbrella/fab/parts/parts.hpp"
 #include "umbrella/fab/parts/process_profile.hpp"
 #include "umbrella/io/dxf.hpp"
@@ -66,6 +67,7 @@ struct LayoutSheet {
   /// meaningful when a design needs less than one sheet).
   double pile_width_mm = 0, pile_height_mm = 0, pile_utilisation = 0;
   std::string dxf, svg;  ///< files written (empty until write_layout)
+  std::string gcode;     ///< G-code program (empty until write_layout_gcode)
 };
 
 struct LayoutReport {
@@ -106,10 +108,24 @@ io::Polygon2 placed_footprint(const Part& part, const PlacedPart& placed, double
 /// DXF document of one sheet (layers of toolpaths.hpp), and the SVG preview text.
 io::DxfDocument layout_sheet_document(const PartSet& parts, const ProcessProfile& profile,
                                       const LayoutReport& layout, int sheet);
+/// The tool-centre contours of one sheet: exactly the TOOLPATH_* polylines of its DXF.
+std::vector<ToolpathContour> layout_sheet_toolpaths(const PartSet& parts, const ProcessProfile& profile,
+                                                    const LayoutReport& layout, int sheet);
+/// The G-code program of one sheet, milled from layout_sheet_toolpaths (gcode.hpp).
+std::string layout_sheet_gcode(const PartSet& parts, const ProcessProfile& profile,
+                               const LayoutReport& layout, int sheet, GcodeDialect dialect,
+                               GcodeReport* report = nullptr);
 std::string layout_sheet_svg(const PartSet& parts, const LayoutReport& layout, int sheet);
 
-/// Writes <material>-T<t>-sheetNN.dxf / .svg per sheet and layout.json into `dir` (atomically).
+/// Writes <material>-T<t>-sheetNN.dxf / .svg per sheet and layout.json into `dir` (atomically);
+/// layout.json lists the G-code programs when write_layout_gcode ran before.
 void write_layout(const PartSet& parts, const ProcessProfile& profile, LayoutReport& layout,
                   const std::string& dir);
+/// Writes one G-code program per sheet, <material>-T<t>-sheetNN.nc (the DXF's stem), into `dir`
+/// (created) and sets LayoutSheet::gcode. Call before write_layout so that layout.json names them.
+/// Returns the totals over all sheets. Throws InvalidInput for a non-CNC profile, IoError when
+/// `dir` cannot be created or a file cannot be written.
+GcodeReport write_layout_gcode(const PartSet& parts, const ProcessProfile& profile, LayoutReport& layout,
+                               const std::string& dir, GcodeDialect dialect = GcodeDialect::Grbl);
 
 }  // namespace umbrella::fab
