@@ -27,10 +27,13 @@ include(UmbrellaDependencies)
 include(UmbrellaModule)
 
 add_subdirectory(core)
+add_subdirectory(spatial)
 add_subdirectory(export)
 add_subdirectory(simulate)
 add_subdirectory(design)
 add_subdirectory(fab)
+# The studies library (not the benchmark programs): `umbrella-fab bench` needs it.
+add_subdirectory(bench/studies)
 add_subdirectory(cli)
 add_subdirectory(samples)
 

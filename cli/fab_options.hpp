@@ -4,8 +4,8 @@
 // and "WxDxH", millimetres.
 #include <string>
 
-#include "umbrella/fab/bed_layout.hpp"
-#include "umbrella/fab/layout.hpp"
+#include "umbrella/fab/layout/bed_layout.hpp"
+#include "umbrella/fab/layout/layout.hpp"
 
 namespace umbrella::cli {
 

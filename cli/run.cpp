@@ -17,7 +17,7 @@
 #include "run_stages.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
-#include "umbrella/fab/process_profile.hpp"
+#include "umbrella/fab/parts/process_profile.hpp"
 #include "umbrella/io/json_io.hpp"
 
 namespace umbrella::cli::run {

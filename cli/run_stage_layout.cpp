@@ -4,9 +4,9 @@
 #include "run_stages.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
-#include "umbrella/fab/bed_layout.hpp"
-#include "umbrella/fab/layout.hpp"
-#include "umbrella/fab/parts.hpp"
+#include "umbrella/fab/layout/bed_layout.hpp"
+#include "umbrella/fab/layout/layout.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 
 namespace umbrella::cli::run {
 using json = nlohmann::json;
@@ -23,6 +23,8 @@ void stage_layout(const RunPaths& p, const fab::ProcessProfile& prof, const json
     Progress bar("layout");
     bar.update(0.05, "nesting");
     fab::LayoutReport rep = fab::nest_cnc_sheets(parts, prof, opt);
+    // One program per nested sheet (grbl), listed in layout.json.
+    fab::write_layout_gcode(parts, prof, rep, p.path("layout"));
     fab::write_layout(parts, prof, rep, p.path("layout"));
     bar.finish(str_cat(rep.sheets.size(), " sheet(s), utilisation ", 100 * rep.utilisation, " %"));
   } else {

@@ -6,7 +6,7 @@
 #include <vector>
 
 #include "run.hpp"
-#include "umbrella/fab/process_profile.hpp"
+#include "umbrella/fab/parts/process_profile.hpp"
 #include "umbrella/simulate/deployment.hpp"
 
 namespace umbrella::cli::run {
