@@ -1,6 +1,5 @@
 #include "umbrella/simulate/newton.hpp"
 
-#include <Eigen/CholmodSupport>
 #include <Eigen/SparseCore>
 #include <algorithm>
 #include <chrono>
@@ -10,6 +9,7 @@
 
 #include <spdlog/spdlog.h>
 
+#include "sparse_system.hpp"
 #include "umbrella/core/error.hpp"
 
 namespace umbrella::simulate {
@@ -33,164 +33,40 @@ void NewtonOptions::validate() const {
 namespace {
 using Clock = std::chrono::steady_clock;
 using SpMat = Eigen::SparseMatrix<double>;
+using detail::apply_fixed;
+using detail::max_abs_row_sum;
+using detail::PermutedCholesky;
+using detail::symmetric_product;
 double seconds(Clock::time_point a) {
   return std::chrono::duration<double>(Clock::now() - a).count();
 }
 
-// Rows/columns of fixed (and active-bound) variables become identity rows so that the pattern,
-// and CHOLMOD's symbolic analysis, stay the same every iteration.
-void apply_fixed(SpMat& H, const std::vector<bool>& fixed) {
-  for (int k = 0; k < H.outerSize(); ++k)
-    for (SpMat::InnerIterator it(H, k); it; ++it)
-      if (fixed[it.row()] || fixed[it.col()]) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
-}
-
-// Assembles triplets into a fixed sparsity pattern without sorting: the slot of every triplet is
-// found once (binary search in its column) and reused while the triplet sequence keeps its
-// structure, which it does because every term emits a structurally fixed list. Only the lower
-// triangle is stored (all CHOLMOD reads of a symmetric matrix; it halves the scatter and CHOLMOD's
-// permuted transpose). The matrix is kept between iterations, so an assembly is one pass of
-// zeroing and one of scattering.
-class PatternAssembler {
- public:
-  /// `full_check`: compare every triplet's position with the pattern's (the first assembly of a
-  /// solve, which may follow another problem's); otherwise a spot check.
-  SpMat& assemble(const Triplets& t, const SpMat& extra_pattern, bool full_check = false) {
-    if (!matches(t, full_check ? 1 : 97)) {
-      rebuild(t, extra_pattern);
-      ++version_;
-    }
-    double* v = H_.valuePtr();
-    std::fill(v, v + H_.nonZeros(), 0.0);
-    const std::size_t n = lower_.size();
-    const int* slot = slot_.data();
-    const int* src = lower_.data();
-    for (std::size_t k = 0; k < n; ++k) v[slot[k]] += t[src[k]].value();
-    return H_;
-  }
-  /// Incremented whenever the pattern is rebuilt.
-  int version() const { return version_; }
-  /// Whether the lower triangle of A's pattern lies inside the assembled pattern.
-  bool contains(const SpMat& A) const {
-    if (H_.rows() != A.rows()) return false;
-    for (int k = 0; k < A.outerSize(); ++k)
-      for (SpMat::InnerIterator it(A, k); it; ++it)
-        if (it.row() >= it.col() && slot_of(static_cast<int>(it.row()), static_cast<int>(it.col())) < 0)
-          return false;
-    return true;
-  }
-  /// The next assemble rebuilds the pattern.
-  void invalidate() { rows_.clear(); }
-  /// A matrix with the assembled pattern holding the lower triangle of A (contains(A) must hold).
-  SpMat in_pattern(const SpMat& A) const {
-    SpMat R = H_;
-    std::fill(R.valuePtr(), R.valuePtr() + R.nonZeros(), 0.0);
-    for (int k = 0; k < A.outerSize(); ++k)
-      for (SpMat::InnerIterator it(A, k); it; ++it) {
-        if (it.row() < it.col()) continue;
-        const std::ptrdiff_t s = slot_of(static_cast<int>(it.row()), static_cast<int>(it.col()));
-        UMBRELLA_REQUIRE(s >= 0, "newton: a metric entry lies outside the Hessian's pattern");
-        R.valuePtr()[s] += it.value();
-      }
-    return R;
-  }
-  /// Storage index of entry (row, col), row >= col, in the assembled pattern, or −1.
-  std::ptrdiff_t slot_of(int row, int col) const {
-    const int* inner = H_.innerIndexPtr();
-    const int* b = inner + H_.outerIndexPtr()[col];
-    const int* e = inner + H_.outerIndexPtr()[col + 1];
-    const int* p = std::lower_bound(b, e, row);
-    return p != e && *p == row ? p - inner : -1;
-  }
-
- private:
-  bool matches(const Triplets& t, std::size_t stride) const {
-    if (t.size() != rows_.size()) return false;
-    for (std::size_t k = 0; k < t.size(); k += stride)  // sizes already agree
-      if (t[k].row() != rows_[k] || t[k].col() != cols_[k]) return false;
-    return true;
-  }
-  void rebuild(const Triplets& t, const SpMat& extra) {
-    const int n = static_cast<int>(extra.rows());
-    Triplets ones;
-    ones.reserve(t.size() / 2 + extra.nonZeros());
-    for (const auto& x : t)
-      if (x.row() >= x.col()) ones.emplace_back(x.row(), x.col(), 1.0);
-    for (int k = 0; k < extra.outerSize(); ++k)
-      for (SpMat::InnerIterator it(extra, k); it; ++it)
-        if (it.row() >= it.col()) ones.emplace_back(it.row(), it.col(), 1.0);
-    H_.resize(n, n);
-    H_.setFromTriplets(ones.begin(), ones.end());
-    H_.makeCompressed();
-    rows_.resize(t.size());
-    cols_.resize(t.size());
-    lower_.clear();
-    slot_.clear();
-    const int* outer = H_.outerIndexPtr();
-    const int* inner = H_.innerIndexPtr();
-    for (std::size_t k = 0; k < t.size(); ++k) {
-      rows_[k] = t[k].row();
-      cols_[k] = t[k].col();
-      if (rows_[k] < cols_[k]) continue;
-      const int* b = inner + outer[cols_[k]];
-      const int* e = inner + outer[cols_[k] + 1];
-      lower_.push_back(static_cast<int>(k));
-      slot_.push_back(static_cast<int>(std::lower_bound(b, e, rows_[k]) - inner));
-    }
-  }
-  SpMat H_;
-  std::vector<int> rows_, cols_, lower_, slot_;
-  int version_ = 0;
-};
-
-// A cheap stand-in for ‖A‖₂ used only to scale the metric shift: the largest row sum of |A|, for
-// a symmetric A stored whole or (lower_only) as its lower triangle.
-double max_abs_row_sum(const SpMat& A, bool lower_only) {
-  Eigen::VectorXd rs = Eigen::VectorXd::Zero(A.rows());
-  for (int k = 0; k < A.outerSize(); ++k)
-    for (SpMat::InnerIterator it(A, k); it; ++it) {
-      rs[it.row()] += std::abs(it.value());
-      if (lower_only && it.row() != it.col()) rs[it.col()] += std::abs(it.value());
-    }
-  return rs.maxCoeff();
-}
 }  // namespace
 
 struct NewtonWorkspace::Impl {
   const Problem* problem = nullptr;
   int dofs = -1;
-  // LLᵀ factorisation (it fails exactly when the matrix is not positive definite, which drives
-  // the Hessian modification). CHOLMOD chooses simplicial or supernodal by its own flop/nonzero
-  // rule: the rod Hessians are so sparse (flops/nnz(L) ≈ 20, below CHOLMOD's switch at 40) that a
-  // forced supernodal factorisation is 5-8× slower than the simplicial one on this machine
-  // (bench_cost_growth).
-  Eigen::CholmodDecomposition<SpMat, Eigen::Lower> chol;
+  // LLᵀ factorisation of the Hessian, assembled in CHOLMOD's fill-reducing order (sparse_system.hpp).
+  // CHOLMOD chooses simplicial or supernodal by its own flop/nonzero rule: the rod Hessians are so
+  // sparse (flops/nnz(L) ≈ 20, below CHOLMOD's switch at 40) that a forced supernodal
+  // factorisation is 5-8× slower than the simplicial one on this machine (bench_cost_growth).
+  PermutedCholesky chol;
   int analyzed_version = -1;  // the assembler's pattern version the analysis belongs to
-  PatternAssembler assembler;
+  detail::PermutedAssembler assembler;
   Triplets trip, metric_trip;  // kept between iterations and solves: their capacity is reused
   // The low-pass filter H + κ s M of the curvilinear correction (same pattern as the Hessian).
-  Eigen::CholmodDecomposition<SpMat, Eigen::Lower> filter;
+  PermutedCholesky filter;
   int filter_analyzed_version = -1;
   bool filter_valid = false;
   int filter_age = 0;  // iterations since the filter was factorised
   SpMat filter_matrix;
 
-  Impl() {
-    chol.setMode(Eigen::CholmodAuto);
-    chol.cholmod().final_asis = 0;  // return LLᵀ, so that an indefinite matrix fails ...
-    chol.cholmod().final_ll = 1;    // ... instead of yielding an LDLᵀ with negative pivots
-    chol.cholmod().print = 0;       // CHOLMOD would print "not positive definite" for every modified try
-    filter.setMode(Eigen::CholmodAuto);
-    filter.cholmod().final_asis = 0;
-    filter.cholmod().final_ll = 1;
-    filter.cholmod().print = 0;
-  }
   /// Refactorises the filter H + c M when it is older than `refresh` iterations (or belongs to
   /// another pattern); returns whether a positive definite filter is available.
   bool refresh_filter(const SpMat& H, const SpMat& M, double c, int refresh) {
     if (filter_analyzed_version != analyzed_version) {
       filter_matrix = H;
-      filter.analyzePattern(filter_matrix);
+      filter.analyze(filter_matrix, assembler.pattern());
       filter_analyzed_version = analyzed_version;
       filter_valid = false;
     }
@@ -199,8 +75,7 @@ struct NewtonWorkspace::Impl {
     const double* mv = M.valuePtr();
     double* kv = filter_matrix.valuePtr();
     for (Eigen::Index i = 0; i < H.nonZeros(); ++i) kv[i] = h[i] + c * mv[i];
-    filter.factorize(filter_matrix);
-    filter_valid = filter.info() == Eigen::Success;
+    filter_valid = filter.factorize(filter_matrix);
     filter_age = 0;
     return filter_valid;
   }
@@ -217,29 +92,30 @@ namespace {
 // factorisation `chol` holds (of H, or of the shifted H + τM, which has the same eigenvectors
 // relative to M): converges to the eigenvector of the smallest eigenvalue. Returns the
 // M-normalised vector and its Rayleigh quotient vᵀHv (= λ).
-std::pair<Eigen::VectorXd, double> lowest_curvature_mode(
-    const Eigen::CholmodDecomposition<SpMat, Eigen::Lower>& chol, const SpMat& H, const SpMat& Mf,
-    const std::vector<bool>& fixed, int iterations = 20) {
+std::pair<Eigen::VectorXd, double> lowest_curvature_mode(PermutedCholesky& chol,
+                                                         const detail::PermutedPattern& pat, const SpMat& H,
+                                                         const SpMat& Mf, const std::vector<bool>& fixed,
+                                                         int iterations = 20) {
   const Eigen::Index n = H.rows();
   Eigen::VectorXd v = Eigen::VectorXd::Random(n);
   for (Eigen::Index i = 0; i < n; ++i)
     if (fixed[i]) v[i] = 0;
   for (int k = 0; k < iterations; ++k) {
-    v = chol.solve(Eigen::VectorXd(Mf.selfadjointView<Eigen::Lower>() * v));
+    v = chol.solve(symmetric_product(Mf, pat, v));
     for (Eigen::Index i = 0; i < n; ++i)
       if (fixed[i]) v[i] = 0;
-    v /= std::sqrt(std::max(v.dot(Mf.selfadjointView<Eigen::Lower>() * v), 1e-300));
+    v /= std::sqrt(std::max(v.dot(symmetric_product(Mf, pat, v)), 1e-300));
   }
-  return {v, v.dot(H.selfadjointView<Eigen::Lower>() * v)};
+  return {v, v.dot(symmetric_product(H, pat, v))};
 }
 
 // The lowest mode as a report: eigenvalue, its share of the stiffest scale, the energy's rate of
 // decrease along it and the joints it moves most.
-MechanismReport mechanism_report(const Model& m, const Eigen::CholmodDecomposition<SpMat, Eigen::Lower>& chol,
+MechanismReport mechanism_report(const Model& m, PermutedCholesky& chol, const detail::PermutedPattern& pat,
                                  const SpMat& H, const SpMat& Mf, const std::vector<bool>& fixed,
                                  const Eigen::VectorXd& g, double scale) {
   MechanismReport r;
-  auto [v, lambda] = lowest_curvature_mode(chol, H, Mf, fixed, 50);
+  auto [v, lambda] = lowest_curvature_mode(chol, pat, H, Mf, fixed, 50);
   if (v.dot(g) > 0) v = -v;
   r.eigenvalue = lambda;
   r.relative_eigenvalue = scale > 0 ? std::abs(lambda) / scale : std::abs(lambda);
@@ -312,7 +188,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     M.resize(n, n);
     M.setFromTriplets(mt.begin(), mt.end());
   }
-  const double normM = max_abs_row_sum(M, false);
+  const double normM = max_abs_row_sum(M);
   if (!assembler.contains(M)) assembler.invalidate();  // rebuilt (with M's pattern) at the first assembly
   SpMat M_in_pattern;                                  // this solve's M with the Hessian's pattern
   SpMat K;                                             // H + τ M, same pattern
@@ -360,7 +236,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       M_in_pattern = assembler.in_pattern(M);
       K = H;
     }
-    apply_fixed(H, fixed);
+    apply_fixed(H, assembler.pattern(), fixed);
     rep.time_assembly_s += seconds(ta);
     rep.iterations = it;
     if (opt.on_iteration) opt.on_iteration(it, U, gnorm);
@@ -368,10 +244,10 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     // Factorise, shifting by the metric until positive definite.
     auto tf = Clock::now();
     if (ws->analyzed_version != assembler.version()) {
-      chol.analyzePattern(H);
+      chol.analyze(H, assembler.pattern());
       ws->analyzed_version = assembler.version();
     }
-    const double normH = max_abs_row_sum(H, true);
+    const double normH = max_abs_row_sum(H);
     const double scale = normM > 0 ? normH / normM : 1.0;
     double tau = 0;
     bool indefinite = false;
@@ -379,7 +255,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     auto metric = [&]() -> const SpMat& {
       if (Mfixed.nonZeros() == 0) {
         Mfixed = M_in_pattern;
-        apply_fixed(Mfixed, fixed);
+        apply_fixed(Mfixed, assembler.pattern(), fixed);
       }
       return Mfixed;
     };
@@ -396,12 +272,12 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
         chol.factorize(H);
       }
       ++rep.factorizations;
-      if (chol.info() == Eigen::Success) break;
+      if (chol.valid()) break;
       indefinite = true;
       tau = std::max(4 * tau, tau_floor);
     }
     rep.time_factorization_s += seconds(tf);
-    if (chol.info() != Eigen::Success) {
+    if (!chol.valid()) {
       rep.reason = str_cat("Hessian could not be made positive definite (finite: ",
                            Eigen::VectorXd(H.coeffs()).allFinite(), ", shift ", tau, ", scale ", scale, ")");
       break;
@@ -419,7 +295,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     Eigen::VectorXd escape;
     bool saddle = indefinite;
     if (indefinite && gnorm < 100 * opt.gradient_tolerance) {
-      const auto [v, curvature] = lowest_curvature_mode(chol, H, metric(), fixed);
+      const auto [v, curvature] = lowest_curvature_mode(chol, assembler.pattern(), H, metric(), fixed);
       spdlog::trace("newton {}: lowest curvature {:.3e} (relative to the metric scale: {:.3e})", it,
                     curvature, curvature / scale);
       saddle = curvature < 0;
@@ -439,7 +315,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       const double recent = *std::min_element(gh.end() - opt.stall_window, gh.end());
       const double before = *std::min_element(gh.begin(), gh.end() - opt.stall_window);
       if (recent > 0.1 * before) {
-        MechanismReport mech = mechanism_report(m, chol, H, metric(), fixed, g, scale);
+        MechanismReport mech = mechanism_report(m, chol, assembler.pattern(), H, metric(), fixed, g, scale);
         spdlog::debug(
             "newton {}: stalled (|g| {:.3e} after {:.3e}); lowest stiffness {:.3e} (relative {:.2e})", it,
             recent, before, mech.eigenvalue, mech.relative_eigenvalue);
@@ -514,24 +390,26 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       accepted = g1.allFinite() && g1.norm() < gnorm;
       if (!accepted) m.set_x(x0);
     }
-    const bool straight_accepted = accepted;
+    // Backtracking. With a correction both paths are tried at every step length and the one with
+    // the lower energy is taken when it satisfies Armijo: the parabola wins along curved valleys,
+    // the line where the correction overshoots (thin beams: the stretch stiffness is 36x larger
+    // at t = 0.5 mm, and the filtered correction can push the wrong way).
+    auto armijo_ok = [&](double Ut, double t) {
+      return std::isfinite(Ut) && Ut <= U_ref + opt.armijo * t * std::min(slope, 0.0);
+    };
     for (int ls = 0; ls < opt.max_line_search_steps && !accepted; ++ls) {
-      const double Ut = trial_energy(step);
-      if (std::isfinite(Ut) && Ut <= U_ref + opt.armijo * step * std::min(slope, 0.0)) {
+      const double U_curve =
+          correction.size() > 0 ? trial_energy(step) : std::numeric_limits<double>::infinity();
+      const double U_line = trial_energy(step, false);  // the model is left on the line
+      const bool curve_wins = armijo_ok(U_curve, step) && !(U_line < U_curve);
+      if (curve_wins) {
+        trial_energy(step);  // back onto the parabola
+        ++rep.curvilinear_steps;
         accepted = true;
-        break;
-      }
-      step *= 0.5;
-    }
-    if (accepted && !straight_accepted && correction.size() > 0) ++rep.curvilinear_steps;
-    if (!accepted && correction.size() > 0) {
-      // The parabola failed where the line might not (a correction that overshoots): retry the
-      // authors' straight line before the gradient fallback.
-      step = 1.0;
-      for (int ls = 0; ls < opt.max_line_search_steps && !accepted; ++ls) {
-        const double Ut = trial_energy(step, false);
-        accepted = std::isfinite(Ut) && Ut <= U_ref + opt.armijo * step * std::min(slope, 0.0);
-        if (!accepted) step *= 0.5;
+      } else if (armijo_ok(U_line, step)) {
+        accepted = true;
+      } else {
+        step *= 0.5;
       }
     }
     if (!accepted) {

@@ -351,7 +351,15 @@ TEST(SceneProblem, TheBarrierIsActiveWhenDeployingFromRest) {
   // structure then deploys with hinges outside their bounds.
   const Outcome without = run(two(), scene_from_json(scene({{"barrier", false}}), fast()).options);
   EXPECT_EQ(std::count(without.report.terms.begin(), without.report.terms.end(), "angle_barrier"), 0);
-  EXPECT_GT(max_difference(reference_two().joints, without.joints), 1.0);  // mm
+  // The hinges end in other angles (the joint positions alone may not tell: a hinge swung through
+  // its bound can come back near the same point).
+  double angle_difference = 0;
+  for (std::size_t j = 0; j < without.model.joints().size(); ++j)
+    if (without.model.joints()[j].hinge)
+      angle_difference =
+          std::max(angle_difference, std::abs(without.model.joint_angle(static_cast<int>(j)) -
+                                              reference_two().model.joint_angle(static_cast<int>(j))));
+  EXPECT_GT(angle_difference, 0.5);  // rad
   // Without it the hinges swing far outside [lo, hi] (here by radians).
   EXPECT_GT(check_physical(without.model, without.report, 1e-8).max_bound_violation, 1.0);
   EXPECT_LT(check_physical(reference_two().model, reference_two().report, 1e-8).max_bound_violation, 0.1);
