@@ -6,7 +6,11 @@
 // deformed state and factorises it (shifted to be positive definite) with CHOLMOD as the Newton
 // solver uses it, with CHOLMOD supernodal forced and with Eigen's SimplicialLDLT, in the same
 // process, and prints the times and the SimplicialLDLT / supernodal ratio.
+// With --baseline-binary (another umbrella-fab build) and --reference-binary (the authors'
+// simulator; the dome only, the generated designs exist in our format alone) each deployment is
+// followed by theirs on the same design, and the ratio of the solve times is printed (issue 17).
 // Usage: bench_cost_growth [--max-umbrellas N] [--cells c1,c2,...] [--no-dome] [--probe-only]
+//                          [--baseline-binary PATH] [--reference-binary PATH]
 //   --max-umbrellas N  skip designs with more than N umbrellas (e.g. 400 skips the ~1000 case)
 //   --cells ...        grid cells across the flat domain for the generated designs (9,15,25)
 //   --probe-only       only the one-assembly / one-factorisation probes, no deployments
@@ -21,10 +25,14 @@
 #include <string>
 #include <vector>
 
+#include <filesystem>
+
+#include "umbrella/core/design_json.hpp"
 #include "umbrella/design/from_target.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/io/mesh_io.hpp"
 #include "umbrella/simulate/deployment.hpp"
+#include "umbrella/studies/side_by_side.hpp"
 #include "umbrella/studies/study.hpp"
 
 using namespace umbrella;
@@ -39,6 +47,10 @@ struct Row {
   double super_analyze = 0, chol_analyze = 0, ldlt_analyze = 0, fill = 0, flops = 0;
   bool converged = false;
   std::string reason;
+  int release_iterations = 0;  ///< the final check (attraction off)
+  double other_s = -1;         ///< the baseline's or the authors' solve time on the same design
+  int other_iterations = 0;
+  std::string other;  ///< "base", "authors", or why there is no figure
 };
 
 // One Hessian of the rods at a deformed state, shifted by the metric
@@ -124,8 +136,31 @@ void solver_ratio(const simulate::Model& model, Row& r) {
 }
 
 bool g_deploy = true;
+std::string g_baseline, g_reference;
 
-Row run(const std::string& name, const core::Design& d) {
+// The same design deployed by the other program right after ours.
+void run_other(Row& r, const core::Design& d, const std::string& reference_file) {
+  const std::string scratch =
+      (std::filesystem::temp_directory_path() / "umbrella-bench-cost-growth").string();
+  studies::ExternalRun x;
+  if (!g_reference.empty() && !reference_file.empty()) {
+    x = studies::run_reference_binary(g_reference, reference_file, 1);
+    r.other = x.ok ? "authors" : x.error;
+  }
+  if (!x.ok && !g_baseline.empty()) {
+    std::filesystem::create_directories(scratch);
+    const std::string path = scratch + "/" + r.name + ".json";
+    core::write_design(d, path);
+    x = studies::run_baseline_binary(g_baseline, path, 1, scratch);
+    r.other = x.ok ? "base" : x.error;
+  }
+  if (x.ok) {
+    r.other_s = x.solve_s;
+    r.other_iterations = x.newton_iterations;
+  }
+}
+
+Row run(const std::string& name, const core::Design& d, const std::string& reference_file = "") {
   Row r;
   r.name = name;
   r.umbrellas = static_cast<int>(d.umbrellas.size());
@@ -145,6 +180,8 @@ Row run(const std::string& name, const core::Design& d) {
   r.converged = rep.converged;
   r.reason = rep.reason;
   r.deviation = rep.deviation.max_rel;
+  if (!rep.rounds.empty()) r.release_iterations = rep.rounds.back().iterations;
+  run_other(r, d, reference_file);
   return r;
 }
 
@@ -162,6 +199,13 @@ void print(std::FILE* f, const std::vector<Row>& rows) {
         r.ldlt_factor / r.super_factor, 100 * r.deviation,
         deployed && !r.converged ? ("  NOT CONVERGED: " + r.reason).c_str() : "");
   }
+  std::fprintf(f, "# release and side by side: %-15s %7s %9s %7s %8s %s\n", "design", "rel_its", "other_s",
+               "its", "ours/oth", "other");
+  for (const auto& r : rows)
+    if (r.iterations > 0)
+      std::fprintf(f, "# release and side by side: %-15s %7d %9.2f %7d %8.2f %s\n", r.name.c_str(),
+                   r.release_iterations, r.other_s, r.other_iterations,
+                   r.other_s > 0 ? r.wall / r.other_s : 0.0, r.other.empty() ? "-" : r.other.c_str());
   std::fprintf(f, "# solver probe: %-15s %9s %7s %9s %9s %9s\n", "design", "nnz(L)", "fl/nnz", "an_chol",
                "an_super", "an_ldlt");
   for (const auto& r : rows)
@@ -172,6 +216,9 @@ void print(std::FILE* f, const std::vector<Row>& rows) {
       "# asm%, fac%: shares of wall time in Hessian assembly and in factorisation (incl. the",
       "#   Hessian-modification retries; facs counts all numeric factorisations).",
       "# 1asm_s: one rod gradient + Hessian at a deformed state (best of 3).",
+      "# rel_its: Newton iterations of the release (final check); other_s: the baseline's or the",
+      "#   authors' solve time on the same design, right after ours, one thread; ours/oth = wall_s / "
+      "other_s.",
       "# 1fac_s: one numeric factorisation of that Hessian (shifted) by CHOLMOD as solve_equilibrium",
       "#   uses it (LLt; CHOLMOD's own simplicial/supernodal choice); super_s: CHOLMOD supernodal LLt",
       "#   forced; ldlt_s: Eigen SimplicialLDLT; ld/sup = ldlt_s / super_s (best of 3, same matrix).",
@@ -199,8 +246,14 @@ int main(int argc, char** argv) {
       g_deploy = false;
     } else if (a == "--no-dome") {
       dome = false;
+    } else if (a == "--baseline-binary" && i + 1 < argc) {
+      g_baseline = argv[++i];
+    } else if (a == "--reference-binary" && i + 1 < argc) {
+      g_reference = argv[++i];
     } else {
-      std::fprintf(stderr, "usage: %s [--max-umbrellas N] [--cells c1,c2,...] [--no-dome] [--probe-only]\n",
+      std::fprintf(stderr,
+                   "usage: %s [--max-umbrellas N] [--cells c1,c2,...] [--no-dome] [--probe-only]\n"
+                   "          [--baseline-binary PATH] [--reference-binary PATH]\n",
                    argv[0]);
       return 2;
     }
@@ -208,7 +261,8 @@ int main(int argc, char** argv) {
   std::vector<Row> rows;
   if (dome && 37 <= max_umbrellas) {
     std::fprintf(stderr, "deploying the dome ...\n");
-    rows.push_back(run("dome", design::import_reference_file(UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz")));
+    rows.push_back(run("dome", design::import_reference_file(UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz"),
+                       UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz"));
     print(stderr, rows);
   }
   const core::TriangleMesh target = io::read_triangle_mesh(UMBRELLA_SAMPLES_DIR "/targets/hemisphere.obj");

@@ -4,3 +4,7 @@
 umbrella_add_module(studies
   PUBLIC_DEPS umbrella::core umbrella::io umbrella::simulate umbrella::design umbrella::fab
   PRIVATE_DEPS spdlog::spdlog)
+# side_by_side.cpp sets the rod assembly's OpenMP threads for the speed ratios.
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(umbrella_studies PRIVATE OpenMP::OpenMP_CXX)
+endif()
