@@ -79,7 +79,7 @@ void register_extremes(CLI::App& bench, Action& action) {
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   sub->add_flag("--no-large", o->no_large, "skip the benchmark-only cases (deep cap, 300+ umbrellas)");
-  sub->add_option("--only", o->only, "comma-separated case names to run");
+  sub->add_option("--only", o->only, "comma-separated case names to run")->delimiter(',');
   sub->callback([o, &action] { action = [o] { return exit_code(studies::run_extremes_study(*o)); }; });
 }
 UMBRELLA_BENCH_COMMAND(10, register_extremes);

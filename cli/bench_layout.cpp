@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "bench.hpp"
+#include "fab_options.hpp"
 #include "shared.hpp"
 #include "umbrella/studies/layout_study.hpp"
 
@@ -26,6 +27,8 @@ std::string design_label(const std::string& path) {
 void register_bench_layout(CLI::App& bench, Action& action) {
   auto o = std::make_shared<studies::LayoutStudyOptions>();
   auto design_paths = std::make_shared<std::vector<std::string>>();
+  auto sheet = std::make_shared<std::string>("1000x600");
+  auto rotations = std::make_shared<std::string>("0,90,180,270");
   CLI::App* sub = bench.add_subcommand(
       "layout",
       "Time and utilisation of the CNC sheet nesting and the SLS bed arrangement on each design (plus a "
@@ -41,9 +44,8 @@ void register_bench_layout(CLI::App& bench, Action& action) {
   sub->add_option("--process", o->processes, "process profiles (names or FILE.json), comma-separated")
       ->delimiter(',')
       ->capture_default_str();
-  sub->add_option("--sheet", o->sheet, "CNC stock sheet WxH, mm (the `layout` default)")
-      ->capture_default_str();
-  sub->add_option("--rotations", o->rotations, "allowed rotations in degrees, or 'free'")
+  sub->add_option("--sheet", *sheet, "CNC stock sheet WxH, mm (the `layout` default)")->capture_default_str();
+  sub->add_option("--rotations", *rotations, "allowed rotations in degrees, or 'free'")
       ->capture_default_str();
   sub->add_option("--copies", o->copies,
                   "SLS: copies of each design in the bed, comma-separated (one run each)")
@@ -52,8 +54,12 @@ void register_bench_layout(CLI::App& bench, Action& action) {
       ->capture_default_str();
   sub->add_flag("--no-large", o->no_large,
                 "skip the generated 300+ umbrella design (the 600 mm hemisphere, 15 cells across)");
-  sub->callback([o, design_paths, &action] {
-    action = [o, design_paths] {
+  sub->callback([o, design_paths, sheet, rotations, &action] {
+    action = [o, design_paths, sheet, rotations] {
+      const auto wh = parse_dimensions(*sheet, 2, "--sheet");
+      o->sheet_width_mm = wh[0];
+      o->sheet_height_mm = wh[1];
+      o->rotations_deg = parse_rotations(*rotations);
       std::vector<std::pair<std::string, core::Design>> designs;
       for (const auto& path : *design_paths)
         designs.emplace_back(design_label(path), read_design_or_reference(path));

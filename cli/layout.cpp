@@ -88,7 +88,7 @@ void register_layout(CLI::App& app, Action& action) {
         opt.gap_mm = o->gap;
         opt.margin_mm = o->margin == -1 ? 0.0 : o->margin;  // -1: not given (the CNC default marker)
         opt.copies = o->copies;
-        opt.rotations_deg = fab::parse_rotations(o->rotations);
+        opt.rotations_deg = parse_rotations(o->rotations);
         opt.lay_flat = !o->keep_orientation;
         opt.spacers = !o->no_spacers;
         opt.accuracy = o->accuracy;
@@ -108,7 +108,7 @@ void register_layout(CLI::App& app, Action& action) {
       set_sheet_size(opt, o->sheet, "--sheet");
       opt.margin_mm = o->margin;
       opt.spacing_mm = o->spacing;
-      opt.rotations_deg = fab::parse_rotations(o->rotations);
+      opt.rotations_deg = parse_rotations(o->rotations);
       opt.seed = o->seed;
       opt.accuracy = o->accuracy;
       opt.validate();

@@ -18,7 +18,7 @@ void stage_layout(const RunPaths& p, const fab::ProcessProfile& prof, const json
   if (prof.process == fab::Process::Cnc) {
     fab::LayoutOptions opt;
     set_sheet_size(opt, fc["sheet"], "fabrication.sheet");
-    opt.rotations_deg = fab::parse_rotations(fc["rotations"]);
+    opt.rotations_deg = parse_rotations(fc["rotations"]);
     opt.validate();
     Progress bar("layout");
     bar.update(0.05, "nesting");

@@ -4,6 +4,7 @@
 // the main help fits 80 columns.
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <regex>
@@ -119,6 +120,36 @@ TEST_F(Conventions, ErrorsGoToStderr) {
   EXPECT_EQ(r.out, "");
   EXPECT_NE(r.err.find("[error]"), std::string::npos) << r.err;
   EXPECT_NE(r.err.find("missing.json"), std::string::npos) << r.err;
+}
+
+// The layout options' texts are parsed in cli/ (fab/ takes numbers): bad angles and sizes are bad
+// input (exit 2) with the option named; "free" means every 15 degrees.
+TEST_F(Conventions, LayoutOptionTextsAreCheckedWithTheOptionNamed) {
+  const std::string base = "layout " + q(file("cap.json")) + " --process cnc-pp-pmma -o " + q(tmp.file("s"));
+  const Outcome angle = run(base + " --rotations 0,ninety");
+  EXPECT_EQ(angle.code, 2) << angle.err;
+  EXPECT_NE(
+      angle.err.find("--rotations: 'ninety' is not an angle in degrees (expected e.g. 0,90,180,270 or free)"),
+      std::string::npos)
+      << angle.err;
+  const Outcome one = run(base + " --sheet 1000");
+  EXPECT_EQ(one.code, 2) << one.err;
+  EXPECT_NE(one.err.find("--sheet: '1000' needs 2 sizes separated by 'x'"), std::string::npos) << one.err;
+  const Outcome negative = run(base + " --sheet 1000x-5");
+  EXPECT_EQ(negative.code, 2) << negative.err;
+  EXPECT_NE(negative.err.find("--sheet: '1000x-5' is not a size in mm like 1000x600"), std::string::npos)
+      << negative.err;
+  EXPECT_FALSE(fs::exists(tmp.file("s/layout.json")));
+  const Outcome free_angles = run(base + " --rotations free --sheet 600x400");
+  ASSERT_EQ(free_angles.code, 0) << free_angles.err;
+  const json rep = json::parse(core::read_file_maybe_gzip(tmp.file("s/layout.json")));
+  EXPECT_EQ(rep["sheet"]["width"], 600.0);
+  EXPECT_EQ(rep["sheet"]["height"], 400.0);
+  ASSERT_FALSE(rep["parts"].empty());
+  for (const auto& part : rep["parts"]) {
+    const double r = part["rotation_deg"].get<double>();
+    EXPECT_NEAR(r / 15.0, std::round(r / 15.0), 1e-9) << part.dump();
+  }
 }
 
 // ---- help ------------------------------------------------------------------------------------

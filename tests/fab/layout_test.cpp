@@ -217,21 +217,6 @@ TEST(FabLayout, TooSmallSheetNamesAPart) {
   }
 }
 
-TEST(FabLayout, OptionParsing) {
-  EXPECT_EQ(fab::parse_rotations("0,90"), (std::vector<double>{0, 90}));
-  EXPECT_EQ(fab::parse_rotations("free").size(), 24u);
-  EXPECT_EQ(fab::parse_dimensions("1000x600", 2, "--sheet"), (std::vector<double>{1000, 600}));
-  try {
-    fab::parse_rotations("0,ninety");
-    FAIL();
-  } catch (const InvalidInput& e) {
-    EXPECT_STREQ(e.what(),
-                 "--rotations: 'ninety' is not an angle in degrees (expected e.g. 0,90,180,270 or free)");
-  }
-  EXPECT_THROW(fab::parse_dimensions("1000", 2, "--sheet"), InvalidInput);
-  EXPECT_THROW(fab::parse_dimensions("1000x-5", 2, "--sheet"), InvalidInput);
-}
-
 TEST(FabLayout, WrittenFilesParseBack) {
   test::TempDir tmp;
   fab::LayoutReport L = dome_layout().report;

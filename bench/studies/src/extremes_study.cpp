@@ -106,9 +106,7 @@ std::string markdown(const std::vector<design::ExtremeResult>& results, int edge
 StudyStatus run_extremes_study(const ExtremesStudyOptions& o) {
   auto cases = design::extreme_cases(!o.no_large, o.subdivisions, o.max_iterations);
   if (!o.only.empty()) {
-    std::vector<std::string> names;
-    std::stringstream ss(o.only);
-    for (std::string n; std::getline(ss, n, ',');) names.push_back(n);
+    const std::vector<std::string>& names = o.only;
     for (const auto& n : names)
       if (std::none_of(cases.begin(), cases.end(), [&](const auto& c) { return c.name == n; }))
         throw InvalidInput(str_cat("--only: no case named \"", n, "\""));

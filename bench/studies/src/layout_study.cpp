@@ -186,10 +186,9 @@ StudyStatus run_layout_study(const LayoutStudyOptions& o,
   UMBRELLA_REQUIRE(!designs.empty() || !o.no_large,
                    "bench layout: no design (give design files, or leave out --no-large)");
   LayoutBenchOptions opt;
-  const auto wh = fab::parse_dimensions(o.sheet, 2, "--sheet");
-  opt.sheet.sheet_width_mm = wh[0];
-  opt.sheet.sheet_height_mm = wh[1];
-  opt.sheet.rotations_deg = fab::parse_rotations(o.rotations);
+  opt.sheet.sheet_width_mm = o.sheet_width_mm;
+  opt.sheet.sheet_height_mm = o.sheet_height_mm;
+  opt.sheet.rotations_deg = o.rotations_deg;
   opt.sheet.validate();
   opt.bed.rotations_deg = opt.sheet.rotations_deg;
   opt.bed.validate();

@@ -3,6 +3,7 @@
 // default resolution plus a 300+ umbrella design; every case either converges to a state that
 // passes the physical checks or fails with a diagnosed error. Writes extremes.md and extremes.json.
 #include <string>
+#include <vector>
 
 #include "umbrella/studies/study.hpp"
 
@@ -13,7 +14,7 @@ struct ExtremesStudyOptions {
   int subdivisions = 10;      ///< edges per rod segment
   int max_iterations = 3000;  ///< Newton iterations per round (the cap)
   bool no_large = false;      ///< skip the benchmark-only cases (deep cap, 300+ umbrellas)
-  std::string only;           ///< comma-separated case names to run ("" = all); unknown: InvalidInput
+  std::vector<std::string> only;  ///< case names to run (empty = all); unknown: InvalidInput
 };
 
 /// NotConverged when a case is broken (a NaN or Inf, or a failure that does not say why).

@@ -16,10 +16,11 @@ namespace umbrella::studies {
 struct LayoutStudyOptions {
   std::vector<std::string> processes{"cnc-pp-pmma", "sls-pa12"};  ///< profiles (names or FILE.json)
   std::string out;                                                ///< folder for the reports (created)
-  std::string sheet = "1000x600";          ///< CNC stock sheet WxH, mm (the `layout` default)
-  std::string rotations = "0,90,180,270";  ///< allowed rotations in degrees, or "free"
-  std::vector<int> copies{1, 8};           ///< SLS: copies of each design in the bed (one run each)
-  bool no_large = false;                   ///< skip the generated 300+ umbrella design
+  double sheet_width_mm = 1000;                        ///< CNC stock sheet, mm (the `layout` default)
+  double sheet_height_mm = 600;                        ///< CNC stock sheet, mm
+  std::vector<double> rotations_deg{0, 90, 180, 270};  ///< allowed rotations in degrees
+  std::vector<int> copies{1, 8};  ///< SLS: copies of each design in the bed (one run each)
+  bool no_large = false;          ///< skip the generated 300+ umbrella design
 };
 
 /// `designs`: (label, design) pairs read by the caller. Failed when a layout or baseline fails

@@ -43,11 +43,6 @@ struct LayoutOptions {
   double spacing(const ProcessProfile& p) const;
 };
 
-/// "0,90,180,270" or "free" (every 15°). Throws InvalidInput naming --rotations.
-std::vector<double> parse_rotations(const std::string& text);
-/// "1000x600" -> {1000, 600}; `count` numbers expected. Throws InvalidInput naming `option`.
-std::vector<double> parse_dimensions(const std::string& text, int count, const std::string& option);
-
 struct PlacedPart {
   std::string part;
   int sheet = 0;                           ///< index into LayoutReport::sheets
