@@ -311,6 +311,43 @@ TEST(RunCli, APreviewThatDoesNotConvergeIsReportedAndTheRunGoesOn) {
   EXPECT_NE(html.find("Lowest stiffness modes"), std::string::npos);
 }
 
+// The authors' saddle target (the target surface stored in data/reference/saddle_5t.json.gz,
+// its lengths relative to the bounding-box diagonal), written as an OBJ in mm: the paper's second
+// showcase shape, a negative-curvature surface whose release creeps along a soft mode (issue 17).
+std::string write_reference_saddle_obj(const test::TempDir& tmp) {
+  const json ref = read_json(std::string(UMBRELLA_DATA_DIR) + "/saddle_5t.json.gz");
+  const double diagonal = ref["bbox_diagonal"].get<double>();
+  const std::string path = tmp.file("saddle.obj");
+  std::ofstream obj(path);
+  obj << "# target surface of data/reference/saddle_5t.json.gz, mm\n";
+  for (const auto& v : ref["target_v"])
+    obj << "v " << diagonal * v[0].get<double>() << ' ' << diagonal * v[1].get<double>() << ' '
+        << diagonal * v[2].get<double>() << '\n';
+  for (const auto& f : ref["target_f"])
+    obj << "f " << f[0].get<int>() + 1 << ' ' << f[1].get<int>() + 1 << ' ' << f[2].get<int>() + 1 << '\n';
+  return path;
+}
+
+// `run --quick` on the saddle target with the defaults: every stage converges (it used to stop at
+// the preview's final check after 404 Newton iterations, exit 3).
+TEST(RunCli, QuickRunOnTheReferenceSaddleTargetConverges) {
+  test::TempDir tmp;
+  const std::string target = write_reference_saddle_obj(tmp);
+  const std::string out = tmp.file("out"), log = tmp.file("stderr");
+  auto f = [&](const std::string& rel) { return (fs::path(out) / rel).string(); };
+  const int code = sh("'" + std::string(UMBRELLA_CLI) + "' run '" + target + "' -o '" + out + "' --quick >'" +
+                      tmp.file("stdout") + "' 2>'" + log + "'");
+  ASSERT_EQ(code, 0) << slurp(log);
+  EXPECT_EQ(slurp(tmp.file("stdout")), "");
+  EXPECT_EQ(slurp(log).find("did not converge"), std::string::npos) << slurp(log);
+  EXPECT_TRUE(read_json(f("preview/report.json"))["converged"].get<bool>());
+  EXPECT_TRUE(read_json(f("validate/report.json"))["converged"].get<bool>());
+  const auto stages = stages_by_name(f("run.json"));
+  for (const char* s : {"design", "preview", "optimize", "validate", "analyze", "export", "layout", "report"})
+    EXPECT_EQ(stages.at(s)["status"], "ran") << s;
+  EXPECT_EQ(read_json(f("run.json"))["exit_code"], 0);
+}
+
 // A stage whose own result would be wrong stops the run with its exit code, and report.html is
 // still written with what ran.
 TEST(RunCli, AFailingStageStopsTheRunWithItsCodeAndTheReportSaysWhatRan) {
