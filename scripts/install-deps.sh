@@ -10,6 +10,7 @@ PACKAGES=(
   libassimp-dev libnlopt-cxx-dev libnest2d-dev libpolyclipping-dev libdxflib-dev lib3mf-dev
   libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev zlib1g-dev
   chromium fonts-dejavu-core
+  jq unzip  # scripts/sample-fingerprint.sh (issue 23: outputs identical before and after a change)
 )
 missing=()
 for p in "${PACKAGES[@]}"; do
