@@ -113,7 +113,7 @@ int run_pipeline(const RunOptions& o) {
              })});
   run_stage({"analyze",
              {p.path("validate/deployed.json")},
-             {"validate/analysis.json", "validate/path.svg"},
+             {"validate/analysis.json", "validate/path.svg", "validate/motion.json"},
              {{"analysis", c["analysis"]}, {"quick", o.quick}},
              done([&] { stage_analyze(p, o, c); })});
   run_stage({"export", {optimized}, export_outputs(prof), {{"fabrication", c["fabrication"]}}, done([&] {

@@ -9,9 +9,11 @@
 #include <map>
 #include <optional>
 
+#include "motion_document.hpp"
 #include "run.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 #include "umbrella/io/html_report.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/raster.hpp"
@@ -49,7 +51,19 @@ struct DeployedPicture {
   std::vector<double> vertex_deviation_mm;
   simulate::Deviation deviation;
   std::vector<simulate::PlateForce> plates;
+  std::vector<core::Vec3> midsurface;  ///< the samples of `deviation`, mm
 };
+
+// Index of the point of `pts` nearest to `q`.
+std::size_t nearest(const std::vector<core::Vec3>& pts, const core::Vec3& q) {
+  std::size_t best = 0;
+  double best_d = 1e300;
+  for (std::size_t i = 0; i < pts.size(); ++i) {
+    const double d = (pts[i] - q).squaredNorm();
+    if (d < best_d) best_d = d, best = i;
+  }
+  return best;
+}
 
 DeployedPicture deployed_picture(const std::string& deployed_json) {
   const simulate::DeployedState ds = simulate::deployed_state_from_json(io::read_json(deployed_json));
@@ -68,15 +82,9 @@ DeployedPicture deployed_picture(const std::string& deployed_json) {
   UMBRELLA_REQUIRE(mid.size() == pic.deviation.per_point_mm.size(), deployed_json, ": ", mid.size(),
                    " midsurface points but ", pic.deviation.per_point_mm.size(), " deviations");
   pic.vertex_deviation_mm.resize(pic.mesh.vertices.size());
-  for (std::size_t v = 0; v < pic.mesh.vertices.size(); ++v) {
-    std::size_t best = 0;
-    double best_d = 1e300;
-    for (std::size_t i = 0; i < mid.size(); ++i) {
-      const double d = (mid[i] - pic.mesh.vertices[v]).squaredNorm();
-      if (d < best_d) best_d = d, best = i;
-    }
-    pic.vertex_deviation_mm[v] = pic.deviation.per_point_mm[best];
-  }
+  for (std::size_t v = 0; v < pic.mesh.vertices.size(); ++v)
+    pic.vertex_deviation_mm[v] = pic.deviation.per_point_mm[nearest(mid, pic.mesh.vertices[v])];
+  pic.midsurface = mid;
   return pic;
 }
 
@@ -109,6 +117,174 @@ void flatten_settings(const json& j, const std::string& prefix,
     else
       out.emplace_back(key, it->is_string() ? it->get<std::string>() : it->dump());
   }
+}
+
+// The 3D view's points: of every segment every other centreline vertex and its last one (the
+// rods are smooth at that spacing and the report stays small), then the two plate centres of
+// every umbrella.
+class DisplayPoints {
+ public:
+  DisplayPoints(const core::Design& d, const Pose& layout) : design_(d) {
+    for (const auto& seg : layout.segments) {
+      std::vector<int> keep;
+      for (int i = 0; i + 1 < static_cast<int>(seg.size()); i += 2) keep.push_back(i);
+      keep.push_back(static_cast<int>(seg.size()) - 1);
+      keep_.push_back(keep);
+      count_ += keep.size();
+    }
+    centre_base_ = count_;
+    count_ += 2 * d.umbrellas.size();
+  }
+  std::size_t count() const { return count_; }
+  const std::vector<std::vector<int>>& kept() const { return keep_; }
+  int centre(int umbrella, bool top) const {
+    return static_cast<int>(centre_base_) + 2 * umbrella + (top ? 0 : 1);
+  }
+  std::vector<float> frame(const Pose& p) const {
+    std::vector<float> xyz;
+    xyz.reserve(3 * count_);
+    auto put = [&xyz](const core::Vec3& v) {
+      for (int k = 0; k < 3; ++k) xyz.push_back(static_cast<float>(v[k]));
+    };
+    for (std::size_t s = 0; s < keep_.size(); ++s)
+      for (int i : keep_[s]) put(p.segments.at(s).at(i));
+    for (const auto& u : design_.umbrellas) {
+      put(p.joints.at(u.top_joint));
+      put(p.joints.at(u.bottom_joint));
+    }
+    return xyz;
+  }
+
+ private:
+  const core::Design& design_;
+  std::vector<std::vector<int>> keep_;
+  std::size_t count_ = 0, centre_base_ = 0;
+};
+
+// The umbrella a segment belongs to: a plate rod's plate, an arm's plate end (its other end is
+// an X-joint shared by two umbrellas).
+int segment_umbrella(const core::Design& d, const core::Segment& s) {
+  for (int j : s.joints) {
+    const core::Joint& jt = d.joints[j];
+    if (jt.kind != core::JointKind::XJoint && !jt.umbrellas.empty()) return jt.umbrellas[0];
+  }
+  return -1;
+}
+
+// A plate of the view: the triangle fan from its centre to the outer ends of its plate rods,
+// ordered by angle in the rest state (where every plate lies in a horizontal plane).
+io::View3dScene::Plate view_plate(const core::Design& d, const DisplayPoints& pts, const Pose& rest, int u,
+                                  bool top) {
+  io::View3dScene::Plate pl;
+  pl.id = fab::umbrella_label(u) + (top ? "/plate-top" : "/plate-bottom");  // the BOM's names
+  pl.umbrella = u;
+  pl.top = top;
+  pl.centre = pts.centre(u, top);
+  const int c = top ? d.umbrellas[u].top_joint : d.umbrellas[u].bottom_joint;
+  std::vector<std::pair<double, int>> corners;
+  int base = 0;
+  for (std::size_t s = 0; s < d.segments.size(); ++s) {
+    const auto& seg = d.segments[s];
+    const auto& keep = pts.kept()[s];
+    if (seg.kind == core::SegmentKind::Plate && (seg.joints[0] == c || seg.joints[1] == c)) {
+      const bool far_is_end = seg.joints[0] == c;
+      const int local = far_is_end ? keep.back() : keep.front();
+      const core::Vec3 q = rest.segments[s][local] - rest.joints[c];
+      corners.emplace_back(std::atan2(q.y(), q.x()),
+                           base + (far_is_end ? static_cast<int>(keep.size()) - 1 : 0));
+    }
+    base += static_cast<int>(keep.size());
+  }
+  std::sort(corners.begin(), corners.end());
+  if (corners.size() >= 3)
+    for (std::size_t k = 0; k < corners.size(); ++k)
+      pl.triangles.push_back({pl.centre, corners[k].second, corners[(k + 1) % corners.size()].second});
+  return pl;
+}
+
+bool motion_fits(const Motion& m, const Pose& p) {
+  auto fits = [&p](const Pose& q) {
+    if (q.segments.size() != p.segments.size() || q.joints.size() != p.joints.size()) return false;
+    for (std::size_t s = 0; s < p.segments.size(); ++s)
+      if (q.segments[s].size() != p.segments[s].size()) return false;
+    return true;
+  };
+  for (const auto& s : m.path)
+    if (!fits(s.pose)) return false;
+  for (const auto& s : m.modes)
+    if (!fits(s.shape)) return false;
+  return true;
+}
+
+// The 3D view of the validated state: its geometry, the rest state, the analysis' deployment
+// path and mode shapes (validate/motion.json, when the analysis ran), deviations and forces.
+io::View3dScene view3d_scene(const std::string& deployed_json, const DeployedPicture& pic,
+                             const std::optional<Motion>& motion) {
+  const simulate::DeployedState ds = simulate::deployed_state_from_json(io::read_json(deployed_json));
+  const core::Design& d = ds.design;
+  simulate::Model model(d, ds.options);
+  const Pose rest = pose_of(model);
+  model.set_state(ds.state);
+  const Pose deployed = pose_of(model);
+  const DisplayPoints pts(d, deployed);
+  io::View3dScene v;
+  v.points = pts.count();
+  for (std::size_t s = 0; s < d.segments.size(); ++s) {
+    v.beam_sizes.push_back(static_cast<int>(pts.kept()[s].size()));
+    v.beam_umbrella.push_back(segment_umbrella(d, d.segments[s]));
+    v.beam_is_plate.push_back(d.segments[s].kind == core::SegmentKind::Plate);
+  }
+  v.deployed.xyz = pts.frame(deployed);
+  v.rest.xyz = pts.frame(rest);
+  v.rest.deployment_fraction = 0;
+  v.target = d.target;
+  const double diag = std::max(pic.deviation.bbox_diagonal_mm, 1.0);
+  v.beam_radius_mm = std::max(0.5 * std::sqrt(d.params.width * d.params.thickness), 0.0015 * diag);
+  // Deviation: of the nearest midsurface sample, as in the pictures.
+  for (std::size_t i = 0; i < v.points; ++i) {
+    const core::Vec3 q(v.deployed.xyz[3 * i], v.deployed.xyz[3 * i + 1], v.deployed.xyz[3 * i + 2]);
+    v.point_deviation_mm.push_back(
+        static_cast<float>(pic.deviation.per_point_mm[nearest(pic.midsurface, q)]));
+  }
+  v.deviation_max_mm =
+      std::max(1e-6, *std::max_element(pic.deviation.per_point_mm.begin(), pic.deviation.per_point_mm.end()));
+  std::map<std::pair<int, bool>, double> force;
+  for (const auto& f : pic.plates) force[{f.umbrella, f.top}] = f.compressive_n;
+  for (std::size_t u = 0; u < d.umbrellas.size(); ++u) {
+    const int ui = static_cast<int>(u);
+    const core::Vec3 mid =
+        0.5 * (deployed.joints[d.umbrellas[u].top_joint] + deployed.joints[d.umbrellas[u].bottom_joint]);
+    const double dev = pic.deviation.per_point_mm[nearest(pic.midsurface, mid)];
+    io::View3dScene::Umbrella um;
+    um.id = fab::umbrella_label(ui);
+    um.top_height_mm = d.umbrellas[u].top_height;
+    um.bottom_height_mm = d.umbrellas[u].bottom_height;
+    for (bool top : {true, false}) {
+      io::View3dScene::Plate pl = view_plate(d, pts, rest, ui, top);
+      pl.deviation_mm = dev;
+      const auto f = force.find({ui, top});
+      pl.compressive_n = f == force.end() ? 0 : f->second;
+      (top ? um.top_plate : um.bottom_plate) = static_cast<int>(v.plates.size());
+      v.plates.push_back(pl);
+    }
+    v.umbrellas.push_back(um);
+  }
+  if (motion && !motion_fits(*motion, deployed)) {
+    spdlog::warn(
+        "[report] validate/motion.json does not fit the validated design; the 3D view has no path or modes");
+  } else if (motion) {
+    for (const auto& s : motion->path) {
+      io::View3dScene::Frame f;
+      f.xyz = pts.frame(s.pose);
+      f.deployment_fraction = s.deployment_fraction;
+      f.converged = s.converged;
+      v.path.push_back(f);
+    }
+    for (const auto& m : motion->modes)
+      v.modes.push_back(
+          {str_cat("mode ", m.index + 1, ", \u03bb = ", num(m.eigenvalue, 4)), pts.frame(m.shape)});
+  }
+  return v;
 }
 
 }  // namespace
@@ -206,6 +382,22 @@ void summary_section(io::HtmlReport& html, const json& run, const json& design_s
                                                                 ? "yes"
                                                                 : "no"},
        {"parts", exported.empty() ? kMissing : std::to_string(exported.value("parts", 0))}});
+}
+
+void view3d_section(io::HtmlReport& html, const RunPaths& p, const DeployedPicture& after, bool with_motion) {
+  std::optional<Motion> motion;
+  if (with_motion) motion = read_motion(p.path("validate/motion.json"));
+  const io::View3dScene scene = view3d_scene(p.path("validate/deployed.json"), after, motion);
+  html.heading("3D view");
+  html.paragraph(
+      "The optimised design as validated, in 3D: beams as tubes, plates as triangles, spacers between "
+      "the plate centres; the target surface translucent. Scenes: deviation from the target (the colours "
+      "of the pictures below), plate forces (compression blue, tension red), the lowest non-rigid "
+      "stiffness modes (animated), the flat rest state and the deployment path of the analysis (" +
+      std::to_string(scene.path.size()) +
+      " samples). Click a part for its umbrella (ids as in the bill "
+      "of materials). Without WebGL, and in print, the pictures below stand in.");
+  html.view3d(scene);
 }
 
 void deviation_section(io::HtmlReport& html, const std::optional<DeployedPicture>& before,
@@ -451,6 +643,7 @@ void write_report(const RunPaths& p, const json& run) {
               true);
 
   summary_section(html, run, design_summary, validate, before, after, preview, analysis, exported);
+  if (after) view3d_section(html, p, *after, !analysis.empty() && fs::exists(p.path("validate/motion.json")));
   if (before || after)
     deviation_section(html, before, after, preview, validate, png_before, png_after, hi_mm);
   if (st.usable("design") && fs::exists(p.path("design/flat.svg")))

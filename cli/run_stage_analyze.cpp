@@ -1,6 +1,7 @@
 // The analysis stage of `run` (run_stages.hpp).
 #include "analysis_document.hpp"
 #include "deployed_input.hpp"
+#include "motion_document.hpp"
 #include "progress.hpp"
 #include "run_stages.hpp"
 #include "umbrella/core/error.hpp"
@@ -26,6 +27,8 @@ void stage_analyze(const RunPaths& p, const RunOptions& o, const json& c) {
   const std::string svg = simulate::deployment_path_svg(a.path);
   core::write_file_atomically(p.path("validate/path.svg"), [&](std::ostream& os) { os << svg; });
   io::write_json(p.path("validate/analysis.json"), a.report);
+  // The path's configurations and the mode shapes, for report.html's 3D view.
+  io::write_json(p.path("validate/motion.json"), motion_to_json(d.model, a.path, a.modes));
   bar.finish(str_cat(a.tensile_plates, " of ", a.forces.size(), " plates in tension; ", a.modes.rigid_modes,
                      " rigid modes, lowest non-rigid stiffness ", a.modes.lowest_nontrivial,
                      a.path.has_interior_barrier ? "; bistable" : ""));

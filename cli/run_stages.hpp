@@ -26,7 +26,7 @@ std::string stage_deploy(const RunPaths& p, const std::string& design_file, cons
                          const simulate::DeploymentOptions& opt);
 /// optimize/: the optimised heights and the optimisation report.
 void stage_optimize(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
-/// validate/analysis.json and path.svg: the analysis of the validated state.
+/// validate/analysis.json, path.svg and motion.json: the analysis of the validated state.
 void stage_analyze(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
 /// fab/: the export's files for the process.
 std::vector<std::string> export_outputs(const fab::ProcessProfile& prof);

@@ -9,7 +9,7 @@ PACKAGES=(
   libocct-data-exchange-dev libocct-modeling-algorithms-dev libocct-foundation-dev
   libassimp-dev libnlopt-cxx-dev libnest2d-dev libpolyclipping-dev libdxflib-dev lib3mf-dev
   libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev zlib1g-dev
-  chromium fonts-dejavu-core
+  chromium fonts-dejavu-core libjs-three
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -56,6 +56,11 @@ constexpr const char* kSelfCheck = R"JS(
 </script>
 )JS";
 
+// Nothing from the network: inline scripts and styles, data: pictures (the report is one file).
+constexpr const char* kContentSecurityPolicy =
+    "<meta http-equiv=\"Content-Security-Policy\" content=\"default-src 'none'; script-src 'unsafe-inline'; "
+    "style-src 'unsafe-inline'; img-src data:\">\n";
+
 constexpr const char* kStyle = R"CSS(
 <style>
 body { font-family: -apple-system, "Segoe UI", Helvetica, Arial, sans-serif; margin: 2em auto; max-width: 1100px;
@@ -172,10 +177,14 @@ void HtmlReport::pictures(const std::vector<Picture>& items) {
   body_ += "</div>\n";
 }
 
+void HtmlReport::view3d(const View3dScene& scene) {
+  body_ += view3d_html(scene);
+}
+
 std::string HtmlReport::html() const {
-  std::string out = "<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n<title>" +
-                    html_escape(title_) + "</title>\n" + kStyle + "</head>\n<body>\n<h1>" +
-                    html_escape(title_) + "</h1>\n";
+  std::string out = std::string("<!DOCTYPE html>\n<html lang=\"en\">\n<head>\n<meta charset=\"utf-8\">\n") +
+                    kContentSecurityPolicy + "<title>" + html_escape(title_) + "</title>\n" + kStyle +
+                    "</head>\n<body>\n<h1>" + html_escape(title_) + "</h1>\n";
   if (!toc_.empty()) {
     out += "<nav><ul>\n";
     for (const auto& t : toc_) out += t + "\n";

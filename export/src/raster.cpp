@@ -255,4 +255,38 @@ std::string base64(const std::string& bytes) {
   return out;
 }
 
+std::string base64_decode(const std::string& text) {
+  UMBRELLA_REQUIRE(text.size() % 4 == 0, "base64: length ", text.size(), " is not a multiple of 4");
+  auto value = [](char c) -> int {
+    if (c >= 'A' && c <= 'Z') return c - 'A';
+    if (c >= 'a' && c <= 'z') return c - 'a' + 26;
+    if (c >= '0' && c <= '9') return c - '0' + 52;
+    if (c == '+') return 62;
+    if (c == '/') return 63;
+    return -1;
+  };
+  std::string out;
+  out.reserve(text.size() / 4 * 3);
+  for (std::size_t i = 0; i < text.size(); i += 4) {
+    std::uint32_t v = 0;
+    int pad = 0;
+    for (int k = 0; k < 4; ++k) {
+      const char c = text[i + k];
+      // Padding only in the last two places of the last group.
+      if (c == '=' && i + 4 == text.size() && k >= 2 && (k == 3 || text[i + 3] == '=')) {
+        ++pad;
+        v <<= 6;
+        continue;
+      }
+      const int d = value(c);
+      UMBRELLA_REQUIRE(d >= 0 && pad == 0, "base64: bad character at offset ", i + k);
+      v = (v << 6) | static_cast<std::uint32_t>(d);
+    }
+    out.push_back(static_cast<char>((v >> 16) & 255));
+    if (pad < 2) out.push_back(static_cast<char>((v >> 8) & 255));
+    if (pad < 1) out.push_back(static_cast<char>(v & 255));
+  }
+  return out;
+}
+
 }  // namespace umbrella::io

@@ -313,7 +313,7 @@ DeploymentPath deployment_path(Model& m, const DeploymentOptions& scene, int ste
     for (std::size_t u = 0; u < deployed.size(); ++u)
       act_term->settings().target_spacing[u] = (1 - lam) * deployed[u] + lam * rest[u];
     const NewtonReport r = solve_equilibrium(p, nopt);
-    return PathSample{lam, m.elastic_energy(), r.converged};
+    return PathSample{lam, m.elastic_energy(), r.converged, m.state()};
   };
   // From deployed towards rest (warm starts follow the path), then the extrapolation beyond.
   std::vector<PathSample> towards_rest;

@@ -1,11 +1,15 @@
 // `run` end to end, as a user meets it: a quick run on a small sample writes every promised
 // file (each parsed back), the optimised design deviates less than the initial one, a second
 // run skips every stage, a changed setting redoes only the stages it feeds, the report opens
-// in a real headless browser without broken pictures or script errors, and bad input exits 2
+// in a real headless browser without broken pictures or script errors, its 3D view draws the
+// structure with software WebGL and loads nothing from the network, and bad input exits 2
 // without leaving a run behind.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
+#include <zlib.h>
 
+#include <algorithm>
+#include <array>
 #include <cstdlib>
 #include <filesystem>
 #include <fstream>
@@ -103,27 +107,162 @@ bool have_browser() {
   return false;
 }
 
-BrowserResult open_in_browser(const std::string& html, const test::TempDir& tmp) {
+// Headless, software WebGL (SwiftShader), as on a machine without a GPU.
+constexpr const char* kBrowserFlags =
+    "--headless --no-sandbox --no-first-run --disable-dev-shm-usage --use-angle=swiftshader "
+    "--enable-unsafe-swiftshader";
+
+std::string attribute(const std::string& dom, const std::string& name) {
+  const std::string key = name + "=\"";
+  const std::size_t at = dom.find(key);
+  if (at == std::string::npos) return "";
+  const std::size_t end = dom.find('"', at + key.size());
+  return end == std::string::npos ? "" : dom.substr(at + key.size(), end - at - key.size());
+}
+
+BrowserResult open_in_browser(const std::string& url, const test::TempDir& tmp,
+                              std::string* dom_out = nullptr) {
   BrowserResult r;
   const std::string dom = tmp.file("dom.html"), log = tmp.file("chromium.log");
-  const int rc =
-      sh("timeout 120 /usr/bin/chromium --headless --no-sandbox --disable-gpu --no-first-run "
-         "--disable-dev-shm-usage --user-data-dir='" +
-         tmp.file("chromium-profile") +
-         "' --enable-logging=stderr --v=0 --virtual-time-budget=15000 --dump-dom 'file://" + html + "' >'" +
-         dom + "' 2>'" + log + "'");
+  const std::string target = url.rfind("file://", 0) == 0 ? url : "file://" + url;
+  const int rc = sh("timeout 120 /usr/bin/chromium " + std::string(kBrowserFlags) + " --user-data-dir='" +
+                    tmp.file("chromium-profile") +
+                    "' --enable-logging=stderr --v=0 --virtual-time-budget=15000 --dump-dom '" + target +
+                    "' >'" + dom + "' 2>'" + log + "'");
   r.log = slurp(log);
   EXPECT_EQ(rc, 0) << r.log;
   const std::string d = slurp(dom);
-  std::smatch m;
-  if (std::regex_search(d, m, std::regex("data-images=\"(\\d+)\""))) r.images = std::stoi(m[1]);
-  if (std::regex_search(d, m, std::regex("data-broken-images=\"(\\d+)\""))) r.broken = std::stoi(m[1]);
+  if (dom_out) *dom_out = d;
+  const std::string images = attribute(d, "data-images"), broken = attribute(d, "data-broken-images");
+  if (!images.empty()) r.images = std::stoi(images);
+  if (!broken.empty()) r.broken = std::stoi(broken);
   return r;
 }
 
-void check_in_browser(const std::string& html, const test::TempDir& tmp) {
+// An RGB(A) 8-bit PNG as Chromium writes its screenshots: every filter type, CRCs not checked.
+struct Screenshot {
+  int width = 0, height = 0;
+  std::vector<std::array<std::uint8_t, 3>> rgb;
+};
+std::uint32_t be32(const std::string& s, std::size_t at) {
+  return (std::uint32_t(std::uint8_t(s[at])) << 24) | (std::uint32_t(std::uint8_t(s[at + 1])) << 16) |
+         (std::uint32_t(std::uint8_t(s[at + 2])) << 8) | std::uint32_t(std::uint8_t(s[at + 3]));
+}
+Screenshot decode_screenshot(const std::string& png) {
+  Screenshot img;
+  if (png.size() < 8 || png.compare(0, 8, std::string("\x89PNG\r\n\x1a\n", 8)) != 0) {
+    ADD_FAILURE() << "not a PNG";
+    return img;
+  }
+  int channels = 0;
+  std::string idat;
+  for (std::size_t at = 8; at + 12 <= png.size();) {
+    const std::uint32_t len = be32(png, at);
+    const std::string type = png.substr(at + 4, 4);
+    if (type == "IHDR") {
+      img.width = static_cast<int>(be32(png, at + 8));
+      img.height = static_cast<int>(be32(png, at + 12));
+      EXPECT_EQ(png[at + 16], 8) << "bit depth";
+      channels = png[at + 17] == 6 ? 4 : png[at + 17] == 2 ? 3 : 0;
+      EXPECT_EQ(png[at + 20], 0) << "interlaced";
+    } else if (type == "IDAT") {
+      idat += png.substr(at + 8, len);
+    }
+    at += 12 + len;
+  }
+  if (channels == 0 || img.width <= 0) {
+    ADD_FAILURE() << "unsupported PNG colour type";
+    return img;
+  }
+  const std::size_t stride = static_cast<std::size_t>(img.width) * channels;
+  std::string raw(img.height * (stride + 1), '\0');
+  uLongf n = raw.size();
+  EXPECT_EQ(uncompress(reinterpret_cast<Bytef*>(raw.data()), &n, reinterpret_cast<const Bytef*>(idat.data()),
+                       idat.size()),
+            Z_OK);
+  std::vector<std::uint8_t> cur(stride), prev(stride, 0);
+  for (int y = 0; y < img.height; ++y) {
+    const int filter = raw[y * (stride + 1)];
+    for (std::size_t i = 0; i < stride; ++i) {
+      const int x = std::uint8_t(raw[y * (stride + 1) + 1 + i]);
+      const int a = i >= std::size_t(channels) ? cur[i - channels] : 0, b = prev[i],
+                c = i >= std::size_t(channels) ? prev[i - channels] : 0;
+      int pred = 0;
+      if (filter == 1) pred = a;
+      if (filter == 2) pred = b;
+      if (filter == 3) pred = (a + b) / 2;
+      if (filter == 4) {
+        const int p = a + b - c, pa = std::abs(p - a), pb = std::abs(p - b), pc = std::abs(p - c);
+        pred = pa <= pb && pa <= pc ? a : pb <= pc ? b : c;
+      }
+      cur[i] = static_cast<std::uint8_t>(x + pred);
+    }
+    for (int xi = 0; xi < img.width; ++xi)
+      img.rgb.push_back({cur[xi * channels], cur[xi * channels + 1], cur[xi * channels + 2]});
+    prev = cur;
+  }
+  return img;
+}
+
+Screenshot screenshot(const std::string& url, const std::string& png, const test::TempDir& tmp) {
+  const int rc =
+      sh("timeout 120 /usr/bin/chromium " + std::string(kBrowserFlags) + " --user-data-dir='" +
+         tmp.file("chromium-profile") + "' --window-size=800,600 --hide-scrollbars --screenshot='" + png +
+         "' '" + url + "' >/dev/null 2>'" + tmp.file("screenshot.log") + "'");
+  EXPECT_EQ(rc, 0) << slurp(tmp.file("screenshot.log"));
+  return fs::exists(png) ? decode_screenshot(slurp(png)) : Screenshot{};
+}
+
+int non_white(const Screenshot& s) {
+  return static_cast<int>(std::count_if(
+      s.rgb.begin(), s.rgb.end(), [](const auto& p) { return p[0] < 245 || p[1] < 245 || p[2] < 245; }));
+}
+
+int differing(const Screenshot& a, const Screenshot& b) {
+  if (a.rgb.size() != b.rgb.size()) return -1;
+  int n = 0;
+  for (std::size_t i = 0; i < a.rgb.size(); ++i)
+    for (int k = 0; k < 3; ++k)
+      if (std::abs(int(a.rgb[i][k]) - int(b.rgb[i][k])) > 24) {
+        ++n;
+        break;
+      }
+  return n;
+}
+
+// Issue 25: the report's 3D view, alone in the window ("&solo"), from two camera presets. Both
+// screenshots show the structure (most of the window is not background) and differ; the page
+// ran its viewer with WebGL, logged nothing and loaded nothing but itself.
+// `dom`: the page as check_in_browser left it, opened at "#view3d=iso".
+void check_3d_view(const std::string& html, const std::string& dom, const test::TempDir& tmp) {
   if (!have_browser()) GTEST_SKIP() << "chromium not installed (scripts/install-deps.sh installs it)";
-  const BrowserResult r = open_in_browser(html, tmp);
+  const std::string log = slurp(tmp.file("chromium.log"));
+  EXPECT_EQ(attribute(dom, "data-view3d"), "webgl") << log;
+  const std::string pixels = attribute(dom, "data-view3d-pixels");
+  ASSERT_FALSE(pixels.empty()) << "the viewer did not finish: " << log;
+  EXPECT_GT(std::stoi(pixels), 2000) << "the canvas is blank";
+  // The page fetched nothing but itself, and the browser blocked no attempt (the page's
+  // Content-Security-Policy forbids every network load and Chromium logs each refusal).
+  EXPECT_EQ(attribute(dom, "data-view3d-resources"), "0") << "resources fetched by the page";
+  EXPECT_EQ(log.find("Refused to"), std::string::npos) << "a blocked network load: " << log;
+  EXPECT_EQ(log.find("Content Security Policy"), std::string::npos) << log;
+
+  const Screenshot iso = screenshot("file://" + html + "#view3d=iso&solo", tmp.file("iso.png"), tmp);
+  const Screenshot top = screenshot("file://" + html + "#view3d=top&solo", tmp.file("top.png"), tmp);
+  const int area = iso.width * iso.height;
+  ASSERT_GT(area, 0);
+  EXPECT_GT(non_white(iso), area / 50) << "the 3D view is (nearly) empty: " << tmp.file("iso.png");
+  EXPECT_GT(non_white(top), area / 50) << tmp.file("top.png");
+  EXPECT_GT(differing(iso, top), area / 100) << "two camera presets give the same picture";
+  if (const char* keep = std::getenv("UMBRELLA_KEEP_SCREENSHOT"))
+    fs::copy_file(tmp.file("iso.png"), keep, fs::copy_options::overwrite_existing);
+}
+
+// `dom` (if given) receives the page after its self-checks; `fragment` selects a view ("#view3d=iso").
+void check_in_browser(const std::string& html, const test::TempDir& tmp, std::string* dom = nullptr,
+                      const std::string& fragment = "") {
+  if (!have_browser()) GTEST_SKIP() << "chromium not installed (scripts/install-deps.sh installs it)";
+  const BrowserResult r = open_in_browser("file://" + html + fragment, tmp, dom);
   ASSERT_GE(r.images, 0) << "the page's self-check did not run:\n" << r.log;
   EXPECT_GE(r.images, 6) << "pictures in the report";
   EXPECT_EQ(r.broken, 0) << r.log;
@@ -227,12 +366,22 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_EQ(html.find("href=\"http"), std::string::npos);
   EXPECT_TRUE(fs::exists(f("report/deployed-initial.png")));
   EXPECT_EQ(slurp(f("report/deployed-optimized.png")).substr(1, 3), "PNG");
+  // (motion.json's numbers are base64 float32, where "nan" can be a run of letters; its reader
+  // checks every coordinate.)
   for (const auto& e : fs::recursive_directory_iterator(out))
-    if (e.is_regular_file() && (e.path().extension() == ".json" || e.path().extension() == ".csv"))
+    if (e.is_regular_file() && (e.path().extension() == ".json" || e.path().extension() == ".csv") &&
+        e.path().filename() != "motion.json")
       expect_no_nan_tokens(e.path().string());
 
-  // Browser check of the report.
-  check_in_browser(f("report.html"), tmp);
+  // Browser check of the report, and of its 3D view.
+  EXPECT_NE(html.find("3D view"), std::string::npos);
+  const json motion = read_json(f("validate/motion.json"));
+  EXPECT_EQ(motion["units"], "mm");
+  EXPECT_EQ(motion["path"].size(), an["deployment_path"]["samples"].size());
+  EXPECT_EQ(motion["modes"].size(), 4u) << "every non-rigid mode";
+  std::string dom;
+  check_in_browser(f("report.html"), tmp, &dom, "#view3d=iso");
+  check_3d_view(f("report.html"), dom, tmp);
 
   // Resume: nothing is redone, no file is touched.
   const auto t1 = mtimes(out);

@@ -1,15 +1,18 @@
 // Report building blocks: the rasteriser draws what is in front, PNG bytes decode back to the
 // same pixels (inflated with zlib, CRCs checked), base64 matches RFC 4648's vectors, the HTML
-// page escapes text and embeds pictures, charts refuse non-finite values.
+// page escapes text and embeds pictures, charts refuse non-finite values; the 3D view carries
+// three.js and its data inside the page and refuses an inconsistent scene.
 #include <gtest/gtest.h>
 #include <zlib.h>
 
+#include <cmath>
 #include <cstdint>
 #include <string>
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/io/html_report.hpp"
 #include "umbrella/io/raster.hpp"
+#include "umbrella/io/view3d.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::io {
@@ -159,6 +162,88 @@ TEST(HtmlReport, EscapesTextEmbedsPicturesAndWritesAtomically) {
   r.write(tmp.file("r.html"));
   EXPECT_EQ(tmp.entries(), std::vector<std::string>{"r.html"});
   EXPECT_THROW(r.png("", "empty", "empty"), InvalidInput);
+}
+
+TEST(Base64, DecodesWhatItEncodesAndRefusesGarbage) {
+  std::string all;
+  for (int i = 0; i < 256; ++i) all.push_back(static_cast<char>(i));
+  for (std::size_t n : {0u, 1u, 2u, 3u, 4u, 100u, 256u})
+    EXPECT_EQ(base64_decode(base64(all.substr(0, n))), all.substr(0, n));
+  EXPECT_EQ(base64_decode("Zm9vYg=="), "foob");
+  EXPECT_THROW(base64_decode("Zm9"), InvalidInput);       // not a multiple of 4
+  EXPECT_THROW(base64_decode("Zm9v!mE="), InvalidInput);  // outside the alphabet
+  EXPECT_THROW(base64_decode("Zm=vYmE="), InvalidInput);  // padding in the middle
+}
+
+// Two beams of three points, one plate (a triangle), moved up by 10 mm when deployed.
+View3dScene small_scene() {
+  View3dScene s;
+  s.points = 7;
+  s.beam_sizes = {3, 3};
+  s.beam_umbrella = {0, 0};
+  s.beam_is_plate = {false, true};
+  const std::vector<float> rest = {0, 0, 0, 50, 0, 0, 100, 0, 0, 0, 50, 0, 50, 50, 0, 100, 50, 0, 50, 25, 0};
+  s.rest.xyz = rest;
+  s.deployed.xyz = rest;
+  for (std::size_t i = 2; i < rest.size(); i += 3) s.deployed.xyz[i] += 10;
+  s.path = {s.rest, s.deployed};
+  s.path.front().deployment_fraction = 0;
+  s.modes.push_back({"mode 7", std::vector<float>(21, 0.5f)});
+  s.point_deviation_mm = std::vector<float>(7, 1.5f);
+  s.deviation_max_mm = 2;
+  View3dScene::Plate p;
+  p.id = "U000/plate-top";
+  p.umbrella = 0;
+  p.centre = 6;
+  p.triangles = {{0, 2, 6}};
+  p.compressive_n = -0.5;
+  s.plates = {p};
+  s.umbrellas = {{"U000", 40, 35, 0, -1}};
+  s.target.vertices = {{0, 0, 5}, {100, 0, 5}, {0, 100, 5}};
+  s.target.faces = {{0, 1, 2}};
+  return s;
+}
+
+TEST(View3d, ThePageCarriesThreeJsAndItsDataAndLoadsNothing) {
+  HtmlReport r("3d");
+  r.view3d(small_scene());
+  const std::string h = r.html();
+  EXPECT_NE(h.find("Content-Security-Policy"), std::string::npos);
+  EXPECT_NE(h.find("default-src 'none'"), std::string::npos);
+  EXPECT_NE(h.find("OrbitControls"), std::string::npos) << "the controls are inlined";
+  EXPECT_NE(h.find("WebGLRenderer"), std::string::npos) << "three.js is inlined";
+  EXPECT_GT(h.size(), 800000u) << "three.min.js (about 0.85 MB) is in the page";
+  EXPECT_NE(h.find("id=\"view3d-data\""), std::string::npos);
+  EXPECT_NE(h.find("U000/plate-top"), std::string::npos);
+  // Nothing that a browser would fetch: no src/href to another place, no module import.
+  for (const char* ref :
+       {"src=\"http", "src='http", "href=\"http", "href='http", "src=\"//", "href=\"//", "url(http"})
+    EXPECT_EQ(h.find(ref), std::string::npos) << ref;
+  EXPECT_EQ(h.find("<script src"), std::string::npos);
+  EXPECT_EQ(h.find("import("), std::string::npos);
+  // The data script holds no "</" that would end it early.
+  const std::size_t a = h.find("id=\"view3d-data\">"), b = h.find("</script>", a);
+  ASSERT_NE(b, std::string::npos);
+  EXPECT_EQ(h.substr(a, b - a).find("</"), std::string::npos);
+}
+
+TEST(View3d, AnInconsistentSceneIsRefused) {
+  EXPECT_NO_THROW(small_scene().validate());
+  View3dScene s = small_scene();
+  s.deployed.xyz.pop_back();
+  EXPECT_THROW(view3d_html(s), InvalidInput);
+  s = small_scene();
+  s.path[1].xyz[4] = std::nanf("");
+  EXPECT_THROW(view3d_html(s), InvalidInput);
+  s = small_scene();
+  s.plates[0].triangles[0][1] = 7;  // no such point
+  EXPECT_THROW(view3d_html(s), InvalidInput);
+  s = small_scene();
+  s.beam_sizes = {3, 5};  // more points than there are
+  EXPECT_THROW(view3d_html(s), InvalidInput);
+  s = small_scene();
+  s.point_deviation_mm.resize(6);
+  EXPECT_THROW(view3d_html(s), InvalidInput);
 }
 
 TEST(HtmlReport, ChartsRefuseNonFiniteValues) {

@@ -2,10 +2,14 @@
 // A self-contained HTML report (one file, no network): headings, text, tables and pictures
 // embedded as data: URIs. The page checks itself when it loads: it counts the pictures that
 // failed to decode and records the count on <html data-images=".." data-broken-images="..">
-// (and logs each one with console.error), so a headless browser can verify the report.
+// (and logs each one with console.error), so a headless browser can verify the report. A
+// Content-Security-Policy allows inline scripts and styles and data: pictures only: the page
+// cannot load anything from the network, and a browser logs any attempt.
 #include <string>
 #include <utility>
 #include <vector>
+
+#include "umbrella/io/view3d.hpp"
 
 namespace umbrella::io {
 
@@ -35,6 +39,8 @@ class HtmlReport {
     std::string mime, bytes, caption;
   };
   void pictures(const std::vector<Picture>& items);
+  /// The interactive 3D view of a structure (view3d.hpp), three.js included.
+  void view3d(const View3dScene& scene);
 
   std::string html() const;
   /// Writes the page atomically.

@@ -57,5 +57,8 @@ void write_png(const std::string& path, const Image& image);
 
 /// Base64 (RFC 4648, with padding), for data: URIs in self-contained HTML.
 std::string base64(const std::string& bytes);
+/// The inverse of base64(); throws InvalidInput for a character outside the alphabet or a length
+/// that is not a multiple of 4.
+std::string base64_decode(const std::string& text);
 
 }  // namespace umbrella::io

@@ -59,6 +59,8 @@ struct PathSample {
   double lambda = 0;  ///< 0 = deployed, 1 = rest; negative: past the deployed state
   double elastic_energy = 0;
   bool converged = false;
+  /// The configuration at this sample (for pictures and report.html's deployment slider).
+  ModelState state;
 };
 struct DeploymentPath {
   std::vector<PathSample> samples;    ///< ordered from rest (λ = 1) to past-deployed
