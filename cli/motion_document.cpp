@@ -139,7 +139,14 @@ json motion_to_json(simulate::Model& m, const simulate::DeploymentPath& path,
 }
 
 Motion read_motion(const std::string& file) {
-  const json j = io::read_json(file);
+  try {
+    return motion_from_json(io::read_json(file), file);
+  } catch (const json::exception& e) {  // a missing key or a wrong type
+    throw InvalidInput(str_cat(file, ": ", e.what()));
+  }
+}
+
+Motion motion_from_json(const json& j, const std::string& file) {
   UMBRELLA_REQUIRE(j.value("format", std::string()) == kFormat, file, ": format is not \"", kFormat, "\"");
   UMBRELLA_REQUIRE(j.value("units", std::string()) == "mm", file, ": units must be \"mm\"");
   std::vector<int> counts;

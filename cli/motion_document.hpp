@@ -44,5 +44,7 @@ nlohmann::json motion_to_json(simulate::Model& m, const simulate::DeploymentPath
                               const simulate::StiffnessModes& modes);
 /// Reads validate/motion.json; throws InvalidInput naming the file and the field.
 Motion read_motion(const std::string& path);
+/// The same from a parsed document; `file` names it in messages.
+Motion motion_from_json(const nlohmann::json& j, const std::string& file);
 
 }  // namespace umbrella::cli

@@ -386,9 +386,19 @@ void summary_section(io::HtmlReport& html, const json& run, const json& design_s
 
 void view3d_section(io::HtmlReport& html, const RunPaths& p, const DeployedPicture& after, bool with_motion) {
   std::optional<Motion> motion;
-  if (with_motion) motion = read_motion(p.path("validate/motion.json"));
+  std::string motion_problem;
+  // The path and the modes are extras of the view: a damaged motion.json costs them, not the report.
+  if (with_motion) try {
+      motion = read_motion(p.path("validate/motion.json"));
+    } catch (const InvalidInput& e) {
+      motion_problem = e.what();
+      spdlog::warn("[report] {}; the 3D view shows no deployment path and no modes", motion_problem);
+    }
   const io::View3dScene scene = view3d_scene(p.path("validate/deployed.json"), after, motion);
   html.heading("3D view");
+  if (!motion_problem.empty())
+    html.note("The deployment path and the stiffness modes are missing from this view: " + motion_problem,
+              true);
   html.paragraph(
       "The optimised design as validated, in 3D: beams as tubes, plates as triangles, spacers between "
       "the plate centres; the target surface translucent. Scenes: deviation from the target (the colours "

@@ -394,6 +394,10 @@ constexpr const char* kViewer = R"JS(
   var targetBox = document.getElementById("v3-target");
   D.modes.forEach(function (m, i) { var o = document.createElement("option"); o.value = i; o.textContent = m.label; modeSel.appendChild(o); });
   pathInput.max = String(Math.max(pathFrames.length - 1, 0));
+  // Without an analysis there are no modes and no path to show.
+  Array.prototype.forEach.call(sceneSel.options, function (o) {
+    if ((o.value === "mode" && !modes.length) || (o.value === "path" && !pathFrames.length)) o.disabled = true;
+  });
   var deployedIndex = 0;
   D.path.forEach(function (f, i) { if (Math.abs(f.f - 1) < Math.abs(D.path[deployedIndex].f - 1)) deployedIndex = i; });
   pathInput.value = String(deployedIndex);
@@ -409,6 +413,8 @@ constexpr const char* kViewer = R"JS(
     if (name === "mode" && !modes.length) name = "deviation";
     if (name === "path" && !pathFrames.length) name = "deviation";
     current = name; sceneSel.value = name;
+    var wanted = name === "rest" ? restFit : deployedFit;
+    if (wanted !== fit) { fit = wanted; setCamera(preset); }
     if (anim) { cancelAnimationFrame(anim); anim = null; }
     document.getElementById("v3-mode-box").hidden = name !== "mode";
     document.getElementById("v3-path-box").hidden = name !== "path";
@@ -452,22 +458,29 @@ constexpr const char* kViewer = R"JS(
   }
 
   // Camera.
-  var box = new THREE.Box3(), centre = new THREE.Vector3(), diag = 1;
-  (function () {
-    for (var i = 0; i < N; i++) box.expandByPoint(new THREE.Vector3(deployed[3 * i], deployed[3 * i + 1], deployed[3 * i + 2]));
-    box.getCenter(centre); diag = box.getSize(new THREE.Vector3()).length() || 1;
-  })();
+  // Camera fits: the deployed structure (every deployed scene and the path), the rest block.
+  function fitOf(P) {
+    var box = new THREE.Box3(), c = new THREE.Vector3(), r = 1e-3;
+    for (var i = 0; i < N; i++) box.expandByPoint(new THREE.Vector3(P[3 * i], P[3 * i + 1], P[3 * i + 2]));
+    box.getCenter(c);
+    for (var j = 0; j < N; j++) r = Math.max(r, Math.hypot(P[3 * j] - c.x, P[3 * j + 1] - c.y, P[3 * j + 2] - c.z));
+    return { centre: c, radius: r, diag: box.getSize(new THREE.Vector3()).length() || 1 };
+  }
+  var deployedFit = fitOf(deployed), restFit = fitOf(rest), fit = deployedFit, diag = deployedFit.diag;
+  var preset = "iso";
   var controls = new THREE.OrbitControls(camera, canvas);
   controls.enableDamping = false;
   controls.screenSpacePanning = true;
   var presets = { iso: [-0.8, -1.2, 0.9], top: [0, -1e-3, 1], front: [0, -1, 0.08], side: [1, 0, 0.08] };
   function setCamera(name) {
-    var d = presets[name] || presets.iso, v = new THREE.Vector3(d[0], d[1], d[2]).normalize();
-    // At the centre's depth the view is one diagonal high: the whole structure in view.
-    var dist = 0.5 * diag / Math.tan(camera.fov * Math.PI / 360);
-    camera.position.copy(centre).addScaledVector(v, dist);
+    if (name === "reset") name = "iso";
+    preset = presets[name] ? name : "iso";
+    var d = presets[preset], v = new THREE.Vector3(d[0], d[1], d[2]).normalize();
+    // The bounding sphere about the box centre, a little more than the view's height at its depth.
+    var dist = 1.1 * fit.radius / Math.tan(camera.fov * Math.PI / 360);
+    camera.position.copy(fit.centre).addScaledVector(v, dist);
     camera.near = dist / 100; camera.far = dist * 10; camera.updateProjectionMatrix();
-    controls.target.copy(centre); controls.update();
+    controls.target.copy(fit.centre); controls.update();
     render();
   }
   function resize() {
@@ -490,12 +503,11 @@ constexpr const char* kViewer = R"JS(
     });
     return lines.join("\n");
   }
-  canvas.addEventListener("click", function (ev) {
-    var r = canvas.getBoundingClientRect();
-    ray.setFromCamera(new THREE.Vector2((ev.clientX - r.left) / r.width * 2 - 1, -(ev.clientY - r.top) / r.height * 2 + 1), camera);
+  function pick(ndc) {  // what lies under a point of the view (normalised device coordinates)
+    ray.setFromCamera(ndc, camera);
     var hit = ray.intersectObjects([tubeMesh, plateMesh])[0];
-    if (!hit) { info.textContent = "Click a beam, plate or spacer for its umbrella."; return; }
-    if (hit.object === plateMesh) {
+    if (!hit) info.textContent = "Click a beam, plate or spacer for its umbrella.";
+    else if (hit.object === plateMesh) {
       var pl = D.plates[triPlate[hit.faceIndex]];
       info.textContent = "plate " + pl.id + "\n" + umbrellaText(pl.u);
     } else if (faceIsSpacer[hit.faceIndex]) {
@@ -504,6 +516,11 @@ constexpr const char* kViewer = R"JS(
       var b = faceOwner[hit.faceIndex], u = beamUmbrella[b];
       info.textContent = (beamIsPlate[b] ? "plate rod" : "arm") + " of " + (u >= 0 ? umbrellaText(u) : "no umbrella");
     }
+    return hit ? info.textContent : "";
+  }
+  canvas.addEventListener("click", function (ev) {
+    var r = canvas.getBoundingClientRect();
+    pick(new THREE.Vector2((ev.clientX - r.left) / r.width * 2 - 1, -(ev.clientY - r.top) / r.height * 2 + 1));
   });
 
   sceneSel.addEventListener("change", function () { setScene(sceneSel.value); });
@@ -523,11 +540,40 @@ constexpr const char* kViewer = R"JS(
   setCamera(hash.view3d || "iso");
 
   // Self-check for headless tests: how many pixels are not background.
-  var w = gl.drawingBufferWidth, h = gl.drawingBufferHeight, px = new Uint8Array(w * h * 4), drawn = 0;
-  gl.readPixels(0, 0, w, h, gl.RGBA, gl.UNSIGNED_BYTE, px);
-  for (var i = 0; i < px.length; i += 4) if (px[i] < 250 || px[i + 1] < 250 || px[i + 2] < 250) drawn++;
+  function readCanvas() {
+    var px = new Uint8Array(gl.drawingBufferWidth * gl.drawingBufferHeight * 4);
+    gl.readPixels(0, 0, gl.drawingBufferWidth, gl.drawingBufferHeight, gl.RGBA, gl.UNSIGNED_BYTE, px);
+    return px;
+  }
+  function drawnPixels() {
+    var px = readCanvas(), drawn = 0;
+    for (var i = 0; i < px.length; i += 4) if (px[i] < 250 || px[i + 1] < 250 || px[i + 2] < 250) drawn++;
+    return drawn;
+  }
   root.setAttribute("data-view3d", "webgl");
-  root.setAttribute("data-view3d-pixels", String(drawn));
+  root.setAttribute("data-view3d-pixels", String(drawnPixels()));
+  if ("check" in hash) {
+    // Every scene once (its pixels drawn), and a click on the first plate centre in view.
+    var first = current, counts = [];
+    ["deviation", "force", "mode", "rest", "path"].forEach(function (name) {
+      setScene(name);
+      counts.push(current + ":" + drawnPixels());
+    });
+    setScene(first);
+    root.setAttribute("data-view3d-scenes", counts.join(" "));
+    // Two camera presets: how many pixels differ (by more than a tenth of the range in a channel).
+    var camera0 = hash.view3d || "iso", other = camera0 === "top" ? "iso" : "top", a, b, differ = 0;
+    setCamera(other); b = readCanvas(); setCamera(camera0); a = readCanvas();
+    for (var q = 0; q < a.length; q += 4)
+      if (Math.abs(a[q] - b[q]) > 25 || Math.abs(a[q + 1] - b[q + 1]) > 25 || Math.abs(a[q + 2] - b[q + 2]) > 25) differ++;
+    root.setAttribute("data-view3d-camera-change", camera0 + "/" + other + ":" + differ + "/" + a.length / 4);
+    var picked = "";
+    for (var p = 0; p < D.plates.length && !picked; p++) {
+      var c = D.plates[p].c, v = new THREE.Vector3(deployed[3 * c], deployed[3 * c + 1], deployed[3 * c + 2]).project(camera);
+      if (Math.abs(v.x) < 1 && Math.abs(v.y) < 1) picked = pick(new THREE.Vector2(v.x, v.y));
+    }
+    root.setAttribute("data-view3d-pick", picked.replace(/\n/g, " | "));
+  }
   root.setAttribute("data-view3d-ms", String(Math.round(performance.now() - started)));
   // Everything the page fetched besides itself (data: pictures are not fetched): must stay 0.
   root.setAttribute("data-view3d-resources", String(performance.getEntriesByType("resource").length));

@@ -218,22 +218,11 @@ int non_white(const Screenshot& s) {
       s.rgb.begin(), s.rgb.end(), [](const auto& p) { return p[0] < 245 || p[1] < 245 || p[2] < 245; }));
 }
 
-int differing(const Screenshot& a, const Screenshot& b) {
-  if (a.rgb.size() != b.rgb.size()) return -1;
-  int n = 0;
-  for (std::size_t i = 0; i < a.rgb.size(); ++i)
-    for (int k = 0; k < 3; ++k)
-      if (std::abs(int(a.rgb[i][k]) - int(b.rgb[i][k])) > 24) {
-        ++n;
-        break;
-      }
-  return n;
-}
-
-// Issue 25: the report's 3D view, alone in the window ("&solo"), from two camera presets. Both
-// screenshots show the structure (most of the window is not background) and differ; the page
-// ran its viewer with WebGL, logged nothing and loaded nothing but itself.
-// `dom`: the page as check_in_browser left it, opened at "#view3d=iso".
+// Issue 25: the report's 3D view. The page ran its viewer with WebGL, drew every scene, two
+// camera presets give different pictures, a click names the umbrella; it logged nothing and
+// loaded nothing but itself; a screenshot of the view alone ("&solo") shows the structure.
+// `dom`: the page as check_in_browser left it, opened at "#view3d=iso&check" (every scene drawn
+// once, a click on a plate).
 void check_3d_view(const std::string& html, const std::string& dom, const test::TempDir& tmp) {
   if (!have_browser()) GTEST_SKIP() << "chromium not installed (scripts/install-deps.sh installs it)";
   const std::string log = slurp(tmp.file("chromium.log"));
@@ -241,19 +230,33 @@ void check_3d_view(const std::string& html, const std::string& dom, const test::
   const std::string pixels = attribute(dom, "data-view3d-pixels");
   ASSERT_FALSE(pixels.empty()) << "the viewer did not finish: " << log;
   EXPECT_GT(std::stoi(pixels), 2000) << "the canvas is blank";
+  const std::string scenes = attribute(dom, "data-view3d-scenes");
+  for (const char* scene : {"deviation", "force", "mode", "rest", "path"}) {
+    const std::size_t at = scenes.find(std::string(scene) + ":");
+    ASSERT_NE(at, std::string::npos) << scene << " not drawn: " << scenes;
+    EXPECT_GT(std::stoi(scenes.substr(at + std::string(scene).size() + 1)), 2000) << scene << " is blank";
+  }
+  // A click shows the umbrella under the pointer by its BOM id, with its heights and forces.
+  const std::string picked = attribute(dom, "data-view3d-pick");
+  EXPECT_TRUE(std::regex_search(picked, std::regex("U00[0-3]: top height [0-9.]+ mm"))) << picked;
+  EXPECT_NE(picked.find("/plate-top: deviation"), std::string::npos) << picked;
   // The page fetched nothing but itself, and the browser blocked no attempt (the page's
   // Content-Security-Policy forbids every network load and Chromium logs each refusal).
   EXPECT_EQ(attribute(dom, "data-view3d-resources"), "0") << "resources fetched by the page";
   EXPECT_EQ(log.find("Refused to"), std::string::npos) << "a blocked network load: " << log;
   EXPECT_EQ(log.find("Content Security Policy"), std::string::npos) << log;
 
+  // Two camera presets draw different pictures (in the page: the canvas read back after each).
+  std::smatch m;
+  const std::string change = attribute(dom, "data-view3d-camera-change");
+  ASSERT_TRUE(std::regex_match(change, m, std::regex(R"(iso/top:(\d+)/(\d+))"))) << change;
+  EXPECT_GT(std::stol(m[1]), std::stol(m[2]) / 50) << "the top view looks like the 3/4 view: " << change;
+
+  // What the browser shows: a screenshot of the view alone is mostly not background.
   const Screenshot iso = screenshot("file://" + html + "#view3d=iso&solo", tmp.file("iso.png"), tmp);
-  const Screenshot top = screenshot("file://" + html + "#view3d=top&solo", tmp.file("top.png"), tmp);
   const int area = iso.width * iso.height;
   ASSERT_GT(area, 0);
-  EXPECT_GT(non_white(iso), area / 50) << "the 3D view is (nearly) empty: " << tmp.file("iso.png");
-  EXPECT_GT(non_white(top), area / 50) << tmp.file("top.png");
-  EXPECT_GT(differing(iso, top), area / 100) << "two camera presets give the same picture";
+  EXPECT_GT(non_white(iso), area / 20) << "the 3D view is (nearly) empty: " << tmp.file("iso.png");
   if (const char* keep = std::getenv("UMBRELLA_KEEP_SCREENSHOT"))
     fs::copy_file(tmp.file("iso.png"), keep, fs::copy_options::overwrite_existing);
 }
@@ -380,7 +383,7 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_EQ(motion["path"].size(), an["deployment_path"]["samples"].size());
   EXPECT_EQ(motion["modes"].size(), 4u) << "every non-rigid mode";
   std::string dom;
-  check_in_browser(f("report.html"), tmp, &dom, "#view3d=iso");
+  check_in_browser(f("report.html"), tmp, &dom, "#view3d=iso&check");
   check_3d_view(f("report.html"), dom, tmp);
 
   // Resume: nothing is redone, no file is touched.

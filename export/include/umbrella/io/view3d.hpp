@@ -8,8 +8,11 @@
 //
 // The page's URL fragment selects a view for tests and links: "#view3d=top" (camera preset iso,
 // top, front or side), "&scene=force" (deviation, force, mode, rest, path), "&solo" (the view
-// fills the window). Once drawn, the page marks <html data-view3d="webgl" (or "no-webgl")
-// data-view3d-pixels="N"> with the number of canvas pixels that are not background.
+// fills the window), "&check" (draw every scene once and click a plate: for tests). Once drawn,
+// the page marks <html data-view3d="webgl" (or "no-webgl") data-view3d-pixels="N"> (canvas
+// pixels that are not background), data-view3d-resources (resources fetched: 0), and with
+// "&check" data-view3d-scenes ("deviation:N force:N ..."), data-view3d-camera-change ("iso/top:
+// differing pixels/all pixels") and data-view3d-pick (the click's text).
 #include <array>
 #include <string>
 #include <vector>
