@@ -7,6 +7,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdio>
 #include <string>
 
 #include "umbrella/core/error.hpp"
@@ -225,6 +226,45 @@ TEST(View3d, ThePageCarriesThreeJsAndItsDataAndLoadsNothing) {
   const std::size_t a = h.find("id=\"view3d-data\">"), b = h.find("</script>", a);
   ASSERT_NE(b, std::string::npos);
   EXPECT_EQ(h.substr(a, b - a).find("</"), std::string::npos);
+}
+
+// Issue 25's budget: a 355-umbrella design (hemisphere, `design --cells 14`: 4146 segments of 11
+// centreline vertices, so 6 shown points each, plus 2 plate centres per umbrella) with a full
+// run's analysis (20 path samples, 10 modes) and a 1800-vertex target. The size depends on these
+// counts only (fixed-size arrays in base64), not on the coordinates.
+TEST(View3d, A355UmbrellaDesignsViewStaysFarBelow15MB) {
+  const int umbrellas = 355, segments = 4146, points = segments * 6 + 2 * umbrellas;
+  View3dScene s;
+  s.points = points;
+  s.beam_sizes.assign(segments, 6);
+  s.beam_umbrella.assign(segments, 0);
+  s.beam_is_plate.assign(segments, false);
+  std::vector<float> xyz(3 * points);
+  for (std::size_t i = 0; i < xyz.size(); ++i) xyz[i] = static_cast<float>(std::fmod(i * 7.31, 2500.0));
+  s.deployed.xyz = s.rest.xyz = xyz;
+  s.path.assign(20, s.deployed);
+  s.modes.assign(10, {"mode", std::vector<float>(xyz.size(), 0.25f)});
+  s.point_deviation_mm.assign(points, 1.0f);
+  s.deviation_max_mm = 10;
+  for (int u = 0; u < umbrellas; ++u) {
+    for (bool top : {true, false}) {
+      View3dScene::Plate p;
+      p.id = "U123/plate-bottom";
+      p.umbrella = u;
+      p.top = top;
+      p.centre = segments * 6 + 2 * u + (top ? 0 : 1);
+      p.triangles = {{p.centre, 0, 1}, {p.centre, 1, 2}, {p.centre, 2, 0}};
+      p.deviation_mm = 1.234567;
+      p.compressive_n = -2.345678;
+      s.plates.push_back(p);
+    }
+    s.umbrellas.push_back({"U123", 45.678, 43.21, 2 * u, 2 * u + 1});
+  }
+  for (int v = 0; v < 1800; ++v) s.target.vertices.push_back({v * 1.0, v * 2.0, 3.0});
+  for (int f = 0; f + 2 < 1800; ++f) s.target.faces.push_back({f, f + 1, f + 2});
+  const std::size_t bytes = view3d_html(s).size();
+  std::printf("3D view of a 355-umbrella design: %.2f MB (three.js included)\n", bytes / 1e6);
+  EXPECT_LT(bytes, 9'000'000u);
 }
 
 TEST(View3d, AnInconsistentSceneIsRefused) {
