@@ -405,7 +405,7 @@ void view3d_section(io::HtmlReport& html, const RunPaths& p, const DeployedPictu
       "of the pictures below), plate forces (compression blue, tension red), the lowest non-rigid "
       "stiffness modes (animated), the flat rest state and the deployment path of the analysis (" +
       std::to_string(scene.path.size()) +
-      " samples). Click a part for its umbrella (ids as in the bill "
+      " samples). Point at or click a part for its umbrella (ids as in the bill "
       "of materials). Without WebGL, and in print, the pictures below stand in.");
   html.view3d(scene);
 }

@@ -156,7 +156,7 @@ constexpr const char* kMarkup = R"HTML(
 <span class="v3-cams">view <button data-cam="iso">3/4</button><button data-cam="top">top</button><button
  data-cam="front">front</button><button data-cam="side">side</button><button data-cam="reset">reset</button></span>
 </div>
-<div id="v3-stage"><div id="v3-info">Click a beam, plate or spacer for its umbrella.</div>
+<div id="v3-stage"><div id="v3-info">Point at or click a beam, plate or spacer for its umbrella.</div>
 <div id="v3-legend"></div></div>
 <p id="v3-fallback" class="note" hidden>The 3D view needs WebGL, which this browser does not offer; the pictures under
 "Deviation from the target" show the deployed structure.</p>
@@ -506,7 +506,7 @@ constexpr const char* kViewer = R"JS(
   function pick(ndc) {  // what lies under a point of the view (normalised device coordinates)
     ray.setFromCamera(ndc, camera);
     var hit = ray.intersectObjects([tubeMesh, plateMesh])[0];
-    if (!hit) info.textContent = "Click a beam, plate or spacer for its umbrella.";
+    if (!hit) info.textContent = "Point at or click a beam, plate or spacer for its umbrella.";
     else if (hit.object === plateMesh) {
       var pl = D.plates[triPlate[hit.faceIndex]];
       info.textContent = "plate " + pl.id + "\n" + umbrellaText(pl.u);
@@ -518,9 +518,17 @@ constexpr const char* kViewer = R"JS(
     }
     return hit ? info.textContent : "";
   }
-  canvas.addEventListener("click", function (ev) {
+  function pickAt(ev) {
     var r = canvas.getBoundingClientRect();
-    pick(new THREE.Vector2((ev.clientX - r.left) / r.width * 2 - 1, -(ev.clientY - r.top) / r.height * 2 + 1));
+    return pick(new THREE.Vector2((ev.clientX - r.left) / r.width * 2 - 1, -(ev.clientY - r.top) / r.height * 2 + 1));
+  }
+  canvas.addEventListener("click", pickAt);
+  // Hover too, at most every 150 ms (a ray against every triangle) and not while dragging.
+  var lastHover = 0;
+  canvas.addEventListener("pointermove", function (ev) {
+    if (ev.buttons || ev.timeStamp - lastHover < 150) return;
+    lastHover = ev.timeStamp;
+    pickAt(ev);
   });
 
   sceneSel.addEventListener("change", function () { setScene(sceneSel.value); });

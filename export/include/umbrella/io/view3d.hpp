@@ -3,8 +3,8 @@
 // and the structure's geometry, written once as compact typed arrays in base64, in one
 // self-contained page. Scenes: deviation from the target (with the target surface translucent),
 // plate forces, stiffness modes (animated), the flat rest state, and a slider along the
-// deployment path. Orbit, pan, zoom, camera presets; a click on a beam, plate or spacer shows its
-// umbrella's id (as in the BOM and the assembly map), heights, deviation and force.
+// deployment path. Orbit, pan, zoom, camera presets; pointing at (or clicking) a beam, plate or spacer shows
+// its umbrella's id (as in the BOM and the assembly map), heights, deviation and force.
 //
 // The page's URL fragment selects a view for tests and links: "#view3d=top" (camera preset iso,
 // top, front or side), "&scene=force" (deviation, force, mode, rest, path), "&solo" (the view
