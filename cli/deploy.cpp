@@ -89,8 +89,11 @@ void register_deploy(CLI::App& app, Action& action) {
   sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")
       ->check(CLI::Range(5, 200))
       ->capture_default_str();
+  // The same range as a scene file's separation.factor (simulate/scene.cpp), so that a factor the
+  // command line takes can be written to and read back from deployed.json.
   sub->add_option("--spacing-factor", o->spacing_factor,
-                  "target plate separation / thickness (default: the design's)");
+                  "target plate separation / thickness, 1-100 (default: the design's)")
+      ->check(CLI::Range(1.0, 100.0));
   sub->add_option("--attraction", o->attraction, "target attraction weight during deployment")
       ->check(CLI::Range(0.0, 1e6))
       ->capture_default_str();

@@ -65,6 +65,14 @@ TEST_F(DeployCli, BadInputExitsWith2) {
   EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --subdivisions 2", tmp.file("log")), 1);
   EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --nonmonotone-window 0", tmp.file("log")), 1);
   EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --round-tolerance -1e-3", tmp.file("log")), 1);
+  // The scene reader's range [1, 100] (a deployed.json with the factor must read back).
+  for (const char* factor : {"0.5", "150"}) {
+    EXPECT_EQ(run("deploy '" + design() + "' -o '" + out + "' --spacing-factor " + factor, tmp.file("log")),
+              1)
+        << factor;
+    EXPECT_NE(core::read_file_maybe_gzip(tmp.file("log")).find("--spacing-factor"), std::string::npos)
+        << core::read_file_maybe_gzip(tmp.file("log"));
+  }
   EXPECT_FALSE(fs::exists(out));
   EXPECT_EQ(run("analyze '" + design() + "' --report '" + tmp.file("a.json") + "'", tmp.file("log")), 2);
   EXPECT_FALSE(fs::exists(tmp.file("a.json")));
