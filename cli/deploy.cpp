@@ -14,6 +14,7 @@
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/io/mesh_io.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
+#include "umbrella/simulate/deployment_report.hpp"
 #include "umbrella/simulate/physical_checks.hpp"
 #include "umbrella/simulate/scene.hpp"
 
@@ -194,15 +195,7 @@ void register_deploy(CLI::App& app, Action& action) {
           simulate::check_physical(model, rep, opt.newton.gradient_tolerance);
       if (rep.converged)
         for (const auto& f : checks.failures) spdlog::warn("physical check: {}", f);
-      nlohmann::json rj = simulate::deployment_report_to_json(rep);
-      rj["scene"] = simulate::scene_to_json(scene);
-      rj["checks"] = {{"ok", checks.ok},
-                      {"failures", checks.failures},
-                      {"min_edge_ratio", checks.min_edge_ratio},
-                      {"max_edge_ratio", checks.max_edge_ratio},
-                      {"max_hinge_bound_excursion_rad", checks.max_bound_violation},
-                      {"inverted_umbrellas", checks.inverted_umbrellas},
-                      {"min_plate_separation_mm", checks.min_plate_separation_mm}};
+      nlohmann::json rj = simulate::deployment_report_document(rep, scene, checks);
       if (!o->report.empty()) {
         // A solver that met a NaN says so in "reason"; the numbers it could not compute are
         // written as null (and listed), never as NaN or Inf.

@@ -4,7 +4,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
-#include "umbrella/design/from_target.hpp"
+#include "umbrella/design/design_summary.hpp"
 
 namespace umbrella::cli {
 
@@ -16,7 +16,7 @@ inline bool ends_with(const std::string& s, const std::string& suffix) {
 /// (their JSON, optionally gzipped). Throws InvalidInput/IoError naming the file.
 core::Design read_design_or_reference(const std::string& path);
 
-/// The `design --summary` document (units mm): counts, grid, scale factors, flattening quality.
-nlohmann::json design_summary_json(const design::DesignResult& r);
+/// The `design --summary` document (now in umbrella::design, the Python module writes it too).
+using design::design_summary_json;
 
 }  // namespace umbrella::cli

@@ -10,6 +10,7 @@ PACKAGES=(
   libassimp-dev libnlopt-cxx-dev libnest2d-dev libpolyclipping-dev libdxflib-dev lib3mf-dev
   libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev zlib1g-dev
   chromium fonts-dejavu-core
+  python3-dev pybind11-dev python3-numpy python3-pytest
 )
 missing=()
 for p in "${PACKAGES[@]}"; do

@@ -1,28 +1,28 @@
 // Reading deployed states for their consumers (see deployed_input.hpp).
-#include "deployed_input.hpp"
+#include "umbrella/simulate/deployed_input.hpp"
 
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
 
 #include "umbrella/core/error.hpp"
-#include "umbrella/io/json_io.hpp"
+#include "umbrella/core/json_text.hpp"
 #include "umbrella/simulate/analysis.hpp"
 
-namespace umbrella::cli {
+namespace umbrella::simulate {
 
 bool is_deployed_state(const nlohmann::json& j) {
   return j.is_object() && j.value("format", "") == "umbrella-fab/deployed";
 }
 
 LoadedDeployment load_deployment(const nlohmann::json& j, const std::string& path) {
-  simulate::DeployedState ds;
+  DeployedState ds;
   try {
-    ds = simulate::deployed_state_from_json(j);
+    ds = deployed_state_from_json(j);
   } catch (const InvalidInput& e) {
     throw InvalidInput(str_cat(path, ": ", e.what()));
   }
-  LoadedDeployment d{simulate::Model(ds.design, ds.options), ds.scene, ds.scene_recorded};
+  LoadedDeployment d{Model(ds.design, ds.options), ds.scene, ds.scene_recorded};
   try {
     d.model.set_state(ds.state);
   } catch (const InvalidInput& e) {
@@ -34,12 +34,12 @@ LoadedDeployment load_deployment(const nlohmann::json& j, const std::string& pat
 }
 
 LoadedDeployment load_deployment(const std::string& path) {
-  return load_deployment(io::read_json(path), path);
+  return load_deployment(core::read_json_file(path), path);
 }
 
 Equilibrium check_equilibrium(LoadedDeployment& d) {
   Equilibrium e;
-  e.gradient_norm = simulate::analysed_gradient_norm(d.model, d.scene.options);
+  e.gradient_norm = analysed_gradient_norm(d.model, d.scene.options);
   // A converged deployment ends with |g| below its tolerance (below 100× when Newton stopped at
   // round-off); a state of another problem is orders of magnitude off (a spacing factor of 6
   // read as 5: |g| ≈ 1e-2).
@@ -65,7 +65,7 @@ Equilibrium require_equilibrium(LoadedDeployment& d, const std::string& path, co
 
 core::Design design_for_scene(const LoadedDeployment& d, const std::string& path, const std::string& use,
                               bool allow_gravity) {
-  const simulate::DeploymentOptions& o = d.scene.options;
+  const DeploymentOptions& o = d.scene.options;
   const auto refuse = [&](const char* field, const std::string& what) {
     throw InvalidInput(str_cat(path, ": scene.", field, ": ", what, "; ", use,
                                " models every umbrella actuated at one separation"));
@@ -86,4 +86,4 @@ core::Design design_for_scene(const LoadedDeployment& d, const std::string& path
   return design;
 }
 
-}  // namespace umbrella::cli
+}  // namespace umbrella::simulate

@@ -1,12 +1,12 @@
 // The analysis document (see analysis_document.hpp).
-#include "analysis_document.hpp"
+#include "umbrella/simulate/analysis_document.hpp"
 
 #include <cmath>
 #include <sstream>
 
 #include "umbrella/simulate/deployed_state.hpp"
 
-namespace umbrella::cli {
+namespace umbrella::simulate {
 
 AnalysisDocument analyse_deployment(LoadedDeployment& d, const Equilibrium& equilibrium, int nonrigid_modes,
                                     int path_intervals,
@@ -18,23 +18,23 @@ AnalysisDocument analyse_deployment(LoadedDeployment& d, const Equilibrium& equi
   a.report = {{"units", "mm"},
               {"force_units", "N"},
               {"torque_units", "N*mm"},
-              {"scene", simulate::scene_to_json(d.scene)},
+              {"scene", scene_to_json(d.scene)},
               {"scene_recorded", d.scene_recorded},
               {"equilibrium",
                {{"gradient_norm", equilibrium.gradient_norm},
                 {"limit", equilibrium.limit},
                 {"note", "|g| of the analysed energy (no attraction) at the state, model units"}}}};
-  a.forces = simulate::plate_forces(d.model);
-  a.report["plates"] = simulate::plate_forces_to_json(a.forces);
+  a.forces = plate_forces(d.model);
+  a.report["plates"] = plate_forces_to_json(a.forces);
   a.tensile_plates = a.report["plates"]["tensile_count"];
   if (nonrigid_modes > 0) {
     tell(0.1, "stiffness modes");
-    a.modes = simulate::stiffness_modes(d.model, d.scene.options, nonrigid_modes);
-    a.report["stiffness"] = simulate::stiffness_modes_to_json(a.modes);
+    a.modes = stiffness_modes(d.model, d.scene.options, nonrigid_modes);
+    a.report["stiffness"] = stiffness_modes_to_json(a.modes);
   }
   if (path_intervals > 0) {
     tell(0.3, "deployment path");
-    a.path = simulate::deployment_path(d.model, d.scene.options, path_intervals);
+    a.path = deployment_path(d.model, d.scene.options, path_intervals);
     const double e_scale = std::pow(d.model.length_scale(), 3);  // model energy -> N·mm
     nlohmann::json samples = nlohmann::json::array();
     for (auto& s : a.path.samples) {
@@ -49,7 +49,7 @@ AnalysisDocument analyse_deployment(LoadedDeployment& d, const Equilibrium& equi
   return a;
 }
 
-std::string deployment_path_csv(const simulate::DeploymentPath& path) {
+std::string deployment_path_csv(const DeploymentPath& path) {
   std::ostringstream os;
   os << "# units: elastic energy in N*mm\ndeployment_fraction,elastic_energy_nmm,converged\n";
   for (const auto& s : path.samples)
@@ -57,4 +57,4 @@ std::string deployment_path_csv(const simulate::DeploymentPath& path) {
   return os.str();
 }
 
-}  // namespace umbrella::cli
+}  // namespace umbrella::simulate

@@ -1,0 +1,72 @@
+"""analyze and optimize on the dome: the CLI's analysis of the same state, an optimisation that
+lowers its objective, and the errors."""
+import json
+
+import numpy as np
+import pytest
+
+import umbrella_fab as uf
+from conftest import QUICK, cli_error, run_cli
+
+
+def test_analysis_equals_the_clis_of_the_same_state(dome_deployed, tmp_path):
+    state = tmp_path / "deployed.json"
+    dome_deployed.save(state)
+    report = tmp_path / "analysis.json"
+    run_cli("analyze", state, "--modes", "2", "--path", "2", "--report", report)
+    cli = json.loads(report.read_text())
+    seen = []
+    a = uf.analyze(dome_deployed, modes=2, path=2, plot=tmp_path / "path.svg", csv=tmp_path / "path.csv",
+                   callback=lambda f, what: seen.append(what))
+    assert seen == ["stiffness modes", "deployment path"]
+    assert a["plates"]["tensile_count"] == cli["plates"]["tensile_count"]
+    py_forces = [p["compressive_force"] for p in a["plates"]["per_plate"]]
+    cli_forces = [p["compressive_force"] for p in cli["plates"]["per_plate"]]
+    assert len(py_forces) == 2 * 37
+    np.testing.assert_allclose(py_forces, cli_forces, rtol=1e-9, atol=1e-12)
+    np.testing.assert_allclose(a["stiffness"]["eigenvalues"], cli["stiffness"]["eigenvalues"], rtol=1e-6)
+    assert a["stiffness"]["rigid_modes"] == 6
+    assert len(a["mode_vectors"]) == len(a["stiffness"]["eigenvalues"])
+    assert a["mode_vectors"][0].shape == (dome_deployed.x.size,)
+    assert len(a["deployment_path"]["samples"]) == len(cli["deployment_path"]["samples"])
+    assert (tmp_path / "path.csv").read_text().startswith("# units")
+
+
+def test_analysis_refuses_a_state_that_is_not_an_equilibrium(dome, tmp_path):
+    # Deployed without the final check: the attraction still pulls, so |g| of the analysed energy
+    # (without it) is far from zero.
+    pulled = uf.deploy(dome, final_check=False, **QUICK)
+    state = tmp_path / "pulled.json"
+    pulled.save(state)
+    message = cli_error("analyze", state, "--modes", "0", "--report", tmp_path / "a.json")
+    with pytest.raises(ValueError, match="not an equilibrium of its scene") as e:
+        uf.analyze(uf.Deployment.load(state), modes=0)
+    assert str(e.value) == message
+    with pytest.raises(ValueError, match="--modes"):
+        uf.analyze(pulled, modes=-1)
+
+
+def test_optimize_lowers_the_objective_and_returns_a_design(dome, dome_deployed):
+    records = []
+    opt, report = uf.optimize(dome_deployed, max_iterations=2, callback=records.append)
+    assert isinstance(opt, uf.Design)
+    assert report["format"] == "umbrella-fab/optimize-report"
+    assert 1 <= report["iterations"] <= 2
+    assert [r["iteration"] for r in records] == list(range(1, len(records) + 1))
+    assert report["objective_after"]["total"] < report["objective_before"]["total"]
+    assert not np.allclose(opt.heights, dome.heights)
+    assert opt.heights.min() >= 32 - 1e-9  # bounded below by min_height
+    np.testing.assert_array_equal(opt.segments, dome.segments)
+    # The optimised design deploys (run's validate stage).
+    assert uf.deploy(opt, **QUICK).converged
+
+
+def test_optimize_bad_input(dome, dome_deployed):
+    with pytest.raises(ValueError, match="algorithm"):
+        uf.optimize(dome_deployed, algorithm="simplex")
+    with pytest.raises(ValueError):
+        uf.optimize(dome_deployed, max_iterations=0)
+    with pytest.raises(ValueError, match="--subdivisions"):
+        uf.optimize(dome_deployed, subdivisions=7)
+    with pytest.raises(TypeError):
+        uf.optimize(dome_deployed, iterations=3)

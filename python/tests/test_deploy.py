@@ -1,0 +1,153 @@
+"""deploy and Deployment: the same equilibrium as the CLI, the report, errors, the GIL."""
+import json
+import threading
+import time
+
+import numpy as np
+import pytest
+
+import umbrella_fab as uf
+from conftest import QUICK, QUICK_FLAGS, SOURCE, cli_error, run_cli
+
+
+def test_the_dome_deploys_as_with_the_cli(dome, dome_file, dome_deployed, tmp_path):
+    out, rep = tmp_path / "deployed.json", tmp_path / "report.json"
+    run_cli("deploy", dome_file, "-o", out, "--report", rep, *QUICK_FLAGS)
+    cli = json.loads(out.read_text())
+    d = dome_deployed
+    assert d.converged
+    joints = np.array(cli["joints"])
+    assert d.joints.shape == joints.shape == (len(dome.joints), 3)
+    # Same library calls, same options: equal to round-off (OpenMP sums may reorder).
+    np.testing.assert_allclose(d.joints, joints, rtol=0, atol=1e-9 * dome.target_bbox_diagonal)
+    cli_report = json.loads(rep.read_text())
+    assert d.report["newton_iterations"] == cli_report["newton_iterations"]
+    assert d.deviation["max_rel"] == pytest.approx(cli_report["deviation"]["max_rel"], rel=1e-9)
+    assert d.report["scene"] == cli_report["scene"]
+    assert d.report["checks"]["ok"] == cli_report["checks"]["ok"]
+    # The state written from Python is the CLI's file, to round-off.
+    d.save(tmp_path / "py.json")
+    py = json.loads((tmp_path / "py.json").read_text())
+    np.testing.assert_allclose(np.array(py["segments"][3]), np.array(cli["segments"][3]), atol=1e-9)
+
+
+def test_state_arrays_and_report(dome, dome_deployed):
+    d = dome_deployed
+    lines = d.centrelines
+    assert len(lines) == len(dome.segments)
+    assert all(c.shape == (QUICK["subdivisions"] + 1, 3) for c in lines)
+    energy = dict(d.report["energy"])
+    assert sum(d.energy.values()) == pytest.approx(energy.pop("total"), rel=1e-12)
+    assert d.energy == energy
+    assert all(np.isfinite(v) for v in d.energy.values())
+    dev = d.deviation
+    assert 0 < dev["mean_rel"] <= dev["max_rel"] < 0.05
+    assert dev["per_point_mm"].max() == pytest.approx(dev["max_rel"] * dev["bbox_diagonal_mm"], rel=1e-9)
+    assert not dev["per_point_mm"].flags.writeable
+    x = d.x
+    assert x.base is not None and not x.flags.writeable and x.size == d.report["dofs"]
+    assert d.design.joints.shape == dome.joints.shape
+    v, f = d.mesh
+    assert v.shape[1] == 3 and f.max() < len(v)
+
+
+def test_a_deployment_saved_and_loaded_is_the_same_state(dome_deployed, tmp_path):
+    p = tmp_path / "deployed.json"
+    dome_deployed.save(p)
+    again = uf.Deployment.load(p)
+    np.testing.assert_array_equal(again.joints, dome_deployed.joints)
+    assert again.report is None
+    with pytest.raises(ValueError, match="read from a file"):
+        again.deviation
+    # Re-solving a converged state (deploy --from) stays where it is.
+    again2 = uf.deploy(again)
+    np.testing.assert_allclose(again2.joints, dome_deployed.joints, atol=1e-6)
+
+
+def test_a_scene_file_or_document_sets_the_deployment(dome, dome_file, tmp_path):
+    scene = SOURCE / "samples" / "scenes" / "quick-preview.json"
+    out = tmp_path / "preview.json"
+    run_cli("deploy", dome_file, "--scene", scene, "-o", out)
+    d = uf.deploy(dome, scene)
+    np.testing.assert_allclose(d.joints, np.array(json.loads(out.read_text())["joints"]), atol=1e-9 * 3000)
+    assert d.scene["solver"]["subdivisions"] == 5
+    doc = json.loads(scene.read_text())
+    d2 = uf.deploy(dome, doc)
+    np.testing.assert_array_equal(d2.joints, d.joints)
+    assert uf.deploy(dome, doc, tolerance=1e-5).scene["solver"]["tolerance"] == 1e-5
+
+
+def test_non_convergence_raises_solver_error_with_the_report(saddle, tmp_path):
+    design = tmp_path / "saddle.json"
+    saddle.save(design)
+    message = cli_error("deploy", design, "-o", tmp_path / "o.json", "--max-iterations", "2", expect=3)
+    with pytest.raises(uf.SolverError) as e:
+        uf.deploy(saddle, max_iterations=2)
+    assert message.startswith(str(e.value))
+    assert str(e.value).startswith("deployment did not converge: ")
+    assert e.value.report["converged"] is False
+    assert e.value.report["dofs"] == 13115  # the authors' count for the saddle
+    assert isinstance(e.value, RuntimeError)
+
+
+def test_bad_input_raises_value_error_with_the_cli_message(dome, dome_file, tmp_path):
+    scene = tmp_path / "bad-scene.json"
+    scene.write_text('{"format": "umbrella-fab/scene", "version": 1, "gravity": {"density": -3}}')
+    message = cli_error("deploy", dome_file, "--scene", scene, "-o", tmp_path / "o.json")
+    with pytest.raises(ValueError) as e:
+        uf.deploy(dome, scene)
+    assert str(e.value) == message
+    missing = tmp_path / "missing.json"
+    message = cli_error("deploy", missing, "-o", tmp_path / "o.json")
+    with pytest.raises((ValueError, OSError)) as e:
+        uf.deploy(str(missing))
+    assert str(e.value) == message
+    with pytest.raises(ValueError, match="scene.gravity"):
+        uf.deploy(dome, {"format": "umbrella-fab/scene", "version": 1, "gravity": "sometimes"})
+    with pytest.raises(TypeError, match="unexpected keyword argument 'tolerence'"):
+        uf.deploy(dome, tolerence=1e-6)
+    with pytest.raises(ValueError):
+        uf.deploy(dome, subdivisions=2)
+
+
+def test_progress_callback_sees_every_iteration_and_can_stop_the_solve(dome):
+    seen = []
+    d = uf.deploy(dome, callback=lambda it, energy, g: seen.append((it, energy, g)), **QUICK)
+    assert len(seen) >= d.report["newton_iterations"] > 0
+    assert all(g >= 0 and np.isfinite(e) for _, e, g in seen)
+
+    class Stop(Exception):
+        pass
+
+    def stop(it, energy, g):
+        if it >= 3:
+            raise Stop()
+
+    with pytest.raises(Stop):
+        uf.deploy(dome, callback=stop, **QUICK)
+
+
+def test_a_two_thread_solve_does_not_hold_the_gil(dome):
+    count = 0
+    running = threading.Event()
+    done = threading.Event()
+
+    def counter():
+        nonlocal count
+        running.set()
+        while not done.is_set():
+            count += 1
+
+    t = threading.Thread(target=counter)
+    t.start()
+    running.wait()
+    start_count, t0 = count, time.perf_counter()
+    d = uf.deploy(dome, **QUICK)
+    seconds, during = time.perf_counter() - t0, count - start_count
+    done.set()
+    t.join()
+    assert d.converged and d.report["scene"]["solver"]["subdivisions"] == 5
+    # A thread that only counts runs millions of times a second; a solve holding the GIL would
+    # leave it at (almost) nothing.
+    assert seconds > 0.1
+    assert during > 10000 * seconds, (during, seconds)
