@@ -47,7 +47,12 @@ if(UMBRELLA_BUILD_TESTS)
   add_subdirectory(tests)
 endif()
 if(UMBRELLA_BUILD_PYTHON)
-  # Python3 first: pybind11 then uses the same interpreter (its FindPython mode).
+  # Debian's interpreter, the one python3-numpy and pybind11-dev are installed for, unless told
+  # otherwise (-DPython3_EXECUTABLE=...): another python3 first on PATH (pyenv, a venv) often
+  # lacks NumPy. Python3 before pybind11: pybind11 then uses the same interpreter.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
   find_package(Python3 COMPONENTS Interpreter Development NumPy)
   if(Python3_FOUND)
     find_package(pybind11 CONFIG)

@@ -7,6 +7,9 @@ target_link_libraries(umbrella_python PRIVATE umbrella::core umbrella::io umbrel
                       umbrella::fab spdlog::spdlog Python3::NumPy)
 target_compile_definitions(umbrella_python PRIVATE UMBRELLA_VERSION="${PROJECT_VERSION}")
 set_target_properties(umbrella_python PROPERTIES OUTPUT_NAME umbrella_fab LIBRARY_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/python)
+if(OpenMP_CXX_FOUND)
+  target_link_libraries(umbrella_python PRIVATE OpenMP::OpenMP_CXX)  # set_num_threads
+endif()
 umbrella_set_warnings(umbrella_python)
 
 if(UMBRELLA_BUILD_TESTS)

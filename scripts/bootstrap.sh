@@ -44,8 +44,11 @@ step "configure: $build/ (Ninja, Release, ${werror_flag[*]:-warnings-as-errors s
 cmake -S . -B "$build" -G Ninja -DCMAKE_BUILD_TYPE=Release "${werror_flag[@]}"
 
 if [ "$mode" = sample ]; then
-  step "build umbrella-fab ($jobs jobs)"
-  cmake --build "$build" --target umbrella-fab -j "$jobs"
+  # The Python module too when CMake found Python 3 and pybind11 (README, "From Python").
+  targets=(umbrella-fab)
+  if grep -q "umbrella_python" "$build/build.ninja"; then targets+=(umbrella_python); fi
+  step "build ${targets[*]} ($jobs jobs)"
+  cmake --build "$build" --target "${targets[@]}" -j "$jobs"
   step "main job on the bundled dome: target surface -> design -> deploy -> optimise -> validate -> fabrication files -> report"
   out=out/dome
   "$build/cli/umbrella-fab" run samples/targets/hemisphere.obj -o "$out" --config samples/run/dome.json --quick
@@ -58,6 +61,9 @@ if [ "$mode" = sample ]; then
   echo "  fab/        umbrella.step, umbrella.stl (one-piece print), spacers.stl, bom.csv/json, export.json"
   echo "  layout/     bed01.stl/.svg + bed.json (SLS build volume) or sheets + layout.json (CNC)"
   echo "  run.json    stages, times, deviations and the settings used"
+  if [ -d "$build/python" ]; then
+    echo "From Python: PYTHONPATH=$build/python python3 python/examples/dome.py (README, \"From Python\")"
+  fi
 else
   step "build everything ($jobs jobs)"
   cmake --build "$build" -j "$jobs"

@@ -4,6 +4,7 @@
 // errors the library throws <-> Python exceptions.
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
+#include <pybind11/stl.h>
 
 #include <nlohmann/json.hpp>
 #include <string>

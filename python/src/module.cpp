@@ -3,6 +3,9 @@
 // subcommands call, with the same options (flag names without the dashes) and the same messages.
 #include <spdlog/sinks/stdout_sinks.h>
 #include <spdlog/spdlog.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 
 #include "convert.hpp"
 #include "umbrella/core/error.hpp"
@@ -39,6 +42,25 @@ PYBIND11_MODULE(umbrella_fab, m) {
         spdlog::set_level(l);
       },
       py::arg("level"), "Library messages on stderr: trace, debug, info, warn (default), error or off.");
+  // The solver's threads (rod assembly; OMP_NUM_THREADS at start-up, as for the CLI).
+  m.def(
+      "set_num_threads",
+      [](int n) {
+        UMBRELLA_REQUIRE(n >= 1, "set_num_threads: ", n, " is not a thread count (>= 1)");
+#ifdef _OPENMP
+        omp_set_num_threads(n);
+#else
+        throw Error("set_num_threads: built without OpenMP (the solver uses every core)");
+#endif
+      },
+      py::arg("n"), "Threads of the solver's assembly from now on (OMP_NUM_THREADS sets it at start-up).");
+  m.def("num_threads", [] {
+#ifdef _OPENMP
+    return omp_get_max_threads();
+#else
+    return 0;
+#endif
+  });
   register_errors(m);
   bind_design(m);
   bind_deploy(m);

@@ -8,13 +8,9 @@ import os
 import pathlib
 import subprocess
 
-# Two solver threads (OpenMP reads this when the library starts): the GIL test checks that a
-# threaded solve lets Python threads run.
-os.environ.setdefault("OMP_NUM_THREADS", "2")
+import pytest
 
-import pytest  # noqa: E402
-
-import umbrella_fab as uf  # noqa: E402
+import umbrella_fab as uf
 
 SOURCE = pathlib.Path(os.environ.get("UMBRELLA_SOURCE_DIR", pathlib.Path(__file__).resolve().parents[2]))
 HEMISPHERE = SOURCE / "samples" / "targets" / "hemisphere.obj"

@@ -139,13 +139,18 @@ def test_a_two_thread_solve_does_not_hold_the_gil(dome):
             count += 1
 
     t = threading.Thread(target=counter)
+    threads = uf.num_threads()
+    uf.set_num_threads(2)
     t.start()
     running.wait()
-    start_count, t0 = count, time.perf_counter()
-    d = uf.deploy(dome, **QUICK)
-    seconds, during = time.perf_counter() - t0, count - start_count
-    done.set()
-    t.join()
+    try:
+        start_count, t0 = count, time.perf_counter()
+        d = uf.deploy(dome, **QUICK)
+        seconds, during = time.perf_counter() - t0, count - start_count
+    finally:
+        done.set()
+        t.join()
+        uf.set_num_threads(max(threads, 1))
     assert d.converged and d.report["scene"]["solver"]["subdivisions"] == 5
     # A thread that only counts runs millions of times a second; a solve holding the GIL would
     # leave it at (almost) nothing.
