@@ -2,7 +2,8 @@
 # Target umbrella_python (umbrella_fab is the fab library); the module file is umbrella_fab*.so.
 # It lands in build/python/ so that `PYTHONPATH=build/python python3 ...` finds it.
 file(GLOB UMBRELLA_PYTHON_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)
-pybind11_add_module(umbrella_python ${UMBRELLA_PYTHON_SOURCES})
+# NO_EXTRAS: no link-time optimisation (a serial LTO link of the module costs more than it saves).
+pybind11_add_module(umbrella_python NO_EXTRAS ${UMBRELLA_PYTHON_SOURCES})
 target_link_libraries(umbrella_python PRIVATE umbrella::core umbrella::io umbrella::simulate umbrella::design
                       umbrella::fab spdlog::spdlog Python3::NumPy)
 target_compile_definitions(umbrella_python PRIVATE UMBRELLA_VERSION="${PROJECT_VERSION}")

@@ -33,9 +33,9 @@ def test_analysis_equals_the_clis_of_the_same_state(dome_deployed, tmp_path):
 
 
 def test_analysis_refuses_a_state_that_is_not_an_equilibrium(dome, tmp_path):
-    # Deployed without the final check: the attraction still pulls, so |g| of the analysed energy
-    # (without it) is far from zero.
-    pulled = uf.deploy(dome, final_check=False, **QUICK)
+    # Deployed without the final check under a strong attraction: it still pulls, so |g| of the
+    # analysed energy (without it) is far from zero (measured: 0.04, the limit 1e-3).
+    pulled = uf.deploy(dome, final_check=False, attraction=100.0, **QUICK)
     state = tmp_path / "pulled.json"
     pulled.save(state)
     message = cli_error("analyze", state, "--modes", "0", "--report", tmp_path / "a.json")
@@ -52,7 +52,8 @@ def test_optimize_lowers_the_objective_and_returns_a_design(dome, dome_deployed)
     assert isinstance(opt, uf.Design)
     assert report["format"] == "umbrella-fab/optimize-report"
     assert 1 <= report["iterations"] <= 2
-    assert [r["iteration"] for r in records] == list(range(1, len(records) + 1))
+    # One record for the start (iteration 0), then one per accepted iteration.
+    assert [r["iteration"] for r in records] == list(range(report["iterations"] + 1))
     assert report["objective_after"]["total"] < report["objective_before"]["total"]
     assert not np.allclose(opt.heights, dome.heights)
     assert opt.heights.min() >= 32 - 1e-9  # bounded below by min_height

@@ -55,7 +55,9 @@ def test_validate_a_scan_as_the_cli(dome, dome_file, tmp_path):
     report = tmp_path / "validate.json"
     run_cli("validate", ply, "--design", dome_file, "--report", report)
     cli = json.loads(report.read_text())
-    r = uf.validate(ply, target=dome, heatmap=tmp_path / "heat.ply")
+    # The design the CLI reads (its file): the JSON round trip of the target moves it by round-off,
+    # which the signed mean (a sum of nearly cancelling terms) would show.
+    r = uf.validate(ply, target=uf.Design.load(dome_file), heatmap=tmp_path / "heat.ply")
     assert r["deviation"] == pytest.approx(cli["deviation"], rel=1e-9)
     assert r["reference_kind"] == "target"
     assert (tmp_path / "heat.ply").exists()
