@@ -74,7 +74,11 @@ def test_a_scene_file_or_document_sets_the_deployment(dome, dome_file, tmp_path)
     doc = json.loads(scene.read_text())
     d2 = uf.deploy(dome, doc)
     np.testing.assert_array_equal(d2.joints, d.joints)
-    assert uf.deploy(dome, doc, tolerance=1e-5).scene["solver"]["tolerance"] == 1e-5
+    # A keyword option overrides the scene's setting (as a flag does).
+    with pytest.raises(uf.SolverError) as e:
+        uf.deploy(dome, doc, max_iterations=1)
+    assert e.value.report["scene"]["solver"]["max_iterations"] == 1
+    assert e.value.report["scene"]["solver"]["subdivisions"] == 5
 
 
 def test_non_convergence_raises_solver_error_with_the_report(saddle, tmp_path):
@@ -127,32 +131,50 @@ def test_progress_callback_sees_every_iteration_and_can_stop_the_solve(dome):
         uf.deploy(dome, callback=stop, **QUICK)
 
 
-def test_a_two_thread_solve_does_not_hold_the_gil(dome):
-    count = 0
-    running = threading.Event()
-    done = threading.Event()
+def run_beside_a_python_thread(f):
+    """Runs f() while a Python thread ticks; returns (f's seconds, the longest time the thread
+    could not run while f ran). A call that holds the GIL stops the thread for all its time."""
+    ticks = []
+    running, done = threading.Event(), threading.Event()
 
-    def counter():
-        nonlocal count
+    def ticker():
         running.set()
         while not done.is_set():
-            count += 1
+            ticks.append(time.perf_counter())
+            for _ in range(100):  # some bytecode between two ticks
+                pass
 
-    t = threading.Thread(target=counter)
-    threads = uf.num_threads()
-    uf.set_num_threads(2)
+    t = threading.Thread(target=ticker)
     t.start()
     running.wait()
     try:
-        start_count, t0 = count, time.perf_counter()
-        d = uf.deploy(dome, **QUICK)
-        seconds, during = time.perf_counter() - t0, count - start_count
+        t0 = time.perf_counter()
+        f()
+        t1 = time.perf_counter()
     finally:
         done.set()
         t.join()
+    inside = [t0] + [x for x in ticks if t0 <= x <= t1] + [t1]
+    return t1 - t0, max(b - a for a, b in zip(inside, inside[1:]))
+
+
+def test_a_two_thread_solve_does_not_hold_the_gil(dome):
+    threads = uf.num_threads()
+    uf.set_num_threads(2)
+    try:
+        result = []
+        seconds, longest_stop = run_beside_a_python_thread(
+            lambda: result.append(uf.deploy(dome, weights=[0.01, 1], final_check=False, **QUICK)))
+    finally:
         uf.set_num_threads(max(threads, 1))
-    assert d.converged and d.report["scene"]["solver"]["subdivisions"] == 5
-    # A thread that only counts runs millions of times a second; a solve holding the GIL would
-    # leave it at (almost) nothing.
-    assert seconds > 0.1
-    assert during > 10000 * seconds, (during, seconds)
+    assert result[0].converged and result[0].report["scene"]["solver"]["subdivisions"] == 5
+    assert seconds > 0.2
+    # The thread ran throughout the solve (stopped at most by the scheduler and the short
+    # callbacks that take the GIL back), where a solve holding the GIL stops it for all its time.
+    assert longest_stop < 0.25 * seconds, (longest_stop, seconds)
+
+
+def test_the_gil_measurement_sees_a_call_that_holds_the_gil():
+    # The measurement itself: sum() over a range runs in C holding the GIL.
+    seconds, longest_stop = run_beside_a_python_thread(lambda: sum(range(30_000_000)))
+    assert longest_stop > 0.5 * seconds, (longest_stop, seconds)
