@@ -55,8 +55,9 @@ optimized.save(out / "optimize/design.json")
 
 validated = deploy(optimized, "validate")
 
-# analyze (quick: 6 modes, 8 path intervals).
-analysis = uf.analyze(validated, modes=6, path=8, plot=out / "validate/path.svg")
+# analyze (quick: 6 modes, 8 path intervals) the validated state as run reads it back.
+analysis = uf.analyze(uf.Deployment.load(out / "validate/deployed.json"), modes=6, path=8,
+                      plot=out / "validate/path.svg")
 analysis.pop("mode_vectors")
 (out / "validate/analysis.json").write_text(json.dumps(analysis, indent=1))
 print(f"analyze: {analysis['plates']['tensile_count']} plates in tension, "

@@ -79,6 +79,13 @@ def test_a_scene_file_or_document_sets_the_deployment(dome, dome_file, tmp_path)
         uf.deploy(dome, doc, max_iterations=1)
     assert e.value.report["scene"]["solver"]["max_iterations"] == 1
     assert e.value.report["scene"]["solver"]["subdivisions"] == 5
+    # NumPy numbers are JSON numbers; a value JSON has no form for is refused naming its place.
+    doc["solver"]["subdivisions"] = np.int64(6)
+    with pytest.raises(uf.SolverError) as e:
+        uf.deploy(dome, doc, max_iterations=1)
+    assert e.value.report["scene"]["solver"]["subdivisions"] == 6
+    with pytest.raises(ValueError, match=r"scene.solver.weights\[0\]: object is not a JSON value"):
+        uf.deploy(dome, {**doc, "solver": {"weights": [object()]}})
 
 
 def test_non_convergence_raises_solver_error_with_the_report(saddle, tmp_path):
