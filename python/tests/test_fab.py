@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import umbrella_fab as uf
-from conftest import cli_error, run_cli
+from conftest import QUICK, QUICK_FLAGS, cli_error, run_cli
 
 
 def test_export_writes_the_files_the_cli_writes(dome, dome_file, tmp_path):
@@ -18,10 +18,17 @@ def test_export_writes_the_files_the_cli_writes(dome, dome_file, tmp_path):
     assert str(tmp_path / "spacers.stl") in rep["files"]
 
 
-def test_export_and_layout_of_the_saddle_for_cnc(saddle, tmp_path):
-    rep = uf.export(saddle, "cnc-pp-pmma", dxf_dir=tmp_path / "dxf")
+def test_the_saddle_deploys_as_with_the_cli_and_is_exported_for_cnc(saddle, tmp_path):
+    design, out = tmp_path / "saddle.json", tmp_path / "deployed.json"
+    saddle.save(design)
+    run_cli("deploy", design, "-o", out, *QUICK_FLAGS)
+    dep = uf.deploy(saddle, **QUICK)
+    cli = np.array(json.loads(out.read_text())["joints"])
+    np.testing.assert_allclose(dep.joints, cli, rtol=0, atol=1e-9 * saddle.target_bbox_diagonal)
+    # A Deployment's spacers hold the separation of its scene (export of a deployed state).
+    rep = uf.export(dep, "cnc-pp-pmma", dxf_dir=tmp_path / "dxf")
     dxfs = sorted((tmp_path / "dxf").glob("*.dxf"))
-    assert dxfs and rep["umbrellas"] == len(saddle.umbrellas)
+    assert dxfs and rep["umbrellas"] == len(saddle.umbrellas) == 32
     lay = uf.layout(saddle, tmp_path / "sheets", "cnc-pp-pmma", sheet="1000x600")
     assert (tmp_path / "sheets" / "layout.json").exists()
     assert lay == json.loads((tmp_path / "sheets" / "layout.json").read_text())
