@@ -24,8 +24,15 @@ else:
     rng = np.random.default_rng(1)
     tri = v[f[rng.integers(0, len(f), 20000)]]
     scan = np.einsum("ij,ijk->ik", rng.dirichlet([1, 1, 1], len(tri)), tri) + rng.normal(0, 0.3, (len(tri), 3))
+# A hemisphere is symmetric under rotations about its axis: a scan of it fits the target surface
+# equally well in many poses, and validate says so (SolverError) rather than pick one. The
+# simulated structure (beams and plates) has no such symmetry.
 for name, reference in (("target surface", design), ("simulated shape", deployed)):
-    r = uf.validate(scan, target=reference)
+    try:
+        r = uf.validate(scan, target=reference)
+    except uf.SolverError as e:
+        print(f"against the {name}: {e}")
+        continue
     d = r["deviation"]
     print(f"against the {name}: mean {d['mean']:.2f} mm, max {d['max']:.2f} mm, coverage "
           f"{100 * r['coverage']['share_of_target_area']:.0f} %")
