@@ -110,7 +110,7 @@ def test_bad_input_raises_value_error_with_the_cli_message(dome, dome_file, tmp_
     assert str(e.value) == message
     missing = tmp_path / "missing.json"
     message = cli_error("deploy", missing, "-o", tmp_path / "o.json")
-    with pytest.raises((ValueError, OSError)) as e:
+    with pytest.raises(OSError) as e:
         uf.deploy(str(missing))
     assert str(e.value) == message
     with pytest.raises(ValueError, match="scene.gravity"):

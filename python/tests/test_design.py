@@ -86,7 +86,7 @@ def test_flat_svg(dome, tmp_path):
 def test_bad_input_raises_the_cli_message(tmp_path):
     missing = tmp_path / "missing.obj"
     message = cli_error("design", missing, "-o", tmp_path / "o.json")
-    with pytest.raises((ValueError, OSError)) as e:
+    with pytest.raises(OSError) as e:
         uf.Design.from_target(missing)
     assert str(e.value) == message
     message = cli_error("design", HEMISPHERE, "-o", tmp_path / "o.json", "--anchor", "middle")

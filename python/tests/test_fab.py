@@ -74,7 +74,7 @@ def test_validate_a_scan_as_the_cli(dome, dome_file, tmp_path):
         uf.validate(scan[:, :2], target=dome)
     missing = tmp_path / "missing.ply"
     message = cli_error("validate", missing, "--design", dome_file)
-    with pytest.raises((ValueError, OSError)) as e:
+    with pytest.raises(OSError) as e:
         uf.validate(missing, target=dome)
     assert str(e.value) == message
 
