@@ -21,6 +21,11 @@ option(UMBRELLA_WERROR "Treat warnings as errors (CI turns this on)" OFF)
 option(UMBRELLA_BUILD_TESTS "Build the test binaries" ON)
 option(UMBRELLA_BUILD_BENCH "Build the benchmarks" ON)
 option(UMBRELLA_SANITIZE "Build with ASan/UBSan" OFF)
+option(UMBRELLA_BUILD_PYTHON "Build the Python module umbrella_fab (when Python 3 and pybind11 are found)" ON)
+
+# Position-independent code everywhere: the static libraries are linked into the Python module
+# (a shared object) as well as into the programs.
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
 
 list(APPEND CMAKE_MODULE_PATH "${CMAKE_CURRENT_SOURCE_DIR}/cmake")
 include(UmbrellaDependencies)
@@ -40,6 +45,23 @@ add_subdirectory(samples)
 if(UMBRELLA_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
+endif()
+if(UMBRELLA_BUILD_PYTHON)
+  # Debian's interpreter, the one python3-numpy and pybind11-dev are installed for, unless told
+  # otherwise (-DPython3_EXECUTABLE=...): another python3 first on PATH (pyenv, a venv) often
+  # lacks NumPy. Python3 before pybind11: pybind11 then uses the same interpreter.
+  if(NOT DEFINED Python3_EXECUTABLE AND EXISTS /usr/bin/python3)
+    set(Python3_EXECUTABLE /usr/bin/python3)
+  endif()
+  find_package(Python3 COMPONENTS Interpreter Development NumPy)
+  if(Python3_FOUND)
+    find_package(pybind11 CONFIG)
+  endif()
+  if(Python3_FOUND AND pybind11_FOUND)
+    add_subdirectory(python)
+  else()
+    message(STATUS "Python module umbrella_fab not built: needs python3-dev, python3-numpy and pybind11-dev")
+  endif()
 endif()
 if(UMBRELLA_BUILD_BENCH)
   add_subdirectory(bench)

@@ -10,6 +10,7 @@ PACKAGES=(
   libassimp-dev libnlopt-cxx-dev libnest2d-dev libpolyclipping-dev libdxflib-dev lib3mf-dev
   libtbb-dev libgtest-dev libgmock-dev libbenchmark-dev libcli11-dev nlohmann-json3-dev libspdlog-dev zlib1g-dev
   chromium fonts-dejavu-core libjs-three
+  python3-dev pybind11-dev python3-numpy python3-pytest
   jq unzip  # scripts/sample-fingerprint.sh (issue 23: outputs identical before and after a change)
 )
 missing=()
