@@ -23,7 +23,7 @@ dep.save(out / "deployed.json")
 
 # The spacers of a Deployment hold the separation of its scene.
 rep = uf.export(dep, "cnc-pp-pmma", dxf_dir=out / "parts", bom=out / "bom.csv", step=out / "saddle.step")
-lay = uf.layout(saddle, out / "sheets", "cnc-pp-pmma", sheet="1000x600", gcode=out / "gcode")
+lay = uf.layout(saddle, out / "sheets", "cnc-pp-pmma", sheet=(1000, 600), gcode=out / "gcode")
 for s in lay["sheets"]:
     print(f"sheet {s.get('dxf', '?')}: {s.get('material', '?')}, {len(s.get('parts', []))} parts")
 print(f"{rep['parts']} parts -> {out}")

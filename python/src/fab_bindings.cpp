@@ -1,4 +1,5 @@
 // umbrella_fab.export and layout: the `export` and `layout` subcommands as calls.
+#include <cmath>
 #include <filesystem>
 
 #include "convert.hpp"
@@ -73,6 +74,37 @@ py::dict export_design(const py::object& design_arg, const std::string& process,
   return to_python(rep.to_json());
 }
 
+// Sizes and angles as Python numbers: sheet=(w, h) and bed=(w, d, h) in mm, rotations=[deg, ...] or
+// "free" (every 15 degrees, as the CLI's --rotations free). The CLI parses its text forms in cli/.
+std::vector<double> numbers_argument(Kwargs& kw, const char* name, std::vector<double> fallback,
+                                     std::size_t count) {
+  const py::object v = kw.raw(name);
+  if (v.is_none()) return fallback;
+  std::vector<double> out;
+  try {
+    out = v.cast<std::vector<double>>();
+  } catch (const py::cast_error&) {
+    throw InvalidInput(
+        str_cat("layout(): ", name, ": ", py::repr(v).cast<std::string>(), " is not a sequence of numbers"));
+  }
+  UMBRELLA_REQUIRE(count == 0 || out.size() == count, "layout(): ", name, ": needs ", count, " numbers, got ",
+                   out.size());
+  for (double x : out) UMBRELLA_REQUIRE(std::isfinite(x), "layout(): ", name, ": a number is not finite");
+  return out;
+}
+
+std::vector<double> rotations_argument(Kwargs& kw) {
+  if (kw.has("rotations") && py::isinstance<py::str>(kw.raw("rotations"))) {
+    const std::string text = kw.raw("rotations").cast<std::string>();
+    UMBRELLA_REQUIRE(text == "free", "layout(): rotations: '", text,
+                     "' is not a list of angles in degrees or \"free\"");
+    std::vector<double> all;
+    for (int k = 0; k < 24; ++k) all.push_back(15.0 * k);
+    return all;
+  }
+  return numbers_argument(kw, "rotations", {0, 90, 180, 270}, 0);
+}
+
 py::dict layout(const py::object& design_arg, const py::object& output, const std::string& process,
                 const py::kwargs& kwargs) {
   Kwargs kw("layout", kwargs);
@@ -85,15 +117,13 @@ py::dict layout(const py::object& design_arg, const py::object& output, const st
     UMBRELLA_REQUIRE(!kw.has(name), name, ": only for ", sls ? "cnc" : "sls", " profiles (process ",
                      prof.name, " is ", fab::to_string(prof.process), ")");
   const std::string dir = path_string(output);
-  const std::vector<double> rotations =
-      fab::parse_rotations(kw.get<std::string>("rotations", "0,90,180,270"));
+  const std::vector<double> rotations = rotations_argument(kw);
   const double margin = kw.get<double>("margin", -1), accuracy = kw.get<double>("accuracy", 0.3);
   const core::Design d = design_argument(design_arg, "layout");
   if (sls) {
     fab::BedOptions opt;
-    const std::string bed = kw.get<std::string>("bed", "");
-    if (!bed.empty()) {
-      const auto size = fab::parse_dimensions(bed, 3, "--bed");
+    if (kw.has("bed")) {
+      const auto size = numbers_argument(kw, "bed", {}, 3);
       opt.width_mm = size[0];
       opt.depth_mm = size[1];
       opt.height_mm = size[2];
@@ -117,7 +147,7 @@ py::dict layout(const py::object& design_arg, const py::object& output, const st
     return to_python(fab::bed_layout_to_json(bl));
   }
   fab::LayoutOptions opt;
-  const auto size = fab::parse_dimensions(kw.get<std::string>("sheet", "1000x600"), 2, "--sheet");
+  const auto size = numbers_argument(kw, "sheet", {1000, 600}, 2);
   opt.sheet_width_mm = size[0];
   opt.sheet_height_mm = size[1];
   opt.margin_mm = margin;
@@ -151,9 +181,10 @@ void bind_fab(py::module_& m) {
       "gcode_dialect, bom, schema, linear_deflection, angular_deflection (paths in, mm). Returns the export "
       "report (dict).");
   m.def("layout", &layout, py::arg("design"), py::arg("output"), py::arg("process") = "cnc-pp-pmma",
-        "Nests the parts on CNC sheets (sheet, margin, spacing, rotations, seed, accuracy, gcode, "
-        "gcode_dialect) "
-        "or arranges copies in an SLS bed (bed, gap, margin, copies, keep_orientation, spacers, rotations, "
+        "Nests the parts on CNC sheets (sheet=(w, h) mm, margin, spacing, rotations=[deg, ...] or 'free', "
+        "seed, accuracy, gcode, gcode_dialect) "
+        "or arranges copies in an SLS bed (bed=(w, d, h) mm, gap, margin, copies, keep_orientation, spacers, "
+        "rotations, "
         "accuracy), writing into the folder `output` as `layout`. Returns layout.json / bed.json as a dict.");
 }
 

@@ -29,7 +29,7 @@ def test_the_saddle_deploys_as_with_the_cli_and_is_exported_for_cnc(saddle, tmp_
     rep = uf.export(dep, "cnc-pp-pmma", dxf_dir=tmp_path / "dxf")
     dxfs = sorted((tmp_path / "dxf").glob("*.dxf"))
     assert dxfs and rep["umbrellas"] == len(saddle.umbrellas) == 32
-    lay = uf.layout(saddle, tmp_path / "sheets", "cnc-pp-pmma", sheet="1000x600")
+    lay = uf.layout(saddle, tmp_path / "sheets", "cnc-pp-pmma", sheet=(1000, 600))
     assert (tmp_path / "sheets" / "layout.json").exists()
     assert lay == json.loads((tmp_path / "sheets" / "layout.json").read_text())
     assert len(lay["sheets"]) >= 2  # PP arms and PMMA plates go on sheets of their own
@@ -39,9 +39,25 @@ def test_fab_bad_input(dome, tmp_path):
     with pytest.raises(ValueError, match="nothing to write"):
         uf.export(dome, "sls-pa12")
     with pytest.raises(ValueError, match="sheet: only for cnc profiles"):
-        uf.layout(dome, tmp_path / "bed", "sls-pa12", sheet="100x100")
+        uf.layout(dome, tmp_path / "bed", "sls-pa12", sheet=(100, 100))
     with pytest.raises(ValueError, match="profile"):
         uf.export(dome, "no-such-process", bom=tmp_path / "b.csv")
+    # Sizes and angles are numbers (the CLI's "1000x600" text is the CLI's).
+    with pytest.raises(ValueError, match="sheet: needs 2 numbers"):
+        uf.layout(dome, tmp_path / "s1", "cnc-pp-pmma", sheet=(1000,))
+    with pytest.raises(ValueError, match="is not a sequence of numbers"):
+        uf.layout(dome, tmp_path / "s2", "cnc-pp-pmma", sheet="1000x600")
+    with pytest.raises(ValueError, match="rotations: 'ninety'"):
+        uf.layout(dome, tmp_path / "s3", "cnc-pp-pmma", rotations="ninety")
+    assert not (tmp_path / "s1").exists() and not (tmp_path / "s3").exists()
+
+
+def test_layout_takes_sizes_and_angles_as_numbers(dome, tmp_path):
+    lay = uf.layout(dome, tmp_path / "free", "cnc-pp-pmma", sheet=[600, 400], rotations="free")
+    assert lay["sheet"] == {"width": 600.0, "height": 400.0}
+    assert all(abs(p["rotation_deg"] / 15 - round(p["rotation_deg"] / 15)) < 1e-9 for p in lay["parts"])
+    lay = uf.layout(dome, tmp_path / "two", "cnc-pp-pmma", rotations=[0, 180])
+    assert {round(p["rotation_deg"]) % 360 for p in lay["parts"]} <= {0, 180}
 
 
 def write_ply(path, points):
