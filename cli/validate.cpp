@@ -70,12 +70,24 @@ void log_result(const Reference& ref, const fab::ScanValidationReport& r) {
       r.points_used, r.points_trimmed, r.deviation.max, 100 * r.deviation.max / r.bbox_diagonal,
       r.deviation.mean, 100 * r.deviation.mean / r.bbox_diagonal, r.deviation.rms, r.deviation.p95,
       100 * r.coverage);
+  const auto& d = r.deviation_all;
+  spdlog::info(
+      "signed deviation (all points): max {:+.3f} mm at ({:.1f}, {:.1f}, {:.1f}), min {:+.3f} mm at ({:.1f}, "
+      "{:.1f}, {:.1f}) in the target frame; side of the surface: {}{}",
+      d.max_signed, d.max_signed_at.x(), d.max_signed_at.y(), d.max_signed_at.z(), d.min_signed,
+      d.min_signed_at.x(), d.min_signed_at.y(), d.min_signed_at.z(),
+      reg.side_decision == "data" ? "from the data" : "--side " + reg.side_decision,
+      reg.symmetric_candidates > 0
+          ? fmt::format(" ({} symmetric equivalent poses; the one nearest the input pose "
+                        "taken)",
+                        reg.symmetric_candidates + 1)
+          : std::string());
 }
 
 void register_validate(CLI::App& app, Action& action) {
   struct Opts {
     std::string scan, target, design, report, heatmap, histogram, scale = "auto", known_distance,
-                                                                  known_dimension;
+                                                                  known_dimension, side = "auto";
     double trim = 0.10, tolerance = 0.01, min_overlap = 0.5;
     int registration_points = 2000;
   };
@@ -86,12 +98,16 @@ void register_validate(CLI::App& app, Action& action) {
       "surface with a similarity transform (PCA initial poses + trimmed ICP with scale), then measure the "
       "signed "
       "distance of every scan point to the target and the share of the target the scan covers. Figures are "
-      "in mm "
-      "and relative to the target's bounding-box diagonal. Exit 3 when registration is ambiguous or fails.",
+      "in mm and relative to the target's bounding-box diagonal. The final fit is robust (Tukey biweight, "
+      "noise scale from the data): a coherent defect well beyond the noise does not move the pose. Exit 3 "
+      "when registration fails or is ambiguous, including when two poses on opposite sides of the "
+      "surface fit equally well (a symmetric target: the signs of all deviations depend on the side); "
+      "then --report gets status \"ambiguous\" with both poses, and --side decides.",
       "  umbrella-fab validate scan.ply --target saddle_target.obj --report report.json --heatmap heat.ply\n"
       "  umbrella-fab validate scan.ply --design saddle.json --histogram hist.svg\n"
       "  umbrella-fab validate metric_scan.ply --design dome.json --scale fixed --report r.json\n"
-      "  umbrella-fab validate scan.ply --design dome.json --known-distance 0.1,0.2,0.3,1.1,0.2,0.3,250\n");
+      "  umbrella-fab validate scan.ply --design dome.json --known-distance 0.1,0.2,0.3,1.1,0.2,0.3,250\n"
+      "  umbrella-fab validate scan.ply --design saddle.json --side keep --report r.json\n");
   sub->add_option("scan", o->scan, "scan file (.ply, .obj, .stl)")->required();
   sub->add_option("--target", o->target, "target surface mesh (mm; any format io::read_triangle_mesh reads)");
   sub->add_option(
@@ -105,6 +121,14 @@ void register_validate(CLI::App& app, Action& action) {
   sub->add_option("--histogram", o->histogram, "write a histogram of the deviations (SVG)");
   sub->add_option("--scale", o->scale, "auto (fit the scale) or fixed (metric scan, scale 1)")
       ->check(CLI::IsMember({"auto", "fixed"}));
+  sub->add_option("--side", o->side,
+                  "which side of the surface when two poses on opposite sides fit equally well: auto "
+                  "(default: decide from the data, the side that fits better; exit 3 'ambiguous' when "
+                  "both fit equally well), keep (the side nearest the scan's input orientation: the pose "
+                  "that turns the surface's mean normal least, i.e. the scan's coordinates are the right "
+                  "way up), flip (the other side). keep/flip only break that tie: when the data tells "
+                  "the sides apart, the better fit is used")
+      ->check(CLI::IsMember({"auto", "keep", "flip"}));
   sub->add_option("--known-distance", o->known_distance,
                   "x1,y1,z1,x2,y2,z2,D: two scan points (scan units) whose true distance is D mm");
   sub->add_option("--known-dimension", o->known_dimension,
@@ -131,6 +155,9 @@ void register_validate(CLI::App& app, Action& action) {
       opt.tolerance_rel = o->tolerance;
       opt.min_overlap = o->min_overlap;
       opt.registration_points = o->registration_points;
+      opt.side = o->side == "keep"   ? fab::SidePolicy::Keep
+                 : o->side == "flip" ? fab::SidePolicy::Flip
+                                     : fab::SidePolicy::Auto;
       int sources = 0;
       if (o->scale == "fixed") {
         opt.scale.mode = fab::ScaleMode::Fixed;
@@ -161,7 +188,19 @@ void register_validate(CLI::App& app, Action& action) {
       // (the simulated deployed shape next to --target) is reported under "against_deployed".
       std::vector<fab::ScanValidationReport> results;
       for (const auto& ref : refs) {
-        results.push_back(fab::validate_scan(scan.points, ref.mesh, opt));
+        try {
+          results.push_back(fab::validate_scan(scan.points, ref.mesh, opt));
+        } catch (const fab::AmbiguousSide& e) {
+          // The one failure with a report: both candidate poses, so that the user can pick a side.
+          if (!o->report.empty()) {
+            nlohmann::json j = fab::ambiguous_side_json(e);
+            j["scan"] = o->scan;
+            j["target_source"] = ref.source;
+            j["reference_kind"] = ref.kind;
+            io::write_json(o->report, j);
+          }
+          throw;
+        }
         log_result(ref, results.back());
       }
       if (!o->report.empty()) {

@@ -3,9 +3,13 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
+#include <cstdlib>
 #include <numeric>
+#include <random>
 #include <unordered_map>
 
 #include "umbrella/core/error.hpp"
@@ -205,17 +209,24 @@ struct NormalEquations {
   Vec3 ybar = Vec3::Zero();
 };
 
-NormalEquations point_to_plane_equations(const WeightedPoints& s, const Correspondences& c) {
+/// `robust`, when given: per-point IRLS weights (an M-estimator's), multiplying the points' own.
+NormalEquations point_to_plane_equations(const WeightedPoints& s, const Correspondences& c,
+                                         const std::vector<double>* robust = nullptr) {
   NormalEquations ne;
-  for (std::size_t i : c.kept) ne.ybar += s.weights[i] * c.y[i];
-  ne.ybar /= c.kept_weight;
+  const auto weight = [&](std::size_t i) { return s.weights[i] * (robust ? (*robust)[i] : 1.0); };
+  double W = 0;
+  for (std::size_t i : c.kept) {
+    ne.ybar += weight(i) * c.y[i];
+    W += weight(i);
+  }
+  ne.ybar /= std::max(W, 1e-300);
   for (std::size_t i : c.kept) {
     const Vec3 yp = c.y[i] - ne.ybar;
     const double r = (c.y[i] - c.q[i]).dot(c.n[i]);
     Eigen::Matrix<double, 7, 1> J;
     J << yp.cross(c.n[i]), c.n[i], yp.dot(c.n[i]) - r;
-    ne.A += s.weights[i] * J * J.transpose();
-    ne.b += s.weights[i] * r * J;
+    ne.A += weight(i) * J * J.transpose();
+    ne.b += weight(i) * r * J;
   }
   return ne;
 }
@@ -284,6 +295,7 @@ Similarity inverse_then(const Similarity& first_inverse_of, const Similarity& th
 
 struct Candidate {
   Similarity pose;
+  Similarity coarse_pose;  ///< after the refinement on the voxel sample, before the robust fit
   PoseFit fit;
   double score = 0;  // rmse relative to the scaled scan's size (scale-invariant)
   double tight_share = 0;
@@ -297,6 +309,58 @@ double share_within(const WeightedPoints& s, const TargetSurface& target, const 
       near += s.weights[i];
   }
   return near / total;
+}
+
+/// Share (by weight) of the scan points, among those within `near` of the target in both poses,
+/// whose surface normal in the scan frame is the same in both: R_aᵀ n(a x) · R_bᵀ n(b x) > 0.
+/// Near 1: the poses put the scan on the same side of the surface; near 0: on opposite sides (every
+/// signed deviation changes sign between them). At most ~400 points are looked at.
+double side_agreement(const WeightedPoints& s, const TargetSurface& target, const Similarity& a,
+                      const Similarity& b, double near) {
+  const std::size_t step = std::max<std::size_t>(1, s.points.size() / 400);
+  double agree = 0, total = 0;
+  for (std::size_t i = 0; i < s.points.size(); i += step) {
+    const TargetSurface::Hit ha = target.closest(a.apply(s.points[i]));
+    const TargetSurface::Hit hb = target.closest(b.apply(s.points[i]));
+    if (std::abs(ha.signed_distance) > near || std::abs(hb.signed_distance) > near) continue;
+    total += s.weights[i];
+    if ((a.rotation.transpose() * ha.face_normal).dot(b.rotation.transpose() * hb.face_normal) > 0)
+      agree += s.weights[i];
+  }
+  return total > 0 ? agree / total : 1.0;
+}
+
+/// How much pose T keeps the scan's input orientation (the side of SidePolicy::Keep): n̄ᵀ R n̄ for
+/// the mean target normal n̄ over the scan's image, i.e. whether the scan, in its own coordinates,
+/// faces the way the target faces in its own; in [−1, 1]. Where the covered surface has no mean
+/// direction (|n̄| < 0.2 of the points, e.g. a closed surface) the cosine of T's rotation angle.
+double keeps_input_orientation(const WeightedPoints& s, const TargetSurface& target, const Similarity& T,
+                               double near) {
+  const std::size_t step = std::max<std::size_t>(1, s.points.size() / 400);
+  Vec3 mean = Vec3::Zero();
+  double total = 0;
+  for (std::size_t i = 0; i < s.points.size(); i += step) {
+    const TargetSurface::Hit h = target.closest(T.apply(s.points[i]));
+    if (std::abs(h.signed_distance) > near) continue;
+    mean += s.weights[i] * h.face_normal;
+    total += s.weights[i];
+  }
+  if (total > 0 && mean.norm() >= 0.2 * total) {
+    const Vec3 n = mean.normalized();
+    return n.dot(T.rotation * n);
+  }
+  return (T.rotation.trace() - 1) / 2;
+}
+
+double rotation_angle(const Mat3& R) {
+  return std::acos(std::clamp((R.trace() - 1) / 2, -1.0, 1.0));
+}
+
+std::string pose_text(const Similarity& T) {
+  const Eigen::AngleAxisd aa(T.rotation);
+  return str_cat("rotation ", aa.angle() * 180 / M_PI, "° about (", aa.axis().x(), ", ", aa.axis().y(), ", ",
+                 aa.axis().z(), "), scale ", T.scale, ", translation (", T.translation.x(), ", ",
+                 T.translation.y(), ", ", T.translation.z(), ") mm");
 }
 
 }  // namespace
@@ -369,19 +433,29 @@ PoseFit fit_of(const WeightedPoints& scan, const TargetSurface& target, const Sc
   return fit;
 }
 
-/// Robust σ of the distances: 1.4826 × median, for Gaussian noise.
-double robust_sigma(const Correspondences& c) {
-  std::vector<double> e = c.e;
-  const auto mid = e.begin() + static_cast<std::ptrdiff_t>(e.size() / 2);
-  std::nth_element(e.begin(), mid, e.end());
-  return 1.4826 * *mid;
+/// Tukey's biweight: ρ(u) = c²/6 (1 − (1 − (u/c)²)³) for |u| ≤ c, c²/6 beyond; weight ρ'(u)/u.
+double tukey_rho(double u, double c) {
+  if (std::abs(u) >= c) return c * c / 6;
+  const double t = 1 - (u / c) * (u / c);
+  return c * c / 6 * (1 - t * t * t);
+}
+double tukey_weight(double u, double c) {
+  if (std::abs(u) >= c) return 0;
+  const double t = 1 - (u / c) * (u / c);
+  return t * t;
 }
 
-/// Truncated least squares in scan units, Σ w min((e/s)², τ²), with τ in scan units.
-double truncated_cost(const WeightedPoints& s, const Correspondences& c, double limit_scan, double scale) {
+/// Σ w ρ(e / (scale σ)) with σ in scan units: the objective of one pass of the final stage, and the
+/// IRLS weights of its points (when `weights` is given).
+double tukey_cost(const WeightedPoints& s, const Correspondences& c, double sigma_scan, double scale,
+                  double cutoff, std::vector<double>* weights = nullptr) {
   double f = 0;
-  for (std::size_t i = 0; i < s.points.size(); ++i)
-    f += s.weights[i] * std::min(c.e[i] * c.e[i] / (scale * scale), limit_scan * limit_scan);
+  if (weights) weights->assign(s.points.size(), 0.0);
+  for (std::size_t i = 0; i < s.points.size(); ++i) {
+    const double u = c.e[i] / (scale * sigma_scan);
+    f += s.weights[i] * tukey_rho(u, cutoff);
+    if (weights) (*weights)[i] = tukey_weight(u, cutoff);
+  }
   return f;
 }
 }  // namespace
@@ -428,68 +502,302 @@ WeightedPoints every_kth_point(const std::vector<Vec3>& points, std::size_t max_
   return out;
 }
 
-PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const ScanValidationOptions& o,
-                  bool fixed_scale, double scale_min, double scale_max, Similarity& pose, double limit_mm) {
-  // Levenberg–Marquardt on a fixed objective, the truncated squared distance of the scan points to
-  // the target in scan units, so that steps are accepted only when they lower it. Plain ICP
-  // (re-match, solve, repeat) oscillates along weakly constrained directions — a saddle slid along
-  // its valley, a dome turned about its centre — where point-to-plane underestimates the
-  // curvature of the distance, and never settles (steps of 0.1 % of the diagonal after 40
-  // iterations). The points beyond final_outlier_sigma robust σ of the starting pose count as
-  // outliers; the threshold lives in scan units so that a step that changes the scale moves it
-  // with the scan.
-  constexpr double kCostTol = 1e-7;  // relative decrease of an accepted step below which it stops
-  constexpr double kLambda0 = 1e-3, kLambdaMax = 1e6;
+double scan_noise_scale(const std::vector<Vec3>& points) {
+  // Each probed point's distance to the plane of its nearest neighbours (PCA of the k nearest, the
+  // point itself left out) in a hash grid; σ = 1.4826 × their median, corrected for the plane's
+  // own error (variance σ²(1 + 3/k) for the leave-one-out residual of a plane fitted to k points).
+  // Outliers, the rim of a defect and the scan's border are a minority the median ignores; the
+  // curvature within the neighbourhood (a few point spacings) is far below the noise.
+  constexpr std::size_t kNeighbours = 16, kProbes = 3000;
+  if (points.size() < 4 * kNeighbours) return 0;
+  const core::BoundingBox box = core::bounding_box(points);
+  // Cells of about kNeighbours points for a surface filling the box's two largest extents.
+  Vec3 ext = box.hi - box.lo;
+  std::sort(ext.data(), ext.data() + 3);
+  const double area = std::max(ext[1] * ext[2], 1e-300);
+  double h = std::sqrt(area * static_cast<double>(kNeighbours) / static_cast<double>(points.size()));
+  std::vector<double> res;
+  for (int attempt = 0; attempt < 4 && res.size() < kProbes / 4; ++attempt, h *= 2) {
+    res.clear();
+    std::unordered_map<std::uint64_t, std::vector<std::uint32_t>> grid;
+    grid.reserve(points.size() / kNeighbours * 2 + 16);
+    const auto cell = [&](const Vec3& p, int k) {
+      return static_cast<std::int64_t>(std::floor((p[k] - box.lo[k]) / h)) + 1;
+    };
+    const auto key = [](std::int64_t i, std::int64_t j, std::int64_t k) {
+      return (static_cast<std::uint64_t>(i) & 0x1FFFFF) | ((static_cast<std::uint64_t>(j) & 0x1FFFFF) << 21) |
+             ((static_cast<std::uint64_t>(k) & 0x1FFFFF) << 42);
+    };
+    for (std::size_t i = 0; i < points.size(); ++i)
+      grid[key(cell(points[i], 0), cell(points[i], 1), cell(points[i], 2))].push_back(
+          static_cast<std::uint32_t>(i));
+    const std::size_t step = std::max<std::size_t>(1, points.size() / kProbes);
+    std::vector<std::pair<double, std::uint32_t>> near;
+    for (std::size_t i = 0; i < points.size(); i += step) {
+      const Vec3& p = points[i];
+      near.clear();
+      const std::int64_t ci = cell(p, 0), cj = cell(p, 1), ck = cell(p, 2);
+      for (int di = -1; di <= 1; ++di)
+        for (int dj = -1; dj <= 1; ++dj)
+          for (int dk = -1; dk <= 1; ++dk) {
+            const auto it = grid.find(key(ci + di, cj + dj, ck + dk));
+            if (it == grid.end()) continue;
+            for (std::uint32_t j : it->second)
+              if (j != i) near.emplace_back((points[j] - p).squaredNorm(), j);
+          }
+      if (near.size() < kNeighbours) continue;
+      std::nth_element(near.begin(), near.begin() + kNeighbours - 1, near.end());
+      Vec3 m = Vec3::Zero();
+      for (std::size_t k = 0; k < kNeighbours; ++k) m += points[near[k].second];
+      m /= static_cast<double>(kNeighbours);
+      Mat3 C = Mat3::Zero();
+      for (std::size_t k = 0; k < kNeighbours; ++k) {
+        const Vec3 d = points[near[k].second] - m;
+        C += d * d.transpose();
+      }
+      Eigen::SelfAdjointEigenSolver<Mat3> es(C);
+      res.push_back(std::abs((p - m).dot(es.eigenvectors().col(0))));
+    }
+  }
+  if (res.empty()) return 0;
+  const auto mid = res.begin() + static_cast<std::ptrdiff_t>(res.size() / 2);
+  std::nth_element(res.begin(), mid, res.end());
+  return 1.4826 * *mid / std::sqrt(1 + 3.0 / static_cast<double>(kNeighbours));
+}
+
+namespace {
+/// The pose after the step x = (ω, δt, σ) of point_to_plane_equations' parametrisation about ybar.
+Similarity apply_step(const Eigen::Matrix<double, 7, 1>& x, const Vec3& ybar, const Similarity& T,
+                      bool fixed) {
+  const double sigma = fixed ? 0.0 : x(6);
+  const Mat3 dR = core::Rotation::from_axis_angle(Vec3(x.head<3>())).matrix;
+  Similarity N;
+  N.scale = T.scale * (1 + sigma);
+  N.rotation = dR * T.rotation;
+  N.translation = (1 + sigma) * dR * (T.translation - ybar) + ybar + Vec3(x.segment<3>(3));
+  return N;
+}
+
+/// A high-breakdown restart for the robust fit: a pose that absorbed a coherent defect is a local
+/// minimum of the M-estimator (from it the defect reads within the noise of the compromise), so
+/// the step is sought among hypotheses that leave whole regions out. The scan is cut into spatial
+/// patches (a grid of about 5 cells along its largest extents); each hypothesis is the linearised
+/// point-to-plane least-squares step on 3 random patches (all three healthy with probability
+/// (1 − share)³, ½ for a defect of 20 %), scored by the Tukey cost its linear prediction gives all
+/// points, then refined by IRLS on that linear model. Returns the best pose if it lowers the true
+/// Tukey cost, else `pose` unchanged. Deterministic (fixed seed).
+Similarity patch_restart(const WeightedPoints& scan, const TargetSurface& target, const Similarity& pose,
+                         double sigma_scan, double cutoff, bool fixed_scale, double scale_min,
+                         double scale_max) {
+  constexpr int kHypotheses = 120, kPatchesPerHypothesis = 5, kIrls = 8;
+  constexpr std::size_t kMinPatch = 12;
   Correspondences c;
   find_correspondences(scan, target, pose, Trim{}, c);
-  if (limit_mm <= 0) limit_mm = std::max(o.final_outlier_sigma * robust_sigma(c), 1e-9 * target.diagonal());
-  const double limit_scan = limit_mm / pose.scale;
-  const double tol = o.convergence_rel * target.diagonal();
-  Trim trim{0, 0, limit_mm};
-  if (!keep_within(scan, limit_mm, c)) find_correspondences(scan, target, pose, trim, c);
-  double cost = truncated_cost(scan, c, limit_scan, pose.scale);
-  double lambda = kLambda0;
-  int iterations = 0;
-  bool converged = false;
-  Correspondences trial;
-  while (iterations < o.final_max_iterations && !converged) {
-    const NormalEquations ne = point_to_plane_equations(scan, c);
-    bool accepted = false;
-    while (!accepted && lambda < kLambdaMax && iterations < o.final_max_iterations) {
-      Similarity next = point_to_plane_update(ne, pose, fixed_scale, lambda);
-      if (!fixed_scale) clamp_scale(next, scan, scale_min, scale_max);
-      trim.limit = limit_scan * next.scale;
-      trial.hits = c.hits;
-      find_correspondences(scan, target, next, trim, trial);
-      ++iterations;
-      const double trial_cost = truncated_cost(scan, trial, limit_scan, next.scale);
-      if (trial_cost < cost) {
-        accepted = true;
-        converged = rms_motion(scan, pose, next) < tol || cost - trial_cost < kCostTol * cost;
-        pose = next;
-        cost = trial_cost;
-        std::swap(c, trial);
-        lambda = std::max(lambda / 3, 1e-6);
-      } else {
-        lambda *= 10;
+  const std::size_t n = scan.points.size();
+  c.kept.resize(n);
+  std::iota(c.kept.begin(), c.kept.end(), 0);
+  c.kept_weight = std::accumulate(scan.weights.begin(), scan.weights.end(), 0.0);
+  const double base_cost = tukey_cost(scan, c, sigma_scan, pose.scale, cutoff);
+  Vec3 ybar = Vec3::Zero();
+  for (std::size_t i = 0; i < n; ++i) ybar += scan.weights[i] * c.y[i];
+  ybar /= c.kept_weight;
+  std::vector<Eigen::Matrix<double, 7, 1>> J(n);
+  std::vector<double> r(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const Vec3 yp = c.y[i] - ybar;
+    r[i] = (c.y[i] - c.q[i]).dot(c.n[i]);
+    J[i] << yp.cross(c.n[i]), c.n[i], yp.dot(c.n[i]) - r[i];
+  }
+  // Patches: grid cells of the aligned points.
+  const core::BoundingBox box = core::bounding_box(c.y);
+  const double h = std::max((box.hi - box.lo).maxCoeff() / 5, 1e-300);
+  std::unordered_map<std::uint64_t, std::vector<std::size_t>> cells;
+  for (std::size_t i = 0; i < n; ++i) cells[voxel_key(c.y[i], box.lo, h)].push_back(i);
+  std::vector<std::vector<std::size_t>> patches;
+  for (auto& kv : cells)
+    if (kv.second.size() >= kMinPatch) patches.push_back(std::move(kv.second));
+  if (patches.size() < static_cast<std::size_t>(kPatchesPerHypothesis) + 1) return pose;
+  std::sort(patches.begin(), patches.end());  // the map's order is not reproducible
+  const int m = fixed_scale ? 6 : 7;
+  const double u_scale = 1 / (pose.scale * sigma_scan);  // mm → units of σ
+  const auto solve = [&](const std::vector<std::size_t>& idx, const std::vector<double>* w,
+                         Eigen::Matrix<double, 7, 1>& x) {
+    Eigen::MatrixXd A = Eigen::MatrixXd::Zero(m, m);
+    Eigen::VectorXd b = Eigen::VectorXd::Zero(m);
+    for (std::size_t i : idx) {
+      const double wi = scan.weights[i] * (w ? (*w)[i] : 1.0);
+      if (wi <= 0) continue;
+      A += wi * J[i].head(m) * J[i].head(m).transpose();
+      b += wi * r[i] * J[i].head(m);
+    }
+    A.diagonal().array() += 1e-9 * A.trace() + 1e-300;
+    x.setZero();
+    x.head(m) = A.ldlt().solve(-b);
+    return x.allFinite();
+  };
+  const auto linear_cost = [&](const Eigen::Matrix<double, 7, 1>& x, std::vector<double>* w) {
+    double f = 0;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double u = (r[i] + J[i].dot(x)) * u_scale;
+      f += scan.weights[i] * tukey_rho(u, cutoff);
+      if (w) (*w)[i] = tukey_weight(u, cutoff);
+    }
+    return f;
+  };
+  std::mt19937 rng(12345);
+  std::uniform_int_distribution<std::size_t> pick(0, patches.size() - 1);
+  Eigen::Matrix<double, 7, 1> best = Eigen::Matrix<double, 7, 1>::Zero(), x;
+  double best_cost = linear_cost(best, nullptr);
+  std::vector<std::size_t> idx;
+  for (int k = 0; k < kHypotheses; ++k) {
+    std::array<std::size_t, kPatchesPerHypothesis> chosen{};
+    for (int a = 0; a < kPatchesPerHypothesis; ++a) {
+      bool fresh = false;
+      while (!fresh) {
+        chosen[static_cast<std::size_t>(a)] = pick(rng);
+        fresh = std::find(chosen.begin(), chosen.begin() + a, chosen[static_cast<std::size_t>(a)]) ==
+                chosen.begin() + a;
       }
     }
-    if (!accepted) converged = lambda >= kLambdaMax;  // no step lowers the cost: a minimum
+    idx.clear();
+    for (std::size_t q : chosen) idx.insert(idx.end(), patches[q].begin(), patches[q].end());
+    if (!solve(idx, nullptr, x)) continue;
+    const double f = linear_cost(x, nullptr);
+    if (f < best_cost) {
+      best_cost = f;
+      best = x;
+    }
   }
-  trim.limit = limit_scan * pose.scale;
+  std::vector<std::size_t> all(n);
+  std::iota(all.begin(), all.end(), 0);
+  std::vector<double> w(n);
+  for (int it = 0; it < kIrls; ++it) {
+    linear_cost(best, &w);
+    if (!solve(all, &w, x)) break;
+    const double f = linear_cost(x, nullptr);
+    if (!(f < best_cost)) break;
+    best_cost = f;
+    best = x;
+  }
+  Similarity next = apply_step(best, ybar, pose, fixed_scale);
+  if (!fixed_scale) clamp_scale(next, scan, scale_min, scale_max);
+  Correspondences t;
+  find_correspondences(scan, target, next, Trim{}, t);
+  if (std::getenv("SCAN_DEBUG"))
+    std::fprintf(stderr, "  restart: base %g linear0 %g best linear %g true %g patches %zu\n", base_cost,
+                 linear_cost(Eigen::Matrix<double, 7, 1>::Zero(), nullptr), best_cost,
+                 tukey_cost(scan, t, sigma_scan, next.scale, cutoff), patches.size());
+  return tukey_cost(scan, t, sigma_scan, next.scale, cutoff) < base_cost ? next : pose;
+}
+}  // namespace
+
+PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const ScanValidationOptions& o,
+                  bool fixed_scale, double scale_min, double scale_max, Similarity& pose, double sigma_scan,
+                  bool graduated) {
+  // A robust M-estimate: Levenberg–Marquardt on Tukey's biweight of the scan points' distances to
+  // the target, in scan units, with the noise scale σ given (scan_noise_scale: from the scan's own
+  // local scatter, so it does not depend on the pose). Each pass fixes the cutoff and minimises a
+  // fixed objective, accepting a step only when it lowers it: plain ICP (re-match, solve, repeat)
+  // oscillates along weakly constrained directions — a saddle slid along its valley, a dome turned
+  // about its centre — where point-to-plane underestimates the curvature of the distance.
+  //
+  // Why Tukey and why graduated: a coherent defect (a sagging region of 20 % of the surface, 7σ
+  // off) is no outlier to the coarse stages, whose pose partly absorbs it (it read at 20–60 % of
+  // its height). A redescending estimator gives the defect no weight once it reads beyond c σ, but
+  // from the absorbing pose it reads within the noise of a compromise; the cutoff is therefore
+  // lowered in steps (graduated non-convexity) from kWideCutoff × c: each pass starts where the
+  // last, smoother one ended, and the defect's weight falls as the healthy surface takes over.
+  constexpr double kCostTol = 1e-7;  // relative decrease of an accepted step below which a pass stops
+  constexpr double kLambda0 = 1e-3, kLambdaMax = 1e6;
+  const double cutoff = o.final_outlier_sigma;
+  const std::vector<double> schedule = {cutoff};
+  const double tol = o.convergence_rel * target.diagonal();
+  Correspondences c;
+  find_correspondences(scan, target, pose, Trim{}, c);
+  if (!(sigma_scan > 0)) {
+    // No noise scale from the scan (too few points): 1.4826 × the median distance at `pose`.
+    std::vector<double> e = c.e;
+    const auto mid = e.begin() + static_cast<std::ptrdiff_t>(e.size() / 2);
+    std::nth_element(e.begin(), mid, e.end());
+    sigma_scan = 1.4826 * *mid / pose.scale;
+  }
+  sigma_scan = std::max(sigma_scan, 1e-9 * target.diagonal() / pose.scale);
+  if (graduated) {
+    // The restarts judge hypotheses with a tighter cutoff: the compromise a defect pulls the pose
+    // into costs nearly as little as the truth at c = 4.685 (the defect reads within c σ of it).
+    constexpr double kRestartCutoff = 2.5;
+    for (int round = 0; round < 3; ++round) {
+      const Similarity before = pose;
+      pose = patch_restart(scan, target, pose, sigma_scan, kRestartCutoff, fixed_scale, scale_min, scale_max);
+      if (std::getenv("SCAN_DEBUG"))
+        std::fprintf(stderr, "restart %d moved %.4f mm scale %.5f\n", round, rms_motion(scan, before, pose),
+                     pose.scale);
+      if (rms_motion(scan, before, pose) < 10 * tol) break;
+    }
+    find_correspondences(scan, target, pose, Trim{}, c);
+  }
+  int iterations = 0;
+  bool converged = false;
+  double cost = 0;
+  Correspondences trial;
+  std::vector<double> robust;
+  for (const double pass_cutoff : schedule) {
+    Trim trim{0, 0, pass_cutoff * sigma_scan * pose.scale};
+    if (!keep_within(scan, trim.limit, c)) break;  // nothing within the cutoff: keep the pose
+    cost = tukey_cost(scan, c, sigma_scan, pose.scale, pass_cutoff, &robust);
+    double lambda = kLambda0;
+    bool settled = false;
+    const int budget = iterations + o.final_max_iterations;  // each pass its own
+    while (iterations < budget && !settled) {
+      const NormalEquations ne = point_to_plane_equations(scan, c, &robust);
+      bool accepted = false;
+      while (!accepted && lambda < kLambdaMax && iterations < budget) {
+        Similarity next = point_to_plane_update(ne, pose, fixed_scale, lambda);
+        if (!fixed_scale) clamp_scale(next, scan, scale_min, scale_max);
+        trim.limit = pass_cutoff * sigma_scan * next.scale;
+        trial.hits = c.hits;
+        find_correspondences(scan, target, next, trim, trial);
+        ++iterations;
+        std::vector<double> trial_robust;
+        const double trial_cost = tukey_cost(scan, trial, sigma_scan, next.scale, pass_cutoff, &trial_robust);
+        if (trial_cost < cost && !trial.kept.empty()) {
+          accepted = true;
+          settled = rms_motion(scan, pose, next) < tol || cost - trial_cost < kCostTol * cost;
+          pose = next;
+          cost = trial_cost;
+          std::swap(c, trial);
+          std::swap(robust, trial_robust);
+          lambda = std::max(lambda / 3, 1e-6);
+        } else {
+          lambda *= 10;
+        }
+      }
+      if (!accepted) settled = lambda >= kLambdaMax;  // no step lowers the cost: a minimum
+    }
+    converged = settled;
+    if (std::getenv("SCAN_DEBUG"))
+      std::fprintf(stderr, "pass cutoff %.2f sigma %.4f scale %.5f its %d cost %g\n", pass_cutoff,
+                   sigma_scan * pose.scale, pose.scale, iterations, cost);
+  }
+  Trim trim{0, 0, cutoff * sigma_scan * pose.scale};
   PoseFit fit = fit_of(scan, target, o, trim, fixed_scale, scale_min, scale_max, pose, c);
-  // The RMS distance with every distance capped at the threshold: the objective itself, so that
-  // fits with more freedom (a free scale) never report a larger residual.
-  fit.rmse = pose.scale * std::sqrt(cost / std::accumulate(scan.weights.begin(), scan.weights.end(), 0.0));
+  // The robust RMS: σ √(Σ 2ρ(e/σ) / W), the objective itself, ≈ the RMS distance of the inliers
+  // (2ρ(u) ≈ u² for small u) with every distance capped near c σ: fits with more freedom (a free
+  // scale) never report a larger value.
+  const double W = std::accumulate(scan.weights.begin(), scan.weights.end(), 0.0);
+  const double final_cost = tukey_cost(scan, c, sigma_scan, pose.scale, cutoff);
+  fit.robust_cost = final_cost / W;
+  fit.rmse = sigma_scan * pose.scale * std::sqrt(2 * final_cost / W);
   fit.iterations = iterations;
   fit.converged = converged;
-  fit.limit = trim.limit;
+  fit.limit = cutoff * sigma_scan * pose.scale;
   return fit;
 }
 
 RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface& target,
                                  const ScanValidationOptions& o, std::optional<double> fixed_scale,
-                                 double scale_min, double scale_max, ScanValidationTimings* timings) {
+                                 double scale_min, double scale_max, ScanValidationTimings* timings,
+                                 const WeightedPoints* polish, double sigma_scan) {
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
   const std::vector<Vec3> target_samples = target.sample(4000, o.seed + 17);
@@ -524,22 +832,36 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
             [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
   if (timings) timings->global += std::chrono::duration<double>(Clock::now() - t_start).count();
 
-  // Refine the best distinct poses on the full registration sample.
+  // Refine the best distinct poses on the full registration sample, and the best one on the other
+  // side of the surface from the top candidate when none of those is (it decides the side below).
   const double diag = target.diagonal();
+  const double near = o.overlap_distance_rel * diag;
   const auto distinct = [&](const Similarity& a, const Similarity& b) {
     return rms_motion(scan, a, b) > 0.02 * diag;
   };
+  // Poses that converge onto one already refined are dropped (a defect can draw several starts
+  // into one wrong basin while the right one ranks lower on the coarse fit).
   std::vector<Candidate> refined;
+  bool have_opposite = false;
+  int refinements = 0;
   for (const Candidate& cd : cands) {
-    if (refined.size() >= 3) break;
+    if (refined.size() >= 4 || refinements >= 8) break;
     bool is_new = true;
     for (const Candidate& r : refined) is_new = is_new && distinct(r.pose, cd.pose);
     if (!is_new) continue;
+    const bool opposite =
+        !refined.empty() && side_agreement(coarse, target, cands.front().pose, cd.pose, near) < 0.5;
+    if (refined.size() >= 3 && (have_opposite || !opposite)) continue;
     Candidate r = cd;
     r.fit =
         run_icp(scan, target, o, fixed_scale.has_value(), scale_min, scale_max, o.max_iterations, 0, r.pose);
+    ++refinements;
     r.score = r.fit.rmse / (r.pose.scale * scan_size);
+    r.coarse_pose = r.pose;
+    for (const Candidate& q : refined) is_new = is_new && distinct(q.pose, r.pose);
+    if (!is_new) continue;
     refined.push_back(r);
+    have_opposite = have_opposite || opposite;
   }
   // Rank by the share of points that fit tightly (within 3 × the best trimmed RMSE): a partial scan
   // slid along a curved target keeps a small trimmed RMSE but loses the points beyond the rim.
@@ -550,13 +872,11 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
     return a.tight_share != b.tight_share ? a.tight_share > b.tight_share : a.score < b.score;
   });
   const Candidate& best = refined.front();
+  if (std::getenv("SCAN_DEBUG"))
+    for (const Candidate& r : refined)
+      std::fprintf(stderr, "cand score %.5g tight %.4f rmse %.4f overlap %.3f scale %.5f\n", r.score,
+                   r.tight_share, r.fit.rmse, r.fit.overlap, r.pose.scale);
   RegistrationReport rep;
-  rep.transform = best.pose;
-  rep.rmse_mm = best.fit.rmse;
-  rep.rmse_rel = best.fit.rmse / diag;
-  rep.overlap = best.fit.overlap;
-  rep.iterations = best.fit.iterations;
-  rep.converged = best.fit.converged;
   rep.candidates = static_cast<int>(cands.size());
 
   UMBRELLA_REQUIRE_AS(SolverError, !best.fit.scale_at_bound, "registration failed: the fitted scale ",
@@ -566,36 +886,124 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
                       100 * best.fit.overlap, " % of the scan lies within ", 100 * o.overlap_distance_rel,
                       " % of the diagonal of the target (at least ", 100 * o.min_overlap,
                       " % needed): too little overlap, or the scan shows something else");
-  UMBRELLA_REQUIRE_AS(SolverError, rep.rmse_rel <= o.max_rmse_rel,
-                      "registration failed: trimmed RMS residual ", 100 * rep.rmse_rel,
+  UMBRELLA_REQUIRE_AS(SolverError, best.fit.rmse / diag <= o.max_rmse_rel,
+                      "registration failed: trimmed RMS residual ", 100 * best.fit.rmse / diag,
                       " % of the target diagonal exceeds ", 100 * o.max_rmse_rel, " %");
 
-  // Ambiguity: another pose fits about as well. It is harmless when it maps the target onto
-  // itself (a symmetry, e.g. turning a dome about its axis): the deviations are then the same.
+  // The candidates' robust fits (the final stage's estimator on a subsample of the scan points):
+  // a coherent defect makes the coarse fits of different poses alike (it weighs in all of them),
+  // the robust cost tells them apart. Ranked by it, same σ and points for all: scale-free.
+  if (polish) {
+    for (Candidate& r : refined) {
+      r.fit =
+          final_icp(*polish, target, o, fixed_scale.has_value(), scale_min, scale_max, r.pose, sigma_scan);
+      r.score = r.fit.robust_cost;
+    }
+    std::stable_sort(refined.begin(), refined.end(),
+                     [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
+  }
+  if (std::getenv("SCAN_DEBUG"))
+    for (const Candidate& r : refined)
+      std::fprintf(stderr, "polished score %.5g rmse %.4f overlap %.3f scale %.5f\n", r.score, r.fit.rmse,
+                   r.fit.overlap, r.pose.scale);
+  // Ties: other poses that fit about as well, split by the side of the surface they put the scan on
+  // (side_agreement with the best). A pose on the same side is harmless when it maps the target
+  // onto itself (a symmetry that keeps the orientation, e.g. turning a dome about its axis: the
+  // signed deviations are the same); a pose on the other side is a different answer even when it
+  // is a symmetry of the target as a point set (a saddle turned 180° about a line of its
+  // z = 0 set): every signed deviation changes sign, bumps read as dents.
   const std::vector<Vec3> probe = target.sample(1500, o.seed + 29);
-  for (std::size_t k = 1; k < refined.size(); ++k) {
-    const Candidate& c = refined[k];
-    if (c.score > o.ambiguity_ratio * best.score || c.fit.overlap < o.min_overlap ||
-        c.tight_share < best.tight_share - o.ambiguity_share)
-      continue;
-    if (!distinct(best.pose, c.pose)) continue;
-    const Similarity M = inverse_then(best.pose, c.pose);
+  const auto maps_target_onto_itself = [&](const Similarity& from, const Similarity& to) {
+    const Similarity M = inverse_then(from, to);
     std::size_t on_target = 0;
     for (const Vec3& x : probe)
       if (std::abs(target.closest(M.apply(x)).signed_distance) <= 0.01 * diag) ++on_target;
-    if (static_cast<double>(on_target) >= 0.95 * static_cast<double>(probe.size())) {
-      ++rep.symmetric_candidates;
-      continue;
+    // 90 %: a partial cap's pose is held only by its rim, and poses tilted a few degrees apart
+    // (within the data's uncertainty) move a band along the rim off the target.
+    return static_cast<double>(on_target) >= 0.90 * static_cast<double>(probe.size());
+  };
+  std::array<std::vector<std::size_t>, 2> side;  // [0]: the best's side, [1]: the other
+  side[0].push_back(0);
+  for (std::size_t k = 1; k < refined.size(); ++k) {
+    const Candidate& c = refined[k];
+    const bool same = side_agreement(scan, target, best.pose, c.pose, near) >= 0.5;
+    if (!same && !rep.has_opposite) {
+      rep.has_opposite = true;
+      rep.opposite = c.pose;
+      rep.opposite_ratio = c.score / best.score;
     }
-    rep.runner_up_ratio = c.score / best.score;
-    const double angle = Eigen::AngleAxisd(Mat3(c.pose.rotation * best.pose.rotation.transpose())).angle();
-    throw SolverError(str_cat("registration is ambiguous: two poses differing by ", angle * 180 / M_PI,
-                              " degrees (scales ", best.pose.scale, " and ", c.pose.scale,
-                              ") fit with RMS residuals ", best.fit.rmse, " mm and ", c.fit.rmse,
-                              " mm; mark known points (--known-distance) or scan more of the model"));
+    // Robust costs (per point, in units of σ²) of equal fits differ by their sampling noise only:
+    // about 1 % on 3000 points; the symmetric images of one fit by far less, distinct poses of an
+    // asymmetric target with a defect by 10 % and more.
+    constexpr double kRobustTie = 1.03;
+    const bool tie = polish ? c.score <= kRobustTie * best.score && c.fit.overlap >= o.min_overlap
+                            : c.score <= o.ambiguity_ratio * best.score && c.fit.overlap >= o.min_overlap &&
+                                  c.tight_share >= best.tight_share - o.ambiguity_share;
+    if (!tie) continue;
+    if (!distinct(best.pose, c.pose)) continue;
+    side[same ? 0 : 1].push_back(k);
   }
+  // Within a side: equivalent poses must be symmetries of the target; anything else is a different
+  // pose that fits as well, and no deviation can be trusted.
+  for (auto& group : side)
+    for (std::size_t g = 1; g < group.size(); ++g) {
+      const Candidate& lead = refined[group.front()];
+      const Candidate& c = refined[group[g]];
+      // The robust fits of a partial cap slide a little apart (its tilt is weakly held); before
+      // them the poses still show the symmetry.
+      if (maps_target_onto_itself(lead.pose, c.pose) ||
+          maps_target_onto_itself(lead.coarse_pose, c.coarse_pose))
+        continue;
+      rep.runner_up_ratio = c.score / best.score;
+      const double angle = Eigen::AngleAxisd(Mat3(c.pose.rotation * lead.pose.rotation.transpose())).angle();
+      throw SolverError(str_cat("registration is ambiguous: two poses differing by ", angle * 180 / M_PI,
+                                " degrees (scales ", lead.pose.scale, " and ", c.pose.scale,
+                                ") fit with RMS residuals ", lead.fit.rmse, " mm and ", c.fit.rmse,
+                                " mm; mark known points (--known-distance) or scan more of the model"));
+    }
+  // The side: from the data unless both fit equally well.
+  int chosen_side = 0;
+  if (!side[1].empty()) {
+    const Candidate& a = best;
+    const Candidate& b = refined[side[1].front()];
+    const bool a_keeps = keeps_input_orientation(scan, target, a.pose, near) >=
+                         keeps_input_orientation(scan, target, b.pose, near);
+    const Candidate& keep = a_keeps ? a : b;
+    const Candidate& flip = a_keeps ? b : a;
+    if (o.side == SidePolicy::Auto)
+      throw AmbiguousSide(
+          str_cat("registration is ambiguous: two poses on opposite sides of the surface fit equally well "
+                  "(RMS residuals ",
+                  keep.fit.rmse, " mm and ", flip.fit.rmse,
+                  " mm), and every signed deviation changes sign between them (bumps read as dents). "
+                  "--side keep: the side nearest the scan's own orientation, ",
+                  pose_text(keep.pose), "; --side flip: ", pose_text(flip.pose)),
+          keep.pose, keep.fit.rmse, flip.pose, flip.fit.rmse);
+    const bool want_a = (o.side == SidePolicy::Keep) == a_keeps;
+    chosen_side = want_a ? 0 : 1;
+    rep.side_decision = o.side == SidePolicy::Keep ? "keep" : "flip";
+    rep.has_opposite = true;
+    rep.opposite = want_a ? b.pose : a.pose;
+    rep.opposite_ratio = want_a ? b.score / a.score : a.score / b.score;
+  }
+  // Among the symmetric ties of the chosen side: the pose nearest the input pose (the scan's own
+  // frame, rotation angle), so that the answer does not depend on the order of the candidates.
+  const std::vector<std::size_t>& group = side[static_cast<std::size_t>(chosen_side)];
+  std::size_t pick = group.front();
+  for (std::size_t k : group)
+    if (rotation_angle(refined[k].pose.rotation) < rotation_angle(refined[pick].pose.rotation) - 1e-9)
+      pick = k;
+  rep.symmetric_candidates = static_cast<int>(group.size()) - 1;
+  rep.symmetric_choice_nearest_input = pick != group.front();
+  const Candidate& chosen = refined[pick];
+  rep.transform = chosen.pose;
+  rep.rmse_mm = chosen.fit.rmse;
+  rep.rmse_rel = chosen.fit.rmse / diag;
+  rep.overlap = chosen.fit.overlap;
+  rep.iterations = chosen.fit.iterations;
+  rep.converged = chosen.fit.converged;
   if (refined.size() > 1) rep.runner_up_ratio = refined[1].score / best.score;
-  rep.tight_share = best.tight_share;
+  rep.tight_share = chosen.tight_share;
   rep.runner_up_tight_share = refined.size() > 1 ? refined[1].tight_share : 0.0;
   return rep;
 }

@@ -33,7 +33,8 @@ struct PoseFit {
   int iterations = 0;
   bool converged = false;
   bool scale_at_bound = false;
-  double limit = 0;  ///< final_icp: its outlier threshold at the final pose, mm
+  double limit = 0;        ///< final_icp: its outlier threshold at the final pose, mm
+  double robust_cost = 0;  ///< final_icp: Σ w ρ(e/σ) / Σ w (scale-free: σ in scan units)
 };
 
 /// Trimmed ICP from `pose`: point-to-point (weighted Umeyama) steps, then linearised
@@ -43,22 +44,32 @@ PoseFit run_icp(const WeightedPoints& scan, const TargetSurface& target, const S
                 bool fixed_scale, double scale_min, double scale_max, int max_iterations, int p2p_iterations,
                 Similarity& pose);
 
-/// Final stage on scan points (not voxel centroids: a voxel straddling the target's rim, or holding
-/// an outlier, has its centroid off the surface): Levenberg–Marquardt on the truncated squared
-/// distance to the target, points beyond final_outlier_sigma robust σ of the distances at `pose`
-/// ignored (or beyond `limit_mm` when > 0, which scales with the scan), from `pose`, at most
-/// final_max_iterations correspondence passes.
-PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const ScanValidationOptions& o,
-                  bool fixed_scale, double scale_min, double scale_max, Similarity& pose,
-                  double limit_mm = 0);
+/// Noise σ of a scan (its units) from its own local scatter: the median distance of probed points to
+/// the plane of their nearest neighbours. Independent of any pose, so a defect the pose absorbs
+/// cannot inflate it. 0 when the scan is too small or too sparse to tell.
+double scan_noise_scale(const std::vector<core::Vec3>& points);
 
-/// Full registration: PCA candidates, coarse ICP on each, refinement of the best, ambiguity and
-/// failure checks (SolverError). `fixed_scale` set: rigid registration at that scale.
-/// `timings`, when given: the seconds of the global stage (PCA candidates and their coarse ICP)
-/// are added to `timings->global`.
+/// Final stage on scan points (not voxel centroids: a voxel straddling the target's rim, or holding
+/// an outlier, has its centroid off the surface): a robust M-estimate, Levenberg–Marquardt on
+/// Tukey's biweight (cutoff final_outlier_sigma σ) of the distances to the target with the noise
+/// scale `sigma_scan` (scan units), from `pose`; `graduated`: the cutoff lowered in steps from 4 ×
+/// (graduated non-convexity, from a pose that may have absorbed a defect). At most
+/// final_max_iterations correspondence passes per step. PoseFit::limit: the cutoff c σ, mm.
+PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const ScanValidationOptions& o,
+                  bool fixed_scale, double scale_min, double scale_max, Similarity& pose, double sigma_scan,
+                  bool graduated = true);
+
+/// Full registration: PCA candidates, coarse ICP on each, refinement of the best (and of the best on
+/// the other side of the surface), ambiguity and failure checks (SolverError; AmbiguousSide when
+/// two poses on opposite sides tie and o.side is Auto), the side chosen by o.side on a tie, and
+/// among symmetric ties the pose nearest the input pose. `polish`, when given: every refined
+/// candidate gets the final stage's robust fit on these scan points (noise σ `sigma_scan`, scan
+/// units) before candidates are compared (ties: robust cost within ambiguity_ratio). `fixed_scale` set: rigid
+/// registration at that scale. `timings`, when given: the seconds of the global stage (PCA candidates and
+/// their coarse ICP) are added to `timings->global`.
 RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface& target,
                                  const ScanValidationOptions& o, std::optional<double> fixed_scale,
-                                 double scale_min, double scale_max,
-                                 ScanValidationTimings* timings = nullptr);
+                                 double scale_min, double scale_max, ScanValidationTimings* timings = nullptr,
+                                 const WeightedPoints* polish = nullptr, double sigma_scan = 0);
 
 }  // namespace umbrella::fab::detail

@@ -37,9 +37,11 @@ double percentile(std::vector<double>& v, double q) {
   return v[k];
 }
 
-DeviationStats statistics(const std::vector<double>& signed_d, const std::vector<std::uint8_t>* trimmed,
-                          double tolerance) {
+DeviationStats statistics(const std::vector<double>& signed_d, const std::vector<Vec3>& at,
+                          const std::vector<std::uint8_t>* trimmed, double tolerance) {
   DeviationStats s;
+  s.max_signed = -std::numeric_limits<double>::infinity();
+  s.min_signed = std::numeric_limits<double>::infinity();
   std::vector<double> a;
   a.reserve(signed_d.size());
   double sum = 0, sum2 = 0, sum_signed = 0;
@@ -52,10 +54,23 @@ DeviationStats statistics(const std::vector<double>& signed_d, const std::vector
     sum2 += d * d;
     sum_signed += signed_d[i];
     s.max = std::max(s.max, d);
+    if (signed_d[i] > s.max_signed) {
+      s.max_signed = signed_d[i];
+      s.max_signed_index = i;
+    }
+    if (signed_d[i] < s.min_signed) {
+      s.min_signed = signed_d[i];
+      s.min_signed_index = i;
+    }
     if (d > tolerance) ++beyond;
   }
   s.count = a.size();
-  if (a.empty()) return s;
+  if (a.empty()) {
+    s.max_signed = s.min_signed = 0;
+    return s;
+  }
+  s.max_signed_at = at[s.max_signed_index];
+  s.min_signed_at = at[s.min_signed_index];
   const double n = static_cast<double>(a.size());
   s.mean = sum / n;
   s.rms = std::sqrt(sum2 / n);
@@ -126,29 +141,80 @@ double coverage_share(const std::vector<Vec3>& scan, const std::vector<Vec3>& sa
   return static_cast<double>(covered) / static_cast<double>(samples.size());
 }
 
-nlohmann::json registration_json(const RegistrationReport& r) {
+}  // namespace
+
+nlohmann::json pose_json(const Similarity& T) {
   nlohmann::json R = nlohmann::json::array();
-  for (int i = 0; i < 3; ++i)
-    R.push_back({r.transform.rotation(i, 0), r.transform.rotation(i, 1), r.transform.rotation(i, 2)});
-  const Eigen::AngleAxisd aa(r.transform.rotation);
-  return {{"scale", r.transform.scale},
+  for (int i = 0; i < 3; ++i) R.push_back({T.rotation(i, 0), T.rotation(i, 1), T.rotation(i, 2)});
+  const Eigen::AngleAxisd aa(T.rotation);
+  return {{"scale", T.scale},
           {"rotation", R},
           {"rotation_angle_deg", aa.angle() * 180 / M_PI},
           {"rotation_axis", {aa.axis().x(), aa.axis().y(), aa.axis().z()}},
-          {"translation",
-           {r.transform.translation.x(), r.transform.translation.y(), r.transform.translation.z()}},
-          {"rmse", r.rmse_mm},
-          {"rmse_rel", r.rmse_rel},
-          {"overlap", r.overlap},
-          {"iterations", r.iterations},
-          {"converged", r.converged},
-          {"final_iterations", r.final_iterations},
-          {"final_points", r.final_points},
-          {"candidates", r.candidates},
-          {"symmetric_candidates", r.symmetric_candidates},
-          {"runner_up_ratio", r.runner_up_ratio},
-          {"tight_share", r.tight_share},
-          {"runner_up_tight_share", r.runner_up_tight_share}};
+          {"translation", {T.translation.x(), T.translation.y(), T.translation.z()}}};
+}
+
+std::string side_policy_name(SidePolicy p) {
+  switch (p) {
+    case SidePolicy::Auto:
+      return "auto";
+    case SidePolicy::Keep:
+      return "keep";
+    case SidePolicy::Flip:
+      return "flip";
+  }
+  return "?";
+}
+
+nlohmann::json ambiguous_side_json(const AmbiguousSide& e) {
+  nlohmann::json j;
+  j["units"] = "mm";
+  j["status"] = "ambiguous";
+  j["reason"] =
+      "two poses on opposite sides of the target surface fit equally well; every signed deviation changes "
+      "sign between them. Choose one with --side keep or --side flip.";
+  j["message"] = e.what();
+  j["poses"] = nlohmann::json::array();
+  const char* names[2] = {"keep", "flip"};
+  for (int k = 0; k < 2; ++k) {
+    nlohmann::json p = pose_json(e.poses[static_cast<std::size_t>(k)]);
+    p["side"] = names[k];
+    p["rmse"] = e.rmse[static_cast<std::size_t>(k)];
+    j["poses"].push_back(p);
+  }
+  return j;
+}
+
+namespace {
+
+nlohmann::json registration_json(const RegistrationReport& r) {
+  nlohmann::json j = pose_json(r.transform);
+  nlohmann::json side = {{"decision", r.side_decision}, {"opposite_fits", r.has_opposite}};
+  if (r.has_opposite) {
+    side["opposite_pose"] = pose_json(r.opposite);
+    side["opposite_score_ratio"] = r.opposite_ratio;
+  }
+  j["side"] = side;
+  if (r.symmetric_candidates > 0)
+    j["symmetric_choice"] =
+        str_cat("nearest the input pose (smallest rotation) among ", r.symmetric_candidates + 1,
+                " equivalent poses related by symmetries of the target that keep its "
+                "orientation",
+                r.symmetric_choice_nearest_input ? " (not the best-scoring one)" : "");
+  nlohmann::json rest = {{"rmse", r.rmse_mm},
+                         {"rmse_rel", r.rmse_rel},
+                         {"overlap", r.overlap},
+                         {"iterations", r.iterations},
+                         {"converged", r.converged},
+                         {"final_iterations", r.final_iterations},
+                         {"final_points", r.final_points},
+                         {"candidates", r.candidates},
+                         {"symmetric_candidates", r.symmetric_candidates},
+                         {"runner_up_ratio", r.runner_up_ratio},
+                         {"tight_share", r.tight_share},
+                         {"runner_up_tight_share", r.runner_up_tight_share}};
+  j.update(rest);
+  return j;
 }
 
 nlohmann::json deviation_json(const DeviationStats& s, double diag) {
@@ -167,6 +233,14 @@ nlohmann::json deviation_json(const DeviationStats& s, double diag) {
           {"p95_rel", s.p95 / diag},
           {"p99_rel", s.p99 / diag},
           {"share_beyond_tolerance", s.share_beyond_tolerance},
+          {"max_signed", s.max_signed},
+          {"max_signed_rel", s.max_signed / diag},
+          {"max_signed_at", {s.max_signed_at.x(), s.max_signed_at.y(), s.max_signed_at.z()}},
+          {"max_signed_point", s.max_signed_index},
+          {"min_signed", s.min_signed},
+          {"min_signed_rel", s.min_signed / diag},
+          {"min_signed_at", {s.min_signed_at.x(), s.min_signed_at.y(), s.min_signed_at.z()}},
+          {"min_signed_point", s.min_signed_index},
           {"bbox_diagonal", diag}};
 }
 }  // namespace
@@ -250,6 +324,7 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
   r.timings.target = lap_seconds(t0);
 
   r.scale_source = o.scale.name();
+  r.side_policy = side_policy_name(o.side);
   r.bbox_diagonal = diag;
   r.points_total = scan.size();
   const double s_min = o.min_extent_ratio * diag / scan_size, s_max = o.max_extent_ratio * diag / scan_size;
@@ -259,12 +334,13 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
   const detail::WeightedPoints final_sample =
       detail::every_kth_point(scan, static_cast<std::size_t>(o.final_points));
   r.timings.downsample = lap_seconds(t0);
+  // The noise of the scan from its own local scatter (pose-free): the robust final stage's scale.
+  const double sigma_scan = detail::scan_noise_scale(final_sample.points);
+  const detail::WeightedPoints polish = detail::every_kth_point(final_sample.points, 3000);
   // The final stage on scan points, from the pose found on the voxel sample.
-  double final_limit = 0;  // the outlier threshold of the final stage, mm
   const auto finish = [&](RegistrationReport& rep, bool fixed_scale) {
     const detail::PoseFit fit =
-        detail::final_icp(final_sample, surface, o, fixed_scale, s_min, s_max, rep.transform, final_limit);
-    final_limit = fit.limit;
+        detail::final_icp(final_sample, surface, o, fixed_scale, s_min, s_max, rep.transform, sigma_scan);
     rep.rmse_mm = fit.rmse;
     rep.rmse_rel = fit.rmse / diag;
     rep.converged = fit.converged;
@@ -272,7 +348,8 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
     rep.final_points = final_sample.points.size();
   };
   if (o.scale.mode == ScaleMode::Automatic) {
-    r.registration = detail::register_scan(sample, surface, o, std::nullopt, s_min, s_max, &r.timings);
+    r.registration = detail::register_scan(sample, surface, o, std::nullopt, s_min, s_max, &r.timings,
+                                           &polish, sigma_scan);
     finish(r.registration, false);
     r.similarity = r.registration;
   } else {
@@ -280,11 +357,12 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
     UMBRELLA_REQUIRE(s >= s_min && s <= s_max, "scale ", s, " from ", r.scale_source, " makes the scan ",
                      s * scan_size / diag, " times the target's size (allowed ", o.min_extent_ratio, "..",
                      o.max_extent_ratio, "): check the scan units or the known length");
-    r.registration = detail::register_scan(sample, surface, o, s, s_min, s_max, &r.timings);
+    r.registration =
+        detail::register_scan(sample, surface, o, s, s_min, s_max, &r.timings, &polish, sigma_scan);
     finish(r.registration, true);
     // Free similarity fit from the rigid pose: shows whether the structure is uniformly smaller
     // or larger than the target (a free scale alone would hide an under-deployed model). Same
-    // outlier threshold as the rigid fit, so that the two residuals compare.
+    // noise scale as the rigid fit, so that the two residuals compare.
     r.similarity = r.registration;
     finish(r.similarity, false);
   }
@@ -315,8 +393,8 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
       ++r.points_trimmed;
     }
   r.points_used = scan.size() - r.points_trimmed;
-  r.deviation = statistics(r.signed_distance, &r.trimmed, r.tolerance_mm);
-  r.deviation_all = statistics(r.signed_distance, nullptr, r.tolerance_mm);
+  r.deviation = statistics(r.signed_distance, r.aligned_points, &r.trimmed, r.tolerance_mm);
+  r.deviation_all = statistics(r.signed_distance, r.aligned_points, nullptr, r.tolerance_mm);
   r.color_range_mm = std::max(r.deviation.p99, 1e-9 * diag);
   r.timings.statistics = lap_seconds(t0);
 
@@ -336,7 +414,9 @@ nlohmann::json to_json(const ScanValidationReport& r) {
   const double diag = r.bbox_diagonal;
   nlohmann::json j;
   j["units"] = "mm";
+  j["status"] = "ok";
   j["scale_source"] = r.scale_source;
+  j["side_policy"] = r.side_policy;
   j["registration"] = registration_json(r.registration);
   j["similarity_fit"] = registration_json(r.similarity);
   j["scale_ratio_free_to_chosen"] = r.similarity.transform.scale / r.registration.transform.scale;

@@ -32,6 +32,9 @@ void SyntheticScanRecipe::validate() const {
       std::isfinite(scale_min) && scale_min > 0 && std::isfinite(scale_max) && scale_max >= scale_min,
       "synthetic scan: need 0 < scale_min <= scale_max");
   UMBRELLA_REQUIRE(std::isfinite(model_scale) && model_scale > 0, "synthetic scan: model_scale must be > 0");
+  UMBRELLA_REQUIRE(std::isfinite(defect_area_share) && defect_area_share >= 0 && defect_area_share < 1,
+                   "synthetic scan: defect_area_share must be in [0, 1)");
+  UMBRELLA_REQUIRE(std::isfinite(defect_height_rel), "synthetic scan: defect_height_rel must be finite");
 }
 
 SyntheticScan synthetic_scan(const core::TriangleMesh& target, const SyntheticScanRecipe& rc, unsigned seed) {
@@ -85,17 +88,40 @@ SyntheticScan synthetic_scan(const core::TriangleMesh& target, const SyntheticSc
   }
   const core::Vec3 centre = 0.5 * (tbox.lo + tbox.hi);
   SyntheticScan out;
+  std::vector<std::size_t> kept;  // the scanned samples, in draw order
+  kept.reserve(static_cast<std::size_t>(rc.inliers));
+  for (std::size_t k = 0; k < all.size() && static_cast<int>(kept.size()) < rc.inliers; ++k)
+    if (proj[k] <= cut) kept.push_back(k);
+  // The defect (step 2): the kept samples nearest a random kept one. Each sample stands for
+  // area / all.size() of the target, so defect_area_share × all.size() of them cover that share.
+  // Drawn only with a defect: without one the draws are those of the recipe before defects existed.
+  std::vector<std::uint8_t> defect(kept.size(), 0);
+  if (rc.defect_area_share > 0 && rc.defect_height_rel != 0) {
+    const core::Vec3 c0 =
+        all[kept[std::min(kept.size() - 1, static_cast<std::size_t>(U(rng) * kept.size()))]].p;
+    std::vector<std::size_t> order(kept.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    const auto n_defect = std::min(
+        kept.size(),
+        static_cast<std::size_t>(std::lround(rc.defect_area_share * static_cast<double>(all.size()))));
+    std::nth_element(order.begin(), order.begin() + static_cast<std::ptrdiff_t>(n_defect), order.end(),
+                     [&](std::size_t a, std::size_t b) {
+                       return (all[kept[a]].p - c0).squaredNorm() < (all[kept[b]].p - c0).squaredNorm();
+                     });
+    for (std::size_t i = 0; i < n_defect; ++i) defect[order[i]] = 1;
+    out.defect_height_mm = rc.defect_height_rel * diag;
+  }
   std::vector<core::Vec3> model;
   model.reserve(static_cast<std::size_t>(rc.inliers / (1 - rc.outlier_share)) + 1);
   double sum_noise = 0;
-  for (std::size_t k = 0; k < all.size() && static_cast<int>(model.size()) < rc.inliers; ++k) {
-    if (proj[k] > cut) continue;
-    const auto& F = target.faces[all[k].face];
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    const auto& F = target.faces[all[kept[i]].face];
     const core::Vec3 &a = target.vertices[F[0]], &b = target.vertices[F[1]], &c = target.vertices[F[2]];
     const core::Vec3 n = (b - a).cross(c - a).normalized();
     const double e = rc.noise_rel * diag * N(rng);
     sum_noise += std::abs(e);
-    model.push_back(centre + rc.model_scale * (all[k].p - centre) + e * n);
+    const double offset = defect[i] ? out.defect_height_mm : 0.0;
+    model.push_back(centre + rc.model_scale * (all[kept[i]].p - centre) + (e + offset) * n);
   }
   std::vector<Sample>().swap(all);
   std::vector<double>().swap(proj);
@@ -116,7 +142,22 @@ SyntheticScan synthetic_scan(const core::TriangleMesh& target, const SyntheticSc
   out.points.reserve(model.size());
   for (const core::Vec3& x : model)
     out.points.push_back(out.truth.rotation.transpose() * (x - out.truth.translation) / out.truth.scale);
-  std::shuffle(out.points.begin(), out.points.end(), rng);
+  if (out.defect_height_mm == 0) {
+    std::shuffle(out.points.begin(), out.points.end(), rng);
+    return out;
+  }
+  // With a defect its flags follow the points through the shuffle.
+  defect.resize(out.points.size(), 0);  // outliers are not part of it
+  std::vector<std::size_t> perm(out.points.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) perm[i] = i;
+  std::shuffle(perm.begin(), perm.end(), rng);
+  std::vector<core::Vec3> shuffled(perm.size());
+  out.in_defect.resize(perm.size());
+  for (std::size_t i = 0; i < perm.size(); ++i) {
+    shuffled[i] = out.points[perm[i]];
+    out.in_defect[i] = defect[perm[i]];
+  }
+  out.points = std::move(shuffled);
   return out;
 }
 

@@ -197,6 +197,20 @@ TEST(ValidateCli, WritesReportHeatmapAndHistogram) {
   std::size_t flagged = 0;
   for (auto t : heat.trimmed) flagged += t;
   EXPECT_EQ(flagged, j["points_trimmed"].get<std::size_t>());
+  // The signed extremes point at heatmap vertices that carry them (issue 20: where to look).
+  for (const char* set : {"deviation", "deviation_all_points"})
+    for (const char* which : {"max_signed", "min_signed"}) {
+      const auto& dev = j[set];
+      const auto k = dev[std::string(which) + "_point"].get<std::size_t>();
+      ASSERT_LT(k, heat.points.size());
+      EXPECT_NEAR(heat.distance[k], dev[which].get<double>(), 1e-4 * diag) << set << " " << which;
+      for (int c = 0; c < 3; ++c)
+        EXPECT_NEAR(heat.points[k][c],
+                    dev[std::string(which) + "_at"][static_cast<std::size_t>(c)].get<double>(), 1e-3)
+            << set << " " << which;
+    }
+  EXPECT_GT(j["deviation_all_points"]["max_signed"].get<double>(), 0);
+  EXPECT_LT(j["deviation_all_points"]["min_signed"].get<double>(), 0);
   std::ifstream svg(d / "h.svg");
   const std::string text((std::istreambuf_iterator<char>(svg)), {});
   EXPECT_NE(text.find("<svg"), std::string::npos);
@@ -222,6 +236,59 @@ TEST(ValidateCli, WritesReportHeatmapAndHistogram) {
   EXPECT_EQ(run_cli((d / "scan.xyz").string() + target), 2);
   EXPECT_EQ(run_cli((d / "scan.ply").string() + " --report " + (d / "bad.json").string()), 2);  // no target
   EXPECT_FALSE(fs::exists(d / "bad.json"));
+  fs::remove_all(d);
+}
+
+Eigen::Matrix3d rotation_of(const nlohmann::json& pose) {
+  Eigen::Matrix3d R;
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k)
+      R(i, k) = pose["rotation"][static_cast<std::size_t>(i)][static_cast<std::size_t>(k)];
+  return R;
+}
+
+TEST(ValidateCli, SymmetricSaddleIsAmbiguousUnlessSideDecides) {
+  // Issue 20: a saddle z ∝ x² − y² over a disk is mapped onto itself by a 180° turn about the line
+  // z = 0, x = y, which reverses its normal. A scan without a distinguishing feature fits both
+  // sides equally: exit 3 with an "ambiguous" report naming both poses; --side picks one.
+  const fs::path d = temp_dir("side");
+  const core::TriangleMesh saddle = ::umbrella::test::symmetric_saddle();
+  write_obj(d / "target.obj", saddle);
+  ::umbrella::test::ScanRecipe rc;
+  rc.inliers = 15000;
+  const auto s = ::umbrella::test::make_scan(saddle, rc, 52);
+  write_binary_ply(d / "scan.ply", s.points, false);
+  const std::string base = (d / "scan.ply").string() + " --target " + (d / "target.obj").string();
+  const std::string report = " --report " + (d / "r.json").string();
+  ASSERT_EQ(run_cli(base + report), 3);
+  const auto amb = io::read_json((d / "r.json").string());
+  EXPECT_EQ(amb["status"], "ambiguous");
+  EXPECT_EQ(amb["units"], "mm");
+  ASSERT_EQ(amb["poses"].size(), 2u);
+  EXPECT_EQ(amb["poses"][0]["side"], "keep");
+  EXPECT_EQ(amb["poses"][1]["side"], "flip");
+  EXPECT_NE(amb["message"].get<std::string>().find("ambiguous"), std::string::npos);
+  // The two poses differ by a half turn (the symmetry), one of them is the truth.
+  const Eigen::Matrix3d keep = rotation_of(amb["poses"][0]), flip = rotation_of(amb["poses"][1]);
+  EXPECT_NEAR(::umbrella::test::angle_between_deg(keep, flip), 180, 2);
+  EXPECT_LT(std::min(::umbrella::test::angle_between_deg(keep, s.truth.rotation),
+                     ::umbrella::test::angle_between_deg(flip, s.truth.rotation)),
+            1.0);
+  for (const char* side : {"keep", "flip"}) {
+    ASSERT_EQ(run_cli(base + report + " --side " + side), 0) << side;
+    const auto j = io::read_json((d / "r.json").string());
+    EXPECT_EQ(j["status"], "ok");
+    EXPECT_EQ(j["side_policy"], side);
+    EXPECT_EQ(j["registration"]["side"]["decision"], side);
+    EXPECT_TRUE(j["registration"]["side"]["opposite_fits"].get<bool>());
+    const Eigen::Matrix3d R = rotation_of(j["registration"]);
+    EXPECT_LT(::umbrella::test::angle_between_deg(R, std::string(side) == "keep" ? keep : flip), 1.0) << side;
+    for (const char* k : {"max_signed", "max_signed_rel", "min_signed", "min_signed_rel"})
+      EXPECT_TRUE(j["deviation"].contains(k)) << k;
+    EXPECT_EQ(j["deviation"]["max_signed_at"].size(), 3u);
+    EXPECT_GE(j["deviation"]["max_signed"].get<double>(), j["deviation"]["min_signed"].get<double>());
+  }
+  EXPECT_NE(run_cli(base + " --side sideways"), 0);
   fs::remove_all(d);
 }
 

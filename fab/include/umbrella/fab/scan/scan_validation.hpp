@@ -7,13 +7,17 @@
 //     alignment by PCA (all 4 proper sign choices of the principal axes, each also turned about the
 //     normal axis), then trimmed ICP — point-to-point (Umeyama closed form) for the first steps,
 //     linearised point-to-plane with scale afterwards — on a voxel-downsampled copy of the scan
-//     (dense voxels only), and a final Levenberg–Marquardt stage on the scan points themselves;
+//     (dense voxels only), and a final robust stage on the scan points themselves (Levenberg–
+//     Marquardt on Tukey's biweight, noise scale from the data: a coherent defect — a sagging
+//     region of up to 20 % of the surface — does not move the pose);
 //  2. signed point-to-surface distance of every scan point (AABB tree; sign from the target's
 //     angle-weighted pseudo-normals, the target is an open surface);
 //  3. statistics relative to the target's bounding-box diagonal and in mm, coverage of the target.
 // Registration that is ambiguous (two different poses fit about equally well and are not related
-// by a symmetry of the target) or that fails (too little overlap, residual too large) throws
-// umbrella::SolverError: no deviation number is reported for a pose we cannot trust.
+// by a symmetry of the target that keeps its orientation) or that fails (too little overlap,
+// residual too large) throws umbrella::SolverError: no deviation number is reported for a pose we
+// cannot trust. Two poses on opposite sides of the surface (mapped normals reversed: every signed
+// deviation changes sign) that fit equally well throw AmbiguousSide unless options.side decides.
 #include <array>
 #include <cstdint>
 #include <string>
@@ -21,6 +25,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include "umbrella/core/error.hpp"
 #include "umbrella/core/geometry.hpp"
 
 namespace umbrella::fab {
@@ -40,6 +45,17 @@ struct ScaleSource {
   double scale() const;
   std::string name() const;
 };
+
+/// Which side of the target the scan is put on when two poses on opposite sides fit equally well
+/// (a target with a symmetry that reverses its normal, e.g. a saddle z = x² − y² turned 180° about
+/// a line z = 0, x = ±y: every signed deviation changes sign between the two).
+///  - Auto: decide from the data (the side that fits better); when both fit equally well the
+///    registration is ambiguous (AmbiguousSide, exit 3).
+///  - Keep: the side nearest the scan's input orientation: the pose that turns the surface's mean
+///    normal least, i.e. the scan's coordinates are trusted to be the right way up.
+///  - Flip: the other side.
+/// Keep and Flip only decide a tie: when the data tells the sides apart the better fit is used.
+enum class SidePolicy { Auto, Keep, Flip };
 
 /// x_target = scale · rotation · x_scan + translation (mm).
 struct Similarity {
@@ -63,11 +79,12 @@ struct ScanValidationOptions {
   /// Scan points (every k-th) of the final ICP stage, which refines the pose found on the voxel
   /// sample. Default 30000.
   int final_points = 30000;
-  /// The final stage ignores points farther from the target than this many robust standard
-  /// deviations (1.4826 × median distance) at its starting pose. Tighter than outlier_sigma: the
-  /// outliers that fall near the surface pull the weakly constrained directions of a partial scan.
-  /// Default 3.
-  double final_outlier_sigma = 3;
+  /// The final stage is a robust M-estimate (Tukey's biweight) with the noise scale σ estimated
+  /// from the residuals (MAD, refined by truncated moments); this is Tukey's cutoff c in units of
+  /// σ: points farther than c σ from the target weigh nothing, so a coherent defect (a sagging
+  /// region, a bent arm) well beyond the noise does not move the pose. Default 4.685 (95 %
+  /// efficiency at Gaussian noise).
+  double final_outlier_sigma = 4.685;
   /// Fraction of the worst correspondences (by weight) ignored in every ICP step on the voxel
   /// sample. Default 0.10.
   double trim_fraction = 0.10;
@@ -109,6 +126,8 @@ struct ScanValidationOptions {
   /// 0: any point counts. Default 0.05.
   double coverage_min_density = 0.05;
   unsigned seed = 1;  ///< for the coverage samples; default 1
+  /// Opposite-side ties (see SidePolicy); default Auto.
+  SidePolicy side = SidePolicy::Auto;
   void validate() const;
 };
 
@@ -126,6 +145,27 @@ struct RegistrationReport {
   double tight_share = 0;        ///< share of points within 3 × rmse of the target
   double runner_up_tight_share = 0;
   int symmetric_candidates = 0;  ///< equally good poses related by a symmetry of the target
+  /// How the side of the surface was chosen: "data" (no pose on the other side fits as well),
+  /// "keep" or "flip" (--side decided a tie).
+  std::string side_decision = "data";
+  /// Best pose on the other side of the surface (when one was refined) and its score / the best's.
+  bool has_opposite = false;
+  Similarity opposite;
+  double opposite_ratio = 0;
+  /// Among equally good poses related by an orientation-preserving symmetry the one nearest the
+  /// input pose (smallest rotation angle) is taken; true when that was not the best-scoring one.
+  bool symmetric_choice_nearest_input = false;
+};
+
+/// Registration could not tell the two sides of the surface apart (SidePolicy::Auto and two poses
+/// on opposite sides fit equally well): both poses and their RMS residuals.
+class AmbiguousSide : public SolverError {
+ public:
+  AmbiguousSide(const std::string& message, const Similarity& a, double rmse_a, const Similarity& b,
+                double rmse_b)
+      : SolverError(message), poses{a, b}, rmse{rmse_a, rmse_b} {}
+  std::array<Similarity, 2> poses;  ///< [0] the side nearest the input orientation (keep), [1] flip
+  std::array<double, 2> rmse;       ///< their trimmed RMS residuals on the registration sample, mm
 };
 
 /// Deviation statistics of a set of unsigned distances (mm) and the same relative to the diagonal.
@@ -134,6 +174,12 @@ struct DeviationStats {
   double max = 0, mean = 0, rms = 0, p50 = 0, p95 = 0, p99 = 0;  ///< mm, of |d|
   double mean_signed = 0;                                        ///< mm
   double share_beyond_tolerance = 0;
+  /// Largest and smallest signed distance (mm; > 0 on the target's normal side), where they are
+  /// (the point in the target frame, mm: the heatmap's frame) and which scan point it is (index
+  /// into the scan and the heatmap's vertices).
+  double max_signed = 0, min_signed = 0;
+  core::Vec3 max_signed_at = core::Vec3::Zero(), min_signed_at = core::Vec3::Zero();
+  std::size_t max_signed_index = 0, min_signed_index = 0;
 };
 
 /// Wall-clock seconds of the stages of validate_scan (what `bench validate` reports; not written to
@@ -154,6 +200,7 @@ struct ScanValidationTimings {
 
 struct ScanValidationReport {
   std::string scale_source;         ///< ScaleSource::name()
+  std::string side_policy;          ///< "auto", "keep" or "flip" (ScanValidationOptions::side)
   RegistrationReport registration;  ///< at the chosen scale: the pose the deviations are measured in
   RegistrationReport similarity;    ///< free similarity fit (scale fitted), for comparison
   double bbox_diagonal = 0;         ///< target bbox diagonal, mm
@@ -180,6 +227,13 @@ ScanValidationReport validate_scan(const std::vector<core::Vec3>& scan, const co
 
 /// The report file (units "mm"; every *_rel value is a fraction of the target bbox diagonal).
 nlohmann::json to_json(const ScanValidationReport& r);
+
+/// A pose as the report writes it: scale, rotation matrix, angle (degrees) and axis, translation (mm).
+nlohmann::json pose_json(const Similarity& T);
+/// "auto", "keep", "flip".
+std::string side_policy_name(SidePolicy p);
+/// The report of an ambiguous side (status "ambiguous", both poses with their side and RMS residual).
+nlohmann::json ambiguous_side_json(const AmbiguousSide& e);
 
 /// Blue–white–red colour of a signed distance, saturating at ±range.
 std::array<std::uint8_t, 3> deviation_color(double distance, double range);

@@ -5,7 +5,10 @@
 //  1. area-uniform samples of the target (mm), of which only a contiguous part is kept: the side of
 //     a random vertical plane holding the `coverage` share of the area (it includes part of the rim,
 //     without which a spherical patch could slide freely);
-//  2. Gaussian noise along the face normal, σ = noise_rel × target bbox diagonal;
+//  2. Gaussian noise along the face normal, σ = noise_rel × target bbox diagonal; optionally a
+//     coherent local defect: the kept samples nearest a random kept sample, `defect_area_share` of
+//     the target's area, offset by defect_height_rel × diagonal along the face normal (a plateau:
+//     a sagging region, a bent arm), flagged per point;
 //  3. outliers uniform in the kept part's bounding box enlarged by 20 %, `outlier_share` of all points;
 //  4. the scan's own frame: x_scan = Rᵀ(x − t)/s with a random rotation R (uniform), scale s
 //     (log-uniform in [scale_min, scale_max] mm per scan unit) and translation t (N(0, diag²) per
@@ -14,6 +17,8 @@
 // Deterministic for a given seed (std::mt19937_64; the draw order is part of the contract: the
 // tests' seeds were chosen with it).
 #include <cstddef>
+#include <cstdint>
+#include <vector>
 
 #include "umbrella/core/geometry.hpp"
 #include "umbrella/fab/scan/scan_validation.hpp"
@@ -28,15 +33,21 @@ struct SyntheticScanRecipe {
   double scale_min = 0.1, scale_max = 10;  ///< true mm per scan unit range (log-uniform); default 0.1..10
   bool random_pose = true;                 ///< false: the scan is in the target frame (identity truth)
   double model_scale = 1;  ///< the built model is this × the target (about the bbox centre); default 1
+  /// Coherent local defect: share of the target's area (0: none) offset along the target normal by
+  /// defect_height_rel × diagonal (> 0 a bump on the normal side, < 0 a dent). Defaults 0, 0.
+  double defect_area_share = 0;
+  double defect_height_rel = 0;
   /// Throws InvalidInput for counts < 1, shares outside their range, non-positive scales.
   void validate() const;
 };
 
 struct SyntheticScan {
-  std::vector<core::Vec3> points;  ///< scan units, shuffled
-  Similarity truth;                ///< x_target = truth.apply(x_scan)
-  double mean_abs_noise = 0;       ///< mean |normal offset| of the inliers, mm (the true mean deviation)
-  std::size_t outliers = 0;        ///< outliers among `points`
+  std::vector<core::Vec3> points;       ///< scan units, shuffled
+  Similarity truth;                     ///< x_target = truth.apply(x_scan)
+  double mean_abs_noise = 0;            ///< mean |normal offset| of the inliers, mm (the true mean deviation)
+  std::size_t outliers = 0;             ///< outliers among `points`
+  double defect_height_mm = 0;          ///< the defect's offset along the target normal, mm (0: none)
+  std::vector<std::uint8_t> in_defect;  ///< per point: 1 inside the defect (empty without one)
 };
 
 /// A synthetic scan of `target` (mm) following `recipe` (see the header comment).
