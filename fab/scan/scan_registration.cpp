@@ -6,8 +6,6 @@
 #include <array>
 #include <chrono>
 #include <cmath>
-#include <cstdio>
-#include <cstdlib>
 #include <numeric>
 #include <random>
 #include <unordered_map>
@@ -683,10 +681,6 @@ Similarity patch_restart(const WeightedPoints& scan, const TargetSurface& target
   if (!fixed_scale) clamp_scale(next, scan, scale_min, scale_max);
   Correspondences t;
   find_correspondences(scan, target, next, Trim{}, t);
-  if (std::getenv("SCAN_DEBUG"))
-    std::fprintf(stderr, "  restart: base %g linear0 %g best linear %g true %g patches %zu\n", base_cost,
-                 linear_cost(Eigen::Matrix<double, 7, 1>::Zero(), nullptr), best_cost,
-                 tukey_cost(scan, t, sigma_scan, next.scale, cutoff), patches.size());
   return tukey_cost(scan, t, sigma_scan, next.scale, cutoff) < base_cost ? next : pose;
 }
 }  // namespace
@@ -729,9 +723,6 @@ PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const
     for (int round = 0; round < 3; ++round) {
       const Similarity before = pose;
       pose = patch_restart(scan, target, pose, sigma_scan, kRestartCutoff, fixed_scale, scale_min, scale_max);
-      if (std::getenv("SCAN_DEBUG"))
-        std::fprintf(stderr, "restart %d moved %.4f mm scale %.5f\n", round, rms_motion(scan, before, pose),
-                     pose.scale);
       if (rms_motion(scan, before, pose) < 10 * tol) break;
     }
     find_correspondences(scan, target, pose, Trim{}, c);
@@ -775,9 +766,6 @@ PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const
       if (!accepted) settled = lambda >= kLambdaMax;  // no step lowers the cost: a minimum
     }
     converged = settled;
-    if (std::getenv("SCAN_DEBUG"))
-      std::fprintf(stderr, "pass cutoff %.2f sigma %.4f scale %.5f its %d cost %g\n", pass_cutoff,
-                   sigma_scan * pose.scale, pose.scale, iterations, cost);
   }
   Trim trim{0, 0, cutoff * sigma_scan * pose.scale};
   PoseFit fit = fit_of(scan, target, o, trim, fixed_scale, scale_min, scale_max, pose, c);
@@ -872,10 +860,6 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
     return a.tight_share != b.tight_share ? a.tight_share > b.tight_share : a.score < b.score;
   });
   const Candidate& best = refined.front();
-  if (std::getenv("SCAN_DEBUG"))
-    for (const Candidate& r : refined)
-      std::fprintf(stderr, "cand score %.5g tight %.4f rmse %.4f overlap %.3f scale %.5f\n", r.score,
-                   r.tight_share, r.fit.rmse, r.fit.overlap, r.pose.scale);
   RegistrationReport rep;
   rep.candidates = static_cast<int>(cands.size());
 
@@ -902,10 +886,6 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
     std::stable_sort(refined.begin(), refined.end(),
                      [](const Candidate& a, const Candidate& b) { return a.score < b.score; });
   }
-  if (std::getenv("SCAN_DEBUG"))
-    for (const Candidate& r : refined)
-      std::fprintf(stderr, "polished score %.5g rmse %.4f overlap %.3f scale %.5f\n", r.score, r.fit.rmse,
-                   r.fit.overlap, r.pose.scale);
   // Ties: other poses that fit about as well, split by the side of the surface they put the scan on
   // (side_agreement with the best). A pose on the same side is harmless when it maps the target
   // onto itself (a symmetry that keeps the orientation, e.g. turning a dome about its axis: the

@@ -268,12 +268,17 @@ TEST(ValidateCli, SymmetricSaddleIsAmbiguousUnlessSideDecides) {
   EXPECT_EQ(amb["poses"][0]["side"], "keep");
   EXPECT_EQ(amb["poses"][1]["side"], "flip");
   EXPECT_NE(amb["message"].get<std::string>().find("ambiguous"), std::string::npos);
-  // The two poses differ by a half turn (the symmetry), one of them is the truth.
+  // The two poses differ by a half turn (the symmetry), one of them is the truth up to the half
+  // turn about z that keeps the saddle's orientation (an equivalent pose).
   const Eigen::Matrix3d keep = rotation_of(amb["poses"][0]), flip = rotation_of(amb["poses"][1]);
   EXPECT_NEAR(::umbrella::test::angle_between_deg(keep, flip), 180, 2);
-  EXPECT_LT(std::min(::umbrella::test::angle_between_deg(keep, s.truth.rotation),
-                     ::umbrella::test::angle_between_deg(flip, s.truth.rotation)),
-            1.0);
+  double nearest = 360;
+  for (const Eigen::Matrix3d& R : {keep, flip})
+    for (const double turn : {0.0, M_PI})
+      nearest = std::min(
+          nearest, ::umbrella::test::angle_between_deg(
+                       R, Eigen::AngleAxisd(turn, Vec3::UnitZ()).toRotationMatrix() * s.truth.rotation));
+  EXPECT_LT(nearest, 1.0);
   for (const char* side : {"keep", "flip"}) {
     ASSERT_EQ(run_cli(base + report + " --side " + side), 0) << side;
     const auto j = io::read_json((d / "r.json").string());

@@ -38,7 +38,10 @@ TEST(ScanBench, SmallScanThroughTheValidatePath) {
   EXPECT_GT(r.points_per_second, 0);
   EXPECT_TRUE(std::isfinite(r.distance_points_per_second));
   EXPECT_GT(r.peak_rss_mb, 0);
-  EXPECT_GE(r.peak_rss_mb, r.case_peak_rss_mb * (1 - 1e-9));  // NaN-safe: a NaN compares false
+  // NaN-safe (a NaN compares false). getrusage's ru_maxrss and /proc's VmHWM are read from counters
+  // the kernel syncs lazily: they were seen 0.1–0.3 MiB apart (ru_maxrss the smaller) right after
+  // the validate path, hence the slack of 1 MiB.
+  EXPECT_GE(r.peak_rss_mb + 1.0, r.case_peak_rss_mb);
   // The pose and the deviations of the known truth (issue #8: 0.5°, 0.5 %, 10 %).
   EXPECT_LT(std::abs(r.scale_error), 0.005);
   EXPECT_LT(r.rotation_error_deg, 0.5);
