@@ -687,24 +687,23 @@ Similarity patch_restart(const WeightedPoints& scan, const TargetSurface& target
 
 PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const ScanValidationOptions& o,
                   bool fixed_scale, double scale_min, double scale_max, Similarity& pose, double sigma_scan,
-                  bool graduated) {
+                  bool restart) {
   // A robust M-estimate: Levenberg–Marquardt on Tukey's biweight of the scan points' distances to
   // the target, in scan units, with the noise scale σ given (scan_noise_scale: from the scan's own
-  // local scatter, so it does not depend on the pose). Each pass fixes the cutoff and minimises a
-  // fixed objective, accepting a step only when it lowers it: plain ICP (re-match, solve, repeat)
-  // oscillates along weakly constrained directions — a saddle slid along its valley, a dome turned
-  // about its centre — where point-to-plane underestimates the curvature of the distance.
+  // local scatter, so it does not depend on the pose). The objective is fixed and a step is only
+  // accepted when it lowers it: plain ICP (re-match, solve, repeat) oscillates along weakly
+  // constrained directions — a saddle slid along its valley, a dome turned about its centre — where
+  // point-to-plane underestimates the curvature of the distance.
   //
-  // Why Tukey and why graduated: a coherent defect (a sagging region of 20 % of the surface, 7σ
-  // off) is no outlier to the coarse stages, whose pose partly absorbs it (it read at 20–60 % of
+  // Why Tukey and why the restarts: a coherent defect (a sagging region of 10–20 % of the surface,
+  // 7σ off) is no outlier to the coarse stages, whose pose partly absorbs it (it read at 20–60 % of
   // its height). A redescending estimator gives the defect no weight once it reads beyond c σ, but
-  // from the absorbing pose it reads within the noise of a compromise; the cutoff is therefore
-  // lowered in steps (graduated non-convexity) from kWideCutoff × c: each pass starts where the
-  // last, smoother one ended, and the defect's weight falls as the healthy surface takes over.
+  // the absorbing pose is a local minimum of it too (from there the defect reads within c σ), and
+  // at c = 4.685 it costs barely more than the truth. patch_restart leaves it for the best pose of
+  // hypotheses fitted to healthy regions alone, judged with a tighter cutoff that separates them.
   constexpr double kCostTol = 1e-7;  // relative decrease of an accepted step below which a pass stops
   constexpr double kLambda0 = 1e-3, kLambdaMax = 1e6;
   const double cutoff = o.final_outlier_sigma;
-  const std::vector<double> schedule = {cutoff};
   const double tol = o.convergence_rel * target.diagonal();
   Correspondences c;
   find_correspondences(scan, target, pose, Trim{}, c);
@@ -716,10 +715,8 @@ PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const
     sigma_scan = 1.4826 * *mid / pose.scale;
   }
   sigma_scan = std::max(sigma_scan, 1e-9 * target.diagonal() / pose.scale);
-  if (graduated) {
-    // The restarts judge hypotheses with a tighter cutoff: the compromise a defect pulls the pose
-    // into costs nearly as little as the truth at c = 4.685 (the defect reads within c σ of it).
-    constexpr double kRestartCutoff = 2.5;
+  if (restart) {
+    constexpr double kRestartCutoff = 2.5;  // the hypotheses' cutoff (see above)
     for (int round = 0; round < 3; ++round) {
       const Similarity before = pose;
       pose = patch_restart(scan, target, pose, sigma_scan, kRestartCutoff, fixed_scale, scale_min, scale_max);
@@ -732,13 +729,13 @@ PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const
   double cost = 0;
   Correspondences trial;
   std::vector<double> robust;
-  for (const double pass_cutoff : schedule) {
-    Trim trim{0, 0, pass_cutoff * sigma_scan * pose.scale};
-    if (!keep_within(scan, trim.limit, c)) break;  // nothing within the cutoff: keep the pose
+  const double pass_cutoff = cutoff;
+  Trim trim{0, 0, pass_cutoff * sigma_scan * pose.scale};
+  if (keep_within(scan, trim.limit, c)) {  // else nothing within the cutoff: keep the pose
     cost = tukey_cost(scan, c, sigma_scan, pose.scale, pass_cutoff, &robust);
     double lambda = kLambda0;
     bool settled = false;
-    const int budget = iterations + o.final_max_iterations;  // each pass its own
+    const int budget = o.final_max_iterations;
     while (iterations < budget && !settled) {
       const NormalEquations ne = point_to_plane_equations(scan, c, &robust);
       bool accepted = false;
@@ -767,7 +764,7 @@ PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const
     }
     converged = settled;
   }
-  Trim trim{0, 0, cutoff * sigma_scan * pose.scale};
+  trim.limit = cutoff * sigma_scan * pose.scale;
   PoseFit fit = fit_of(scan, target, o, trim, fixed_scale, scale_min, scale_max, pose, c);
   // The robust RMS: σ √(Σ 2ρ(e/σ) / W), the objective itself, ≈ the RMS distance of the inliers
   // (2ρ(u) ≈ u² for small u) with every distance capped near c σ: fits with more freedom (a free

@@ -52,12 +52,12 @@ double scan_noise_scale(const std::vector<core::Vec3>& points);
 /// Final stage on scan points (not voxel centroids: a voxel straddling the target's rim, or holding
 /// an outlier, has its centroid off the surface): a robust M-estimate, Levenberg–Marquardt on
 /// Tukey's biweight (cutoff final_outlier_sigma σ) of the distances to the target with the noise
-/// scale `sigma_scan` (scan units), from `pose`; `graduated`: the cutoff lowered in steps from 4 ×
-/// (graduated non-convexity, from a pose that may have absorbed a defect). At most
-/// final_max_iterations correspondence passes per step. PoseFit::limit: the cutoff c σ, mm.
+/// scale `sigma_scan` (scan units; ≤ 0: 1.4826 × the median distance at `pose`), from `pose`, at
+/// most final_max_iterations correspondence passes; `restart`: first the patch restarts, which
+/// leave a pose that absorbed a coherent defect. PoseFit::limit: the cutoff c σ, mm.
 PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const ScanValidationOptions& o,
                   bool fixed_scale, double scale_min, double scale_max, Similarity& pose, double sigma_scan,
-                  bool graduated = true);
+                  bool restart = true);
 
 /// Full registration: PCA candidates, coarse ICP on each, refinement of the best (and of the best on
 /// the other side of the surface), ambiguity and failure checks (SolverError; AmbiguousSide when

@@ -337,10 +337,11 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
   // The noise of the scan from its own local scatter (pose-free): the robust final stage's scale.
   const double sigma_scan = detail::scan_noise_scale(final_sample.points);
   const detail::WeightedPoints polish = detail::every_kth_point(final_sample.points, 3000);
-  // The final stage on scan points, from the pose found on the voxel sample.
+  // The final stage on scan points, from the pose register_scan chose after its robust fits on
+  // `polish` (which made the patch restarts already: not repeated on the larger sample).
   const auto finish = [&](RegistrationReport& rep, bool fixed_scale) {
-    const detail::PoseFit fit =
-        detail::final_icp(final_sample, surface, o, fixed_scale, s_min, s_max, rep.transform, sigma_scan);
+    const detail::PoseFit fit = detail::final_icp(final_sample, surface, o, fixed_scale, s_min, s_max,
+                                                  rep.transform, sigma_scan, false);
     rep.rmse_mm = fit.rmse;
     rep.rmse_rel = fit.rmse / diag;
     rep.converged = fit.converged;
