@@ -294,6 +294,7 @@ Similarity inverse_then(const Similarity& first_inverse_of, const Similarity& th
 struct Candidate {
   Similarity pose;
   Similarity coarse_pose;  ///< after the refinement on the voxel sample, before the robust fit
+  PoseFit coarse_fit;      ///< its figures on the voxel sample (overlap, iterations: the report's)
   PoseFit fit;
   double score = 0;  // rmse relative to the scaled scan's size (scale-invariant)
   double tight_share = 0;
@@ -843,6 +844,7 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
     ++refinements;
     r.score = r.fit.rmse / (r.pose.scale * scan_size);
     r.coarse_pose = r.pose;
+    r.coarse_fit = r.fit;
     for (const Candidate& q : refined) is_new = is_new && distinct(q.pose, r.pose);
     if (!is_new) continue;
     refined.push_back(r);
@@ -913,7 +915,7 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
     // about 1 % on 3000 points; the symmetric images of one fit by far less, distinct poses of an
     // asymmetric target with a defect by 10 % and more.
     constexpr double kRobustTie = 1.03;
-    const bool tie = polish ? c.score <= kRobustTie * best.score && c.fit.overlap >= o.min_overlap
+    const bool tie = polish ? c.score <= kRobustTie * best.score && c.coarse_fit.overlap >= o.min_overlap
                             : c.score <= o.ambiguity_ratio * best.score && c.fit.overlap >= o.min_overlap &&
                                   c.tight_share >= best.tight_share - o.ambiguity_share;
     if (!tie) continue;
@@ -976,8 +978,8 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
   rep.transform = chosen.pose;
   rep.rmse_mm = chosen.fit.rmse;
   rep.rmse_rel = chosen.fit.rmse / diag;
-  rep.overlap = chosen.fit.overlap;
-  rep.iterations = chosen.fit.iterations;
+  rep.overlap = chosen.coarse_fit.overlap;
+  rep.iterations = chosen.coarse_fit.iterations;
   rep.converged = chosen.fit.converged;
   if (refined.size() > 1) rep.runner_up_ratio = refined[1].score / best.score;
   rep.tight_share = chosen.tight_share;
