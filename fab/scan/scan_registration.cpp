@@ -783,7 +783,7 @@ PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const
 RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface& target,
                                  const ScanValidationOptions& o, std::optional<double> fixed_scale,
                                  double scale_min, double scale_max, ScanValidationTimings* timings,
-                                 const WeightedPoints* polish, double sigma_scan) {
+                                 const WeightedPoints* polish, double* sigma_scan_io) {
   using Clock = std::chrono::steady_clock;
   const auto t_start = Clock::now();
   const std::vector<Vec3> target_samples = target.sample(4000, o.seed + 17);
@@ -876,7 +876,24 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
   // The candidates' robust fits (the final stage's estimator on a subsample of the scan points):
   // a coherent defect makes the coarse fits of different poses alike (it weighs in all of them),
   // the robust cost tells them apart. Ranked by it, same σ and points for all: scale-free.
-  if (polish) {
+  if (polish && sigma_scan_io) {
+    // The noise scale: the scan's local scatter, but not below half the robust spread of the
+    // distances at the best coarse pose. A model that deviates smoothly from the target (an
+    // under-deployed structure) scanned with little noise would otherwise leave most of its points
+    // beyond the cutoff, and the fit would match only the part that happens to agree. A defect or
+    // outliers of a minority barely move the median, so the floor stays below the noise there.
+    double& sigma_scan = *sigma_scan_io;
+    {
+      std::vector<double> e;
+      e.reserve(polish->points.size());
+      for (const Vec3& p : polish->points) {
+        const Vec3 y = refined.front().pose.apply(p);
+        e.push_back((target.closest(y).point - y).norm());
+      }
+      const auto mid = e.begin() + static_cast<std::ptrdiff_t>(e.size() / 2);
+      std::nth_element(e.begin(), mid, e.end());
+      sigma_scan = std::max(sigma_scan, 0.5 * 1.4826 * *mid / refined.front().pose.scale);
+    }
     for (Candidate& r : refined) {
       r.fit =
           final_icp(*polish, target, o, fixed_scale.has_value(), scale_min, scale_max, r.pose, sigma_scan);

@@ -63,13 +63,15 @@ PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const
 /// the other side of the surface), ambiguity and failure checks (SolverError; AmbiguousSide when
 /// two poses on opposite sides tie and o.side is Auto), the side chosen by o.side on a tie, and
 /// among symmetric ties the pose nearest the input pose. `polish`, when given: every refined
-/// candidate gets the final stage's robust fit on these scan points (noise σ `sigma_scan`, scan
-/// units) before candidates are compared (ties: robust cost within ambiguity_ratio). `fixed_scale` set: rigid
-/// registration at that scale. `timings`, when given: the seconds of the global stage (PCA candidates and
-/// their coarse ICP) are added to `timings->global`.
+/// candidate gets the final stage's robust fit on these scan points before candidates are compared
+/// (ties: robust cost within 3 %), with the noise σ `*sigma_scan` (scan units; required with
+/// `polish`), raised to half the robust spread of the distances at the best coarse pose where it is
+/// below: on return, the σ for the final stage. `fixed_scale` set: rigid registration at that
+/// scale. `timings`, when given: the seconds of the global stage (PCA candidates and their coarse
+/// ICP) are added to `timings->global`.
 RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface& target,
                                  const ScanValidationOptions& o, std::optional<double> fixed_scale,
                                  double scale_min, double scale_max, ScanValidationTimings* timings = nullptr,
-                                 const WeightedPoints* polish = nullptr, double sigma_scan = 0);
+                                 const WeightedPoints* polish = nullptr, double* sigma_scan = nullptr);
 
 }  // namespace umbrella::fab::detail

@@ -202,6 +202,7 @@ nlohmann::json registration_json(const RegistrationReport& r) {
                 "orientation",
                 r.symmetric_choice_nearest_input ? " (not the best-scoring one)" : "");
   nlohmann::json rest = {{"rmse", r.rmse_mm},
+                         {"noise_scale", r.noise_mm},
                          {"rmse_rel", r.rmse_rel},
                          {"overlap", r.overlap},
                          {"iterations", r.iterations},
@@ -335,7 +336,7 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
       detail::every_kth_point(scan, static_cast<std::size_t>(o.final_points));
   r.timings.downsample = lap_seconds(t0);
   // The noise of the scan from its own local scatter (pose-free): the robust final stage's scale.
-  const double sigma_scan = detail::scan_noise_scale(final_sample.points);
+  double sigma_scan = detail::scan_noise_scale(final_sample.points);  // register_scan may raise it
   const detail::WeightedPoints polish = detail::every_kth_point(final_sample.points, 3000);
   // The final stage on scan points, from the pose register_scan chose after its robust fits on
   // `polish` (which made the patch restarts already: not repeated on the larger sample).
@@ -347,10 +348,11 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
     rep.converged = fit.converged;
     rep.final_iterations = fit.iterations;
     rep.final_points = final_sample.points.size();
+    rep.noise_mm = sigma_scan * rep.transform.scale;
   };
   if (o.scale.mode == ScaleMode::Automatic) {
     r.registration = detail::register_scan(sample, surface, o, std::nullopt, s_min, s_max, &r.timings,
-                                           &polish, sigma_scan);
+                                           &polish, &sigma_scan);
     finish(r.registration, false);
     r.similarity = r.registration;
   } else {
@@ -359,7 +361,7 @@ ScanValidationReport validate_scan(const std::vector<Vec3>& scan, const core::Tr
                      s * scan_size / diag, " times the target's size (allowed ", o.min_extent_ratio, "..",
                      o.max_extent_ratio, "): check the scan units or the known length");
     r.registration =
-        detail::register_scan(sample, surface, o, s, s_min, s_max, &r.timings, &polish, sigma_scan);
+        detail::register_scan(sample, surface, o, s, s_min, s_max, &r.timings, &polish, &sigma_scan);
     finish(r.registration, true);
     // Free similarity fit from the rigid pose: shows whether the structure is uniformly smaller
     // or larger than the target (a free scale alone would hide an under-deployed model). Same
