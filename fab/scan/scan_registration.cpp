@@ -588,7 +588,7 @@ Similarity apply_step(const Eigen::Matrix<double, 7, 1>& x, const Vec3& ybar, co
 Similarity patch_restart(const WeightedPoints& scan, const TargetSurface& target, const Similarity& pose,
                          double sigma_scan, double cutoff, bool fixed_scale, double scale_min,
                          double scale_max) {
-  constexpr int kHypotheses = 120, kPatchesPerHypothesis = 5, kIrls = 8;
+  constexpr int kHypotheses = 60, kPatchesPerHypothesis = 5, kIrls = 8, kHypothesisIrls = 3;
   constexpr std::size_t kMinPatch = 12;
   Correspondences c;
   find_correspondences(scan, target, pose, Trim{}, c);
@@ -648,6 +648,9 @@ Similarity patch_restart(const WeightedPoints& scan, const TargetSurface& target
   Eigen::Matrix<double, 7, 1> best = Eigen::Matrix<double, 7, 1>::Zero(), x;
   double best_cost = linear_cost(best, nullptr);
   std::vector<std::size_t> idx;
+  std::vector<std::size_t> all(n);
+  std::iota(all.begin(), all.end(), 0);
+  std::vector<double> w(n);
   for (int k = 0; k < kHypotheses; ++k) {
     std::array<std::size_t, kPatchesPerHypothesis> chosen{};
     for (int a = 0; a < kPatchesPerHypothesis; ++a) {
@@ -661,15 +664,22 @@ Similarity patch_restart(const WeightedPoints& scan, const TargetSurface& target
     idx.clear();
     for (std::size_t q : chosen) idx.insert(idx.end(), patches[q].begin(), patches[q].end());
     if (!solve(idx, nullptr, x)) continue;
-    const double f = linear_cost(x, nullptr);
+    // A few IRLS steps on the linear model from each hypothesis before judging it: the fit to a
+    // few patches is noisy, and a healthy hypothesis only beats the compromise once settled.
+    double f = linear_cost(x, &w);
+    for (int it = 0; it < kHypothesisIrls; ++it) {
+      Eigen::Matrix<double, 7, 1> xi;
+      if (!solve(all, &w, xi)) break;
+      const double fi = linear_cost(xi, &w);
+      if (!(fi < f)) break;
+      f = fi;
+      x = xi;
+    }
     if (f < best_cost) {
       best_cost = f;
       best = x;
     }
   }
-  std::vector<std::size_t> all(n);
-  std::iota(all.begin(), all.end(), 0);
-  std::vector<double> w(n);
   for (int it = 0; it < kIrls; ++it) {
     linear_cost(best, &w);
     if (!solve(all, &w, x)) break;

@@ -132,9 +132,11 @@ TEST_P(DefectScan, ReadsAtItsHeightWithTheRightSign) {
   EXPECT_GT(extreme, 0.9 * std::abs(s.defect_height_mm));
 }
 
+// Asymmetric seed 3 at 20 %: the pose stayed in the compromise the defect pulls it into (read
+// 0.26) until the patch hypotheses were settled by IRLS before being judged.
 INSTANTIATE_TEST_SUITE_P(
     Targets, DefectScan,
-    ::testing::Values(DefectCase{"asymmetric", 4, 0.20, +7}, DefectCase{"asymmetric", 7, 0.15, -7},
+    ::testing::Values(DefectCase{"asymmetric", 3, 0.20, +7}, DefectCase{"asymmetric", 7, 0.15, -7},
                       DefectCase{"asymmetric", 11, 0.10, +7}, DefectCase{"dome", 11, 0.20, +7},
                       DefectCase{"dome", 13, 0.15, -7}, DefectCase{"dome", 18, 0.10, -7},
                       DefectCase{"saddle", 5, 0.20, +7}, DefectCase{"saddle", 8, 0.12, -7}),
