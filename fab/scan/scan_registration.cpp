@@ -887,11 +887,13 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
   // a coherent defect makes the coarse fits of different poses alike (it weighs in all of them),
   // the robust cost tells them apart. Ranked by it, same σ and points for all: scale-free.
   if (polish && sigma_scan_io) {
-    // The noise scale: the scan's local scatter, but not below half the robust spread of the
-    // distances at the best coarse pose. A model that deviates smoothly from the target (an
+    // The noise scale: the scan's local scatter, but not below a quarter of the robust spread of
+    // the distances at the best coarse pose. A model that deviates smoothly from the target (an
     // under-deployed structure) scanned with little noise would otherwise leave most of its points
-    // beyond the cutoff, and the fit would match only the part that happens to agree. A defect or
-    // outliers of a minority barely move the median, so the floor stays below the noise there.
+    // beyond the cutoff, and the fit would match only the part that happens to agree. A quarter,
+    // not a half: at the coarse pose a 20 % defect inflates the spread, and a half raised σ above
+    // the noise on the dome (the defect then read at 0.91–0.96 of its height instead of ≥ 0.98).
+    constexpr double kFloor = 0.25;
     double& sigma_scan = *sigma_scan_io;
     {
       std::vector<double> e;
@@ -902,7 +904,7 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
       }
       const auto mid = e.begin() + static_cast<std::ptrdiff_t>(e.size() / 2);
       std::nth_element(e.begin(), mid, e.end());
-      sigma_scan = std::max(sigma_scan, 0.5 * 1.4826 * *mid / refined.front().pose.scale);
+      sigma_scan = std::max(sigma_scan, kFloor * 1.4826 * *mid / refined.front().pose.scale);
     }
     for (Candidate& r : refined) {
       r.fit =
@@ -967,11 +969,21 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
                                 ") fit with RMS residuals ", lead.fit.rmse, " mm and ", c.fit.rmse,
                                 " mm; mark known points (--known-distance) or scan more of the model"));
     }
-  // The side: from the data unless both fit equally well.
+  // Among the symmetric ties of a side: the pose nearest the input pose (the scan's own frame,
+  // rotation angle), so that the answer does not depend on the order of the candidates.
+  const auto nearest_input = [&](const std::vector<std::size_t>& group) {
+    std::size_t pick = group.front();
+    for (std::size_t k : group)
+      if (rotation_angle(refined[k].pose.rotation) < rotation_angle(refined[pick].pose.rotation) - 1e-9)
+        pick = k;
+    return pick;
+  };
+  // The side: from the data unless both fit equally well. The poses named (and compared for keep)
+  // are each side's pick, the ones --side keep / flip then give.
   int chosen_side = 0;
   if (!side[1].empty()) {
-    const Candidate& a = best;
-    const Candidate& b = refined[side[1].front()];
+    const Candidate& a = refined[nearest_input(side[0])];
+    const Candidate& b = refined[nearest_input(side[1])];
     const bool a_keeps = keeps_input_orientation(scan, target, a.pose, near) >=
                          keeps_input_orientation(scan, target, b.pose, near);
     const Candidate& keep = a_keeps ? a : b;
@@ -992,13 +1004,8 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
     rep.opposite = want_a ? b.pose : a.pose;
     rep.opposite_ratio = want_a ? b.score / a.score : a.score / b.score;
   }
-  // Among the symmetric ties of the chosen side: the pose nearest the input pose (the scan's own
-  // frame, rotation angle), so that the answer does not depend on the order of the candidates.
   const std::vector<std::size_t>& group = side[static_cast<std::size_t>(chosen_side)];
-  std::size_t pick = group.front();
-  for (std::size_t k : group)
-    if (rotation_angle(refined[k].pose.rotation) < rotation_angle(refined[pick].pose.rotation) - 1e-9)
-      pick = k;
+  const std::size_t pick = nearest_input(group);
   rep.symmetric_candidates = static_cast<int>(group.size()) - 1;
   rep.symmetric_choice_nearest_input = pick != group.front();
   const Candidate& chosen = refined[pick];

@@ -65,7 +65,7 @@ PoseFit final_icp(const WeightedPoints& scan, const TargetSurface& target, const
 /// among symmetric ties the pose nearest the input pose. `polish`, when given: every refined
 /// candidate gets the final stage's robust fit on these scan points before candidates are compared
 /// (ties: robust cost within 3 %), with the noise σ `*sigma_scan` (scan units; required with
-/// `polish`), raised to half the robust spread of the distances at the best coarse pose where it is
+/// `polish`), raised to a quarter of the robust spread of the distances at the best coarse pose where it is
 /// below: on return, the σ for the final stage. `fixed_scale` set: rigid registration at that
 /// scale. `timings`, when given: the seconds of the global stage (PCA candidates and their coarse
 /// ICP) are added to `timings->global`.

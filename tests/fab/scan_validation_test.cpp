@@ -100,8 +100,8 @@ TEST(ScanValidation, FixedScaleShowsUniformUnderDeployment) {
 TEST(ScanValidation, SmoothDeviationWithLittleNoiseKeepsTheRobustScaleSensible) {
   // Issue 20: the robust fit's noise scale is the scan's local scatter, but a model that deviates
   // smoothly from the target (3 % small) scanned with little noise (σ = 0.02 % of the diagonal)
-  // would then leave most points beyond the Tukey cutoff; the scale is floored at half the robust
-  // spread of the distances, so the fits still see the whole surface.
+  // would then leave most points beyond the Tukey cutoff; the scale is floored at a quarter of the
+  // robust spread of the distances (here 1.34 × the noise; the local scatter alone gives 0.95 ×).
   ScanRecipe rc;
   rc.scale_min = rc.scale_max = 1;
   rc.model_scale = 0.97;
@@ -111,7 +111,7 @@ TEST(ScanValidation, SmoothDeviationWithLittleNoiseKeepsTheRobustScaleSensible) 
   o.scale.mode = fab::ScaleMode::Fixed;
   const auto r = fab::validate_scan(s.points, saddle(), o);
   const double noise = rc.noise_rel * core::bounding_box(saddle().vertices).diagonal();
-  EXPECT_GT(r.registration.noise_mm, 2 * noise) << "the floor did not apply";
+  EXPECT_GT(r.registration.noise_mm, 1.2 * noise) << "the floor did not apply";
   EXPECT_NEAR(r.similarity.transform.scale, 1 / 0.97, 0.005);
   EXPECT_LT(::umbrella::test::angle_between_deg(r.similarity.transform.rotation, s.truth.rotation), 0.5);
 }

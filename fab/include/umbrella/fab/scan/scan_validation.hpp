@@ -148,7 +148,7 @@ struct RegistrationReport {
   /// How the side of the surface was chosen: "data" (no pose on the other side fits as well),
   /// "keep" or "flip" (--side decided a tie).
   std::string side_decision = "data";
-  /// The robust fit's noise scale σ (mm): the scan's local scatter, at least half the robust spread
+  /// The robust fit's noise scale σ (mm): the scan's local scatter, at least a quarter of the robust spread
   /// of the distances at the coarse pose; points beyond final_outlier_sigma σ weigh nothing.
   double noise_mm = 0;
   /// Best pose on the other side of the surface (when one was refined) and its score / the best's.
