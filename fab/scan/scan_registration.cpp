@@ -1,3 +1,8 @@
+// Registration of a scan to its target (issue #8, issue 20): voxel sampling, coarse pose
+// hypotheses, trimmed ICP with scale, the robust (Tukey) final fit with its patch restarts, and the
+// decision between competing poses (symmetries of the target, the two sides of the surface).
+// Longer than most files on purpose: it is one algorithm whose stages share the candidate and fit
+// types, and a pose is only judged right by comparing it with the others the same code produced.
 #include "scan_registration.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -16,6 +21,14 @@ namespace umbrella::fab::detail {
 namespace {
 using core::Mat3;
 using core::Vec3;
+
+// Scores are RMS residuals relative to the scan's size, and a perfect (synthetic) scan scores 0:
+// both are floored at round-off so that the ratio stays finite (the report must stay valid JSON);
+// two perfect fits tie at 1.
+double score_ratio(double runner_up, double best) {
+  constexpr double kRoundOff = 1e-12;
+  return std::max(runner_up, kRoundOff) / std::max(best, kRoundOff);
+}
 
 std::uint64_t voxel_key(const Vec3& p, const Vec3& lo, double h) {
   const auto c = [&](int k) {
@@ -938,7 +951,7 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
     if (!same && !rep.has_opposite) {
       rep.has_opposite = true;
       rep.opposite = c.pose;
-      rep.opposite_ratio = c.score / best.score;
+      rep.opposite_ratio = score_ratio(c.score, best.score);
     }
     // Robust costs (per point, in units of σ²) of equal fits differ by their sampling noise only:
     // about 1 % on 3000 points; the symmetric images of one fit by far less, distinct poses of an
@@ -962,7 +975,7 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
       if (maps_target_onto_itself(lead.pose, c.pose) ||
           maps_target_onto_itself(lead.coarse_pose, c.coarse_pose))
         continue;
-      rep.runner_up_ratio = c.score / best.score;
+      rep.runner_up_ratio = score_ratio(c.score, best.score);
       const double angle = Eigen::AngleAxisd(Mat3(c.pose.rotation * lead.pose.rotation.transpose())).angle();
       throw SolverError(str_cat("registration is ambiguous: two poses differing by ", angle * 180 / M_PI,
                                 " degrees (scales ", lead.pose.scale, " and ", c.pose.scale,
@@ -1002,7 +1015,7 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
     rep.side_decision = o.side == SidePolicy::Keep ? "keep" : "flip";
     rep.has_opposite = true;
     rep.opposite = want_a ? b.pose : a.pose;
-    rep.opposite_ratio = want_a ? b.score / a.score : a.score / b.score;
+    rep.opposite_ratio = want_a ? score_ratio(b.score, a.score) : score_ratio(a.score, b.score);
   }
   const std::vector<std::size_t>& group = side[static_cast<std::size_t>(chosen_side)];
   const std::size_t pick = nearest_input(group);
@@ -1015,7 +1028,7 @@ RegistrationReport register_scan(const WeightedPoints& scan, const TargetSurface
   rep.overlap = chosen.coarse_fit.overlap;
   rep.iterations = chosen.coarse_fit.iterations;
   rep.converged = chosen.fit.converged;
-  if (refined.size() > 1) rep.runner_up_ratio = refined[1].score / best.score;
+  if (refined.size() > 1) rep.runner_up_ratio = score_ratio(refined[1].score, best.score);
   rep.tight_share = chosen.tight_share;
   rep.runner_up_tight_share = refined.size() > 1 ? refined[1].tight_share : 0.0;
   return rep;
