@@ -55,7 +55,10 @@ TargetSurface::TargetSurface(const core::TriangleMesh& mesh) : impl_(std::make_u
       const core::Vec3 e1 = mesh.vertices[F[(k + 1) % 3]] - p, e2 = mesh.vertices[F[(k + 2) % 3]] - p;
       const double d = e1.norm() * e2.norm();
       if (d > 0) m.vertex_normals[F[k]] += std::acos(std::clamp(e1.dot(e2) / d, -1.0, 1.0)) * n;
-      edge_sum[edge_key(F[k], F[(k + 1) % 3])] += n;  // edges: both faces weigh π
+      // Edges: both faces weigh π. try_emplace with an explicit zero: operator[] would
+      // default-construct the Eigen vector, which leaves it uninitialised (the sum then started
+      // from leftover heap memory).
+      edge_sum.try_emplace(edge_key(F[k], F[(k + 1) % 3]), core::Vec3::Zero()).first->second += n;
       ++edge_faces[edge_key(F[k], F[(k + 1) % 3])];
     }
   }
@@ -68,7 +71,7 @@ TargetSurface::TargetSurface(const core::TriangleMesh& mesh) : impl_(std::make_u
   for (std::size_t f = 0; f < mesh.faces.size(); ++f)
     for (int k = 0; k < 3; ++k) {
       const int a = mesh.faces[f][k], b = mesh.faces[f][(k + 1) % 3];
-      m.edge_normals[f][k] = edge_sum[edge_key(a, b)];
+      m.edge_normals[f][k] = edge_sum.at(edge_key(a, b));
       m.edge_on_boundary[f][k] = edge_faces[edge_key(a, b)] == 1;
       if (m.edge_on_boundary[f][k]) m.vertex_on_boundary[a] = m.vertex_on_boundary[b] = true;
     }

@@ -1,6 +1,9 @@
 // Scan validation on synthetic scans with a known truth (issue #8 "Done when").
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <vector>
+
 #include "scan_test_support.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/reference_import.hpp"
@@ -77,6 +80,29 @@ TEST_P(SaddleScan, RecoversPoseScaleAndNoiseLevel) {
 // coverage: over seeds 1–20 the true pose fits the scan worse than the fitted one, by Δχ² 1–18
 // (15 for seed 20), as expected of a 7-parameter fit.
 INSTANTIATE_TEST_SUITE_P(Seeds, SaddleScan, ::testing::Values(3u, 6u, 7u, 20u, 21u, 22u));
+
+// Fills freed heap blocks of the sizes small map nodes use with huge numbers, so that memory a
+// container hands out without initialising it is not zero by luck (a fresh process's heap is).
+void dirty_small_heap_blocks() {
+  std::vector<std::vector<double>> blocks;
+  for (int i = 0; i < 20000; ++i) blocks.emplace_back(3 + i % 5, 1e300);
+}
+
+// The target's edge pseudo-normals were summed into default-constructed (uninitialised) vectors:
+// in a process whose heap had been used, the signed distances, and with them the robust fit and
+// the reported mean, depended on leftover memory (seen as a changed mean_signed from Python).
+TEST(ScanValidation, ResultDoesNotDependOnLeftoverHeapMemory) {
+  ScanRecipe rc;
+  rc.coverage = 1.0;
+  const auto s = make_scan(saddle(), rc, 41);
+  const auto clean = fab::validate_scan(s.points, saddle());
+  dirty_small_heap_blocks();
+  const auto dirty = fab::validate_scan(s.points, saddle());
+  EXPECT_TRUE(std::isfinite(dirty.deviation.mean_signed));
+  EXPECT_EQ(dirty.deviation.mean_signed, clean.deviation.mean_signed);
+  EXPECT_EQ(dirty.deviation.max, clean.deviation.max);
+  EXPECT_EQ(dirty.registration.transform.translation, clean.registration.transform.translation);
+}
 
 TEST(ScanValidation, FixedScaleShowsUniformUnderDeployment) {
   // A metric scan of a model 3 % smaller than the target: the rigid fit at scale 1 shows the
