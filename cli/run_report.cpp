@@ -348,6 +348,28 @@ void status_notes(io::HtmlReport& html, const StageStatus& st, const json& previ
           true);
 }
 
+// An optimised design that, deployed from rest, deviates more than the initial one reached another
+// equilibrium than the one the optimiser tracked (umbrella meshes are often multistable; issue 18):
+// the designer must not build it believing the optimised figure.
+void worse_than_initial_note(io::HtmlReport& html, const json& run, const json& opt) {
+  const json before = run.value("deviation_initial", json::object());
+  const json after = run.value("deviation_optimized", json::object());
+  if (!before.contains("max_rel") || !after.contains("max_rel")) return;
+  const double b = before["max_rel"].get<double>(), a = after["max_rel"].get<double>();
+  if (!(a > b)) return;
+  std::string tracked;
+  if (opt.contains("deviation_after") && opt["deviation_after"].contains("max_rel"))
+    tracked = " (at the equilibrium the optimiser tracked: " +
+              num(100 * opt["deviation_after"]["max_rel"].get<double>(), 4) + " %)";
+  html.note("The optimised design, deployed from rest, deviates more than the initial design: " +
+                num(100 * a, 4) + " % against " + num(100 * b, 4) + " %" + tracked +
+                ". The deployment from rest reached another equilibrium than the one the optimisation "
+                "tracked: this design is multistable, and the figures below are those of the state a "
+                "builder reaches by deploying all umbrellas at once. Do not build it for the optimised "
+                "figure.",
+            true);
+}
+
 void summary_section(io::HtmlReport& html, const json& run, const json& design_summary, const json& validate,
                      const std::optional<DeployedPicture>& before,
                      const std::optional<DeployedPicture>& after, const json& preview, const json& analysis,
@@ -647,6 +669,7 @@ void write_report(const RunPaths& p, const json& run) {
       "diagonal" +
       (*any ? " (" + num((**any).deviation.bbox_diagonal_mm, 5) + " mm)." : "."));
   status_notes(html, st, preview);
+  worse_than_initial_note(html, run, opt);
   if (run.value("quick", false) && !opt.empty())
     html.note("Quick run: the optimisation stopped after " + std::to_string(opt.value("iterations", 0)) +
                   " iterations; run without --quick for the converged design.",

@@ -500,6 +500,37 @@ TEST(RunCli, QuickRunOnTheReferenceSaddleTargetConverges) {
   EXPECT_EQ(read_json(f("run.json"))["exit_code"], 0);
 }
 
+// A multistable design can be optimised towards one equilibrium and deploy from rest into another
+// that deviates more than the initial design (the authors' saddle: 1.06 % tracked, 16.9 % from rest,
+// 14.1 % initially). The run then warns, and report.html says so before any figure. Made here by
+// giving the recorded preview a better deviation than the validated design has.
+TEST(RunCli, AnOptimisedDesignWorseThanTheInitialOneIsFlagged) {
+  test::TempDir tmp;
+  const std::string cfg = small_config_with(tmp, R"("preview": {"max_iterations": 0})");
+  const std::string out = tmp.file("out"), log = tmp.file("stderr");
+  auto f = [&](const std::string& rel) { return (fs::path(out) / rel).string(); };
+  const std::string cmd = "'" + std::string(UMBRELLA_CLI) + "' run '" + kTarget + "' -o '" + out +
+                          "' --config '" + cfg + "' --quick >'" + tmp.file("stdout") + "' 2>'" + log + "'";
+  ASSERT_EQ(sh(cmd), 0) << slurp(log);
+  const std::string kNote = "The optimised design, deployed from rest, deviates more than the initial design";
+  ASSERT_LT(read_json(f("run.json"))["deviation_optimized"]["max_rel"].get<double>(),
+            read_json(f("run.json"))["deviation_initial"]["max_rel"].get<double>());
+  EXPECT_EQ(slurp(f("report.html")).find(kNote), std::string::npos) << "an improved design is not flagged";
+
+  json preview = read_json(f("preview/report.json"));
+  preview["deviation"]["max_rel"] = 1e-3;
+  std::ofstream(f("preview/report.json")) << preview.dump();
+  ASSERT_EQ(sh(cmd), 0) << slurp(log);
+  EXPECT_NE(slurp(log).find(
+                "[warning] the optimised design, deployed from rest, deviates more than the initial one"),
+            std::string::npos)
+      << slurp(log);
+  EXPECT_EQ(slurp(tmp.file("stdout")), "");
+  const std::string html = slurp(f("report.html"));
+  EXPECT_NE(html.find(kNote), std::string::npos);
+  EXPECT_NE(html.find("this design is multistable"), std::string::npos);
+}
+
 // A stage whose own result would be wrong stops the run with its exit code, and report.html is
 // still written with what ran.
 TEST(RunCli, AFailingStageStopsTheRunWithItsCodeAndTheReportSaysWhatRan) {
