@@ -10,6 +10,7 @@
 #include <string>
 
 #include "scan_test_support.hpp"
+#include "scan_test_targets.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/fab/scan/scan_validation.hpp"
@@ -21,13 +22,10 @@ using ::umbrella::test::make_scan;
 using ::umbrella::test::ScanRecipe;
 
 const core::TriangleMesh& dome() {
-  static const core::TriangleMesh m =
-      design::import_reference_file(UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz").target;
-  return m;
+  return ::umbrella::test::reference_dome_target();
 }
 const core::TriangleMesh& asymmetric_saddle() {
-  static const core::TriangleMesh m = ::umbrella::test::analytic_saddle();
-  return m;
+  return ::umbrella::test::default_analytic_saddle();
 }
 const core::TriangleMesh& symmetric_saddle() {
   static const core::TriangleMesh m = ::umbrella::test::symmetric_saddle();

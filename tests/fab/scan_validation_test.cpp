@@ -5,6 +5,7 @@
 #include <vector>
 
 #include "scan_test_support.hpp"
+#include "scan_test_targets.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/fab/scan/scan_validation.hpp"
@@ -16,13 +17,10 @@ using ::umbrella::test::make_scan;
 using ::umbrella::test::ScanRecipe;
 
 const core::TriangleMesh& dome() {
-  static const core::TriangleMesh m =
-      design::import_reference_file(UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz").target;
-  return m;
+  return ::umbrella::test::reference_dome_target();
 }
 const core::TriangleMesh& saddle() {
-  static const core::TriangleMesh m = ::umbrella::test::analytic_saddle();
-  return m;
+  return ::umbrella::test::default_analytic_saddle();
 }
 
 void expect_truth_recovered(const fab::ScanValidationReport& r, const ::umbrella::test::SyntheticScan& s,
