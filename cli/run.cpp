@@ -130,13 +130,6 @@ int run_pipeline(const RunOptions& o) {
   };
   const json before = usable("preview") ? deviation_figures(p.path("preview/report.json")) : json::object();
   const json after = usable("validate") ? deviation_figures(p.path("validate/report.json")) : json::object();
-  if (before.contains("max_rel") && after.contains("max_rel") &&
-      after["max_rel"].get<double>() > before["max_rel"].get<double>())
-    spdlog::warn(
-        "the optimised design, deployed from rest, deviates more than the initial one ({:.3f} % against "
-        "{:.3f} %): the deployment reached another equilibrium than the one the optimisation tracked "
-        "(a multistable design; report.html says so)",
-        100 * after["max_rel"].get<double>(), 100 * before["max_rel"].get<double>());
   json summary = {{"format", "umbrella-fab/run"},
                   {"version", 1},
                   {"units", "mm"},
@@ -148,6 +141,12 @@ int run_pipeline(const RunOptions& o) {
                   {"settings", c},
                   {"stages", json::array()}};
   for (const auto& r : records) summary["stages"].push_back(stage_json(r));
+  if (optimized_worse_than_initial(summary))
+    spdlog::warn(
+        "the optimised design, deployed from rest, deviates more than the initial one ({:.3f} % against "
+        "{:.3f} %): the deployment reached another equilibrium than the one the optimisation tracked "
+        "(a multistable design; report.html says so)",
+        100 * after["max_rel"].get<double>(), 100 * before["max_rel"].get<double>());
   // The report is written whatever happened before it; it is redone whenever a stage's status
   // changes (a failure, a preview that did not converge), not only when an input file does.
   std::vector<std::string> report_inputs;

@@ -56,5 +56,8 @@ int run_pipeline(const RunOptions& options);
 /// Writes <out>/report.html from the outputs of the stages that ran (run_summary["stages"] says
 /// which; called by the last stage).
 void write_report(const RunPaths& paths, const nlohmann::json& run_summary);
+/// The run summary's validated deviation (the optimised design deployed from rest) is larger than
+/// the preview's (the initial design): another equilibrium than the one the optimiser tracked.
+bool optimized_worse_than_initial(const nlohmann::json& run_summary);
 
 }  // namespace umbrella::cli::run

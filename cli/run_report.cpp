@@ -289,6 +289,13 @@ io::View3dScene view3d_scene(const std::string& deployed_json, const DeployedPic
 
 }  // namespace
 
+bool optimized_worse_than_initial(const json& run) {
+  const json before = run.value("deviation_initial", json::object());
+  const json after = run.value("deviation_optimized", json::object());
+  return before.contains("max_rel") && after.contains("max_rel") &&
+         after["max_rel"].get<double>() > before["max_rel"].get<double>();
+}
+
 namespace {
 
 // Which stages' outputs the report may use: those that ran in this run or were up to date
@@ -352,11 +359,9 @@ void status_notes(io::HtmlReport& html, const StageStatus& st, const json& previ
 // equilibrium than the one the optimiser tracked (umbrella meshes are often multistable; issue 18):
 // the designer must not build it believing the optimised figure.
 void worse_than_initial_note(io::HtmlReport& html, const json& run, const json& opt) {
-  const json before = run.value("deviation_initial", json::object());
-  const json after = run.value("deviation_optimized", json::object());
-  if (!before.contains("max_rel") || !after.contains("max_rel")) return;
-  const double b = before["max_rel"].get<double>(), a = after["max_rel"].get<double>();
-  if (!(a > b)) return;
+  if (!optimized_worse_than_initial(run)) return;
+  const double b = run["deviation_initial"]["max_rel"].get<double>();
+  const double a = run["deviation_optimized"]["max_rel"].get<double>();
   std::string tracked;
   if (opt.contains("deviation_after") && opt["deviation_after"].contains("max_rel"))
     tracked = " (at the equilibrium the optimiser tracked: " +
