@@ -76,9 +76,8 @@ py::dict export_design(const py::object& design_arg, const std::string& process,
 
 // Sizes and angles as Python numbers: sheet=(w, h) and bed=(w, d, h) in mm, rotations=[deg, ...] or
 // "free" (every 15 degrees, as the CLI's --rotations free). The CLI parses its text forms in cli/.
-std::vector<double> numbers_argument(Kwargs& kw, const char* name, std::vector<double> fallback,
+std::vector<double> numbers_argument(const py::object& v, const char* name, std::vector<double> fallback,
                                      std::size_t count) {
-  const py::object v = kw.raw(name);
   if (v.is_none()) return fallback;
   std::vector<double> out;
   try {
@@ -94,15 +93,16 @@ std::vector<double> numbers_argument(Kwargs& kw, const char* name, std::vector<d
 }
 
 std::vector<double> rotations_argument(Kwargs& kw) {
-  if (kw.has("rotations") && py::isinstance<py::str>(kw.raw("rotations"))) {
-    const std::string text = kw.raw("rotations").cast<std::string>();
+  const py::object v = kw.raw("rotations");
+  if (py::isinstance<py::str>(v)) {
+    const std::string text = v.cast<std::string>();
     UMBRELLA_REQUIRE(text == "free", "layout(): rotations: '", text,
                      "' is not a list of angles in degrees or \"free\"");
     std::vector<double> all;
     for (int k = 0; k < 24; ++k) all.push_back(15.0 * k);
     return all;
   }
-  return numbers_argument(kw, "rotations", {0, 90, 180, 270}, 0);
+  return numbers_argument(v, "rotations", {0, 90, 180, 270}, 0);
 }
 
 py::dict layout(const py::object& design_arg, const py::object& output, const std::string& process,
@@ -123,7 +123,7 @@ py::dict layout(const py::object& design_arg, const py::object& output, const st
   if (sls) {
     fab::BedOptions opt;
     if (kw.has("bed")) {
-      const auto size = numbers_argument(kw, "bed", {}, 3);
+      const auto size = numbers_argument(kw.raw("bed"), "bed", {}, 3);
       opt.width_mm = size[0];
       opt.depth_mm = size[1];
       opt.height_mm = size[2];
@@ -147,7 +147,7 @@ py::dict layout(const py::object& design_arg, const py::object& output, const st
     return to_python(fab::bed_layout_to_json(bl));
   }
   fab::LayoutOptions opt;
-  const auto size = numbers_argument(kw, "sheet", {1000, 600}, 2);
+  const auto size = numbers_argument(kw.raw("sheet"), "sheet", {1000, 600}, 2);
   opt.sheet_width_mm = size[0];
   opt.sheet_height_mm = size[1];
   opt.margin_mm = margin;
