@@ -12,6 +12,7 @@
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
 #include "umbrella/io/json_io.hpp"
+#include "umbrella/simulate/deployed_state.hpp"
 #include "umbrella/simulate/target_surface.hpp"
 
 namespace umbrella::cli {
@@ -119,7 +120,7 @@ Start optimisation_start(const std::string& input, int subdivisions, bool subdiv
 
 void register_optimize(CLI::App& app, Action& action) {
   struct Opts {
-    std::string input, output, report, objective = "fit,energy", weights, algorithm = "lbfgs";
+    std::string input, output, report, released, objective = "fit,energy", weights, algorithm = "lbfgs";
     bool single_height = false;
     int max_iterations = 100, subdivisions = 10, equilibrium_iterations = 50;
     double max_height_step = 0.25;
@@ -146,6 +147,9 @@ void register_optimize(CLI::App& app, Action& action) {
       ->required();
   sub->add_option("-o,--output", o->output, "optimised design file to write")->required();
   sub->add_option("--report", o->report, "report (JSON)");
+  sub->add_option("--released", o->released,
+                  "also write the optimised equilibrium with the attraction released (deployed state, mm): "
+                  "the state the optimiser tracked, which a deployment from rest may not reach (see `plan`)");
   sub->add_option("--objective", o->objective,
                   "comma-separated terms: fit (T), energy (E), force (D̂: plates whose arms pull the spacer "
                   "apart, paper §5.2.3)")
@@ -259,6 +263,23 @@ void register_optimize(CLI::App& app, Action& action) {
       const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
       core::write_design(out, o->output);
+      if (!o->released.empty()) {
+        // The released model carries the optimised rest lengths but the input design's heights:
+        // the document records the optimised design, whose model has the same rest lengths in mm
+        // (its length unit, the rest bounding box, differs with the heights).
+        simulate::Model record(out, dep.model);
+        record.set_state_from(released.state(), released.length_scale());
+        // A Newton step or two removes the round-off of the conversion (a guard: |g| ~ 1e-12).
+        simulate::DeploymentOptions settle = dep;
+        settle.from_current_state = true;
+        settle.weights = {1.0};
+        settle.attraction = 0;
+        const simulate::DeploymentReport settled = simulate::deploy(record, settle);
+        if (!settled.converged)
+          throw SolverError("--released: the released state does not settle on the optimised design: " +
+                            settled.reason);
+        io::write_json(o->released, simulate::deployed_state_to_json(record, dep));
+      }
       if (!o->report.empty()) {
         nlohmann::json j = {
             {"format", "umbrella-fab/optimize-report"},

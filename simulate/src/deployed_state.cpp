@@ -12,13 +12,6 @@ namespace {
 json vec(const Vec3& v) {
   return json::array({v.x(), v.y(), v.z()});
 }
-json deviation_json(const Deviation& d) {
-  return {{"max_rel", d.max_rel},
-          {"mean_rel", d.mean_rel},
-          {"bbox_diagonal", d.bbox_diagonal_mm},
-          {"max_mm", d.max_rel * d.bbox_diagonal_mm},
-          {"mean_mm", d.mean_rel * d.bbox_diagonal_mm}};
-}
 
 // The scene as a deployed state records it: the model's resolution, and the spacing factor
 // written out (not "the design's"), so that the record still holds when the design changes.
@@ -32,6 +25,14 @@ json recorded_scene(const Model& m, const DeploymentOptions& scene) {
   return scene_to_json(s);
 }
 }  // namespace
+
+json deviation_to_json(const Deviation& d) {
+  return {{"max_rel", d.max_rel},
+          {"mean_rel", d.mean_rel},
+          {"bbox_diagonal", d.bbox_diagonal_mm},
+          {"max_mm", d.max_rel * d.bbox_diagonal_mm},
+          {"mean_mm", d.mean_rel * d.bbox_diagonal_mm}};
+}
 
 json deployed_state_to_json(const Model& m, const DeploymentOptions& scene) {
   const double D = m.length_scale();
@@ -210,8 +211,8 @@ json deployment_report_to_json(const DeploymentReport& r) {
           {"energy", energy},
           {"gradient_norm", r.gradient_norm},
           {"rounds", rounds},
-          {"deviation", deviation_json(r.deviation)},
-          {"deviation_with_attraction", deviation_json(r.deviation_before_check)}};
+          {"deviation", deviation_to_json(r.deviation)},
+          {"deviation_with_attraction", deviation_to_json(r.deviation_before_check)}};
 }
 
 json stiffness_modes_to_json(const StiffnessModes& modes) {

@@ -47,6 +47,15 @@ void DeploymentOptions::validate() const {
                        "deployment: umbrella ", umbrella_spacing_factors[a].first,
                        " has two spacing factors");
   for (int j : pinned_joints) UMBRELLA_REQUIRE(j >= 0, "deployment: pinned joint ", j, " does not exist");
+  for (std::size_t a = 0; a < supports.size(); ++a) {
+    UMBRELLA_REQUIRE(supports[a].joint >= 0 && supports[a].position.allFinite(), "deployment: support ", a,
+                     " needs a joint and a finite position");
+    for (std::size_t b = a + 1; b < supports.size(); ++b)
+      UMBRELLA_REQUIRE(supports[a].joint != supports[b].joint, "deployment: joint ", supports[a].joint,
+                       " has two supports");
+  }
+  UMBRELLA_REQUIRE(std::isfinite(support_stiffness) && support_stiffness > 0,
+                   "deployment: the support stiffness must be > 0");
   UMBRELLA_REQUIRE(!gravity_density || (std::isfinite(*gravity_density) && *gravity_density >= 0),
                    "deployment: gravity density must be >= 0 kg/m^3");
   UMBRELLA_REQUIRE(gravity_direction.allFinite() && gravity_direction.norm() > 0,
@@ -181,9 +190,19 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
       problem.add(std::make_unique<GravityTerm>(model, g, opt.gravity_direction));
     }
   }
+  if (!opt.supports.empty()) {
+    std::vector<SupportPoint> held = opt.supports;
+    for (auto& sp : held) {
+      UMBRELLA_REQUIRE(sp.joint < static_cast<int>(model.joints().size()), "support on joint ", sp.joint,
+                       ", which does not exist (", model.joints().size(), " joints)");
+      sp.position /= D;
+    }
+    problem.add(std::make_unique<SupportTerm>(std::move(held), opt.support_stiffness));
+  }
   problem.fix_rigid_angles();
   const int pinned = central_joint(model);
-  const bool user_pins = !opt.pinned_joints.empty();
+  // Pins or three supports hold the structure where they are: no central pin, no placement.
+  const bool user_pins = !opt.pinned_joints.empty() || opt.supports.size() >= 3;
   for (int j : opt.pinned_joints) {
     UMBRELLA_REQUIRE(j < static_cast<int>(model.joints().size()), "pinned joint ", j, " does not exist (",
                      model.joints().size(), " joints)");

@@ -179,6 +179,18 @@ void Model::set_state(const ModelState& s) {
   }
 }
 
+void Model::set_state_from(const ModelState& s, double source_length_scale) {
+  UMBRELLA_REQUIRE(std::isfinite(source_length_scale) && source_length_scale > 0,
+                   "state: the length scale must be > 0, got ", source_length_scale);
+  set_state(s);
+  const double k = source_length_scale / length_scale_;
+  for (const auto& st : segments_) x_.segment(st.dof, 3 * (st.edges - 3)) *= k;  // interior vertices
+  for (const auto& js : joints_) {
+    x_.segment<3>(js.dof) *= k;  // position (then ω and α: angles)
+    for (std::size_t t = 0; t < js.terminals.size(); ++t) x_[js.dof + 7 + static_cast<int>(t)] *= k;
+  }
+}
+
 void Model::apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t) {
   reset_parametrization();
   for (auto& js : joints_) {

@@ -118,6 +118,20 @@ TEST(EnergyTerms, GravityDerivatives) {
   expect_derivatives(m, t);
 }
 
+TEST(EnergyTerms, SupportDerivativesAndForce) {
+  Model m(dome());
+  // Three joints held 10 % of a unit away from where they are (model units).
+  std::vector<SupportPoint> held;
+  for (int j : {0, 7, 40}) held.push_back({j, m.joint_position(j) + Vec3(0.1, -0.05, 0.02)});
+  SupportTerm t(held, 10.0);
+  // The force on a held joint pulls it towards its post with k times the distance.
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(m.num_dofs());
+  const double e = t.evaluate(m, &g, nullptr);
+  EXPECT_NEAR(e, 3 * 0.5 * 10.0 * (0.01 + 0.0025 + 0.0004), 1e-12);
+  EXPECT_TRUE(g.segment<3>(m.joint_position_dof(7)).isApprox(-10.0 * Vec3(0.1, -0.05, 0.02), 1e-12));
+  expect_derivatives(m, t);  // leaves the model perturbed
+}
+
 TEST(EnergyTerms, AssembledProblemDerivatives) {
   Model m(dome());
   DeploymentOptions o;

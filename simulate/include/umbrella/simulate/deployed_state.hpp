@@ -36,6 +36,8 @@ nlohmann::json plate_forces_to_json(const std::vector<PlateForce>& forces);
 /// The stiffness modes as `analyze` and `run` write them: {"eigenvalues", "rigid" (per mode),
 /// "rigid_share", "rigid_modes", "nonrigid_modes", "lowest_nontrivial", "note"} (model units).
 nlohmann::json stiffness_modes_to_json(const StiffnessModes& modes);
+/// {"max_rel", "mean_rel" (fractions of the diagonal), "bbox_diagonal", "max_mm", "mean_mm"}.
+nlohmann::json deviation_to_json(const Deviation& d);
 /// converged, newton_iterations, wall_time_s, dofs, terms, energy, gradient_norm, deviation, ...
 nlohmann::json deployment_report_to_json(const DeploymentReport& r);
 

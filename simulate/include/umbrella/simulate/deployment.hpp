@@ -60,6 +60,13 @@ struct DeploymentOptions {
   /// hold the structure in place: the final check pins no central joint and the result is not
   /// moved onto the target (that would move the pins).
   std::vector<int> pinned_joints;
+  /// Temporary supports (a deployment plan's posts): joints held near fixed points by stiff
+  /// springs (SupportTerm; positions here in mm). Three or more hold the structure in place as
+  /// pinned joints do: no central pin, no placement on the target.
+  std::vector<SupportPoint> supports;
+  /// The springs' k in model units (the actuators' k_h is 1): stiff enough that a held joint
+  /// stays within about 1e-3 of the rod length of its post, soft enough for Newton's conditioning.
+  double support_stiffness = 10;
   bool barrier = true;  ///< angle-bound barrier (only hinges whose bounds can activate)
   bool gravity = false;
   /// Density of every material for the gravity term, kg/m³ (unset: each material's own).

@@ -136,6 +136,27 @@ class GravityTerm : public EnergyTerm {
   double g_;
 };
 
+/// S: temporary supports (a deployment plan's posts or jig, issue 18): joint j held near a fixed
+/// point p_j by a stiff spring, ½ k Σ_j |q_j − p_j|², positions only (a post with a ball end does
+/// not hold the joint's rotation). Removed before the structure's own equilibrium is reported.
+struct SupportPoint {
+  int joint = -1;
+  Vec3 position;  ///< model units
+};
+class SupportTerm : public EnergyTerm {
+ public:
+  SupportTerm(std::vector<SupportPoint> points, double stiffness)
+      : points_(std::move(points)), k_(stiffness) {}
+  std::string name() const override { return "supports"; }
+  int count() const override { return static_cast<int>(points_.size()); }
+  double evaluate(const Model& m, VectorXd* g, Triplets* H) const override;
+  const std::vector<SupportPoint>& points() const { return points_; }
+
+ private:
+  std::vector<SupportPoint> points_;
+  double k_;
+};
+
 /// The assembled deployment problem: the enabled terms, fixed variables and bounds.
 class Problem {
  public:

@@ -143,6 +143,10 @@ class Model {
   ModelState state() const;
   /// Restores a saved state; throws InvalidInput when it does not fit this model.
   void set_state(const ModelState& s);
+  /// The same for a state of a model of the same topology whose length unit is
+  /// `source_length_scale` mm (another design's heights change the rest bounding box, the unit):
+  /// positions and edge lengths are converted, angles kept.
+  void set_state_from(const ModelState& s, double source_length_scale);
   /// Moves the whole structure rigidly: x ↦ R x + t (joints, frames, rods, reference frames).
   void apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t);
   /// Sets α on every hinge (symmetry breaking before deployment, method-notes §2.3).

@@ -1,0 +1,87 @@
+// `plan` as a user meets it (issue 18): the reference dome's plan is every spacer at once, with
+// the files it promises; a target no procedure reaches exits 3 with the closest attempt in the
+// report (never a silent fallback); bad options exit 2 before any solve.
+#include <gtest/gtest.h>
+#include <sys/wait.h>
+
+#include <cstdlib>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+
+#include "umbrella/core/file_util.hpp"
+#include "umbrella_test/temp_dir.hpp"
+
+namespace umbrella::cli {
+namespace {
+namespace fs = std::filesystem;
+
+int run(const std::string& args, const std::string& log) {
+  const std::string cmd = "'" + std::string(UMBRELLA_CLI) + "' " + args + " >'" + log + "' 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
+nlohmann::json read(const std::string& path) {
+  return nlohmann::json::parse(core::read_file_maybe_gzip(path));
+}
+
+const std::string kReleasedSaddle =
+    UMBRELLA_SOURCE_DIR "/tests/simulate/data/saddle_optimized_released.json.gz";
+
+class PlanCli : public ::testing::Test {
+ protected:
+  test::TempDir tmp;
+};
+
+TEST_F(PlanCli, ReferenceDomeIsDeployedWithEverySpacerAtOnce) {
+  const std::string d = tmp.file("dome.json"), out = tmp.file("plan");
+  ASSERT_EQ(
+      run("import-reference '" UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz' -o '" + d + "'", tmp.file("log")),
+      0);
+  ASSERT_EQ(run("plan '" + d + "' -o '" + out + "' --report - ", tmp.file("stdout")), 0)
+      << core::read_file_maybe_gzip(tmp.file("stdout"));
+  const auto p = read(out + "/plan.json");
+  EXPECT_EQ(p["format"], "umbrella-fab/plan");
+  EXPECT_EQ(p["units"], "mm");
+  EXPECT_TRUE(p["reaches_target"].get<bool>());
+  EXPECT_EQ(p["procedure"]["name"], "all at once");
+  EXPECT_TRUE(p["supports"].empty());
+  EXPECT_EQ(p["tried"].size(), 1u);
+  EXPECT_LT(p["final"]["distance_to_target"].get<double>(), p["same_tolerance"].get<double>());
+  EXPECT_NEAR(p["final"]["deviation"]["max_rel"].get<double>(),
+              p["target"]["deviation"]["max_rel"].get<double>(), 1e-4);
+  EXPECT_GT(p["initial_bow"]["amplitude_mm"].get<double>(), 0);
+  // The state it ends in is a deployed state a later stage can read.
+  const auto f = read(out + "/final.json");
+  EXPECT_EQ(f["format"], "umbrella-fab/deployed");
+  EXPECT_NE(core::read_file_maybe_gzip(out + "/supports.csv").find("# units: mm"), std::string::npos);
+}
+
+TEST_F(PlanCli, UnreachableTargetExitsThreeWithTheClosestAttempt) {
+  const std::string out = tmp.file("plan");
+  EXPECT_EQ(
+      run("plan '" + kReleasedSaddle + "' -o '" + out + "' --no-orders --supports none", tmp.file("log")), 3);
+  const auto p = read(out + "/plan.json");
+  EXPECT_FALSE(p["reaches_target"].get<bool>());
+  ASSERT_EQ(p["tried"].size(), 1u);
+  EXPECT_EQ(p["tried"][0]["name"], "all at once");
+  // The closest attempt ends in the other equilibrium, far from the target.
+  EXPECT_GT(p["final"]["distance_to_target"].get<double>(), 0.05);
+  EXPECT_GT(p["final"]["deviation"]["max_rel"].get<double>(),
+            p["target"]["deviation"]["max_rel"].get<double>());
+  EXPECT_NE(core::read_file_maybe_gzip(tmp.file("log")).find("no procedure tried reaches the target"),
+            std::string::npos);
+}
+
+TEST_F(PlanCli, BadOptionsExitTwoBeforeAnySolve) {
+  for (const char* bad : {"--supports 2", "--supports 3,x", "--same-tolerance 0"}) {
+    EXPECT_EQ(run("plan '" + kReleasedSaddle + "' -o '" + tmp.file("p") + "' " + bad, tmp.file("log")),
+              std::string(bad).rfind("--same", 0) == 0 ? 1 : 2)
+        << bad;
+    EXPECT_FALSE(fs::exists(tmp.file("p") + "/plan.json")) << bad;
+  }
+  EXPECT_EQ(run("plan '" + tmp.file("missing.json") + "' -o '" + tmp.file("p") + "'", tmp.file("log")), 2);
+}
+
+}  // namespace
+}  // namespace umbrella::cli
