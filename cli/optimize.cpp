@@ -8,6 +8,7 @@
 
 #include "commands.hpp"
 #include "deployed_input.hpp"
+#include "shared.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
@@ -22,24 +23,6 @@ nlohmann::json plates_json(const design::PlateSummary& p, std::size_t count) {
           {"tensile_count", p.tensile_count},
           {"min_compressive_force", p.min_compressive_force},
           {"force_units", "N"}};
-}
-
-// "fit,energy,force" -> which terms are on.
-void parse_objective(const std::string& s, bool& fit, bool& energy, bool& force) {
-  fit = energy = force = false;
-  std::stringstream ss(s);
-  std::string item;
-  while (std::getline(ss, item, ',')) {
-    if (item == "fit")
-      fit = true;
-    else if (item == "energy")
-      energy = true;
-    else if (item == "force")
-      force = true;
-    else
-      throw InvalidInput(str_cat("--objective: \"", item, "\" is not one of fit, energy, force"));
-  }
-  UMBRELLA_REQUIRE(fit || energy || force, "--objective: no term selected");
 }
 
 // "fit=1e6,energy=1,force=1e8"
@@ -193,13 +176,12 @@ void register_optimize(CLI::App& app, Action& action) {
     action = [o, sub] {
       const auto t0 = std::chrono::steady_clock::now();
       design::OptimizationOptions opt;
-      bool fit = true, energy = true, force = false;
-      parse_objective(o->objective, fit, energy, force);
+      const ObjectiveTerms terms = parse_objective(o->objective);
       opt.force_weight = 1e10;  // the authors' ι of ablation.py (1e8 leaves 30 dome plates in tension)
       if (!o->weights.empty()) parse_weights(o->weights, opt.fit_weight, opt.energy_weight, opt.force_weight);
-      if (!fit) opt.fit_weight = 0;
-      if (!energy) opt.energy_weight = 0;
-      if (!force) opt.force_weight = 0;
+      if (!terms.fit) opt.fit_weight = 0;
+      if (!terms.energy) opt.energy_weight = 0;
+      if (!terms.force) opt.force_weight = 0;
       if (o->force_threshold != "auto") {
         try {
           std::size_t used = 0;

@@ -15,6 +15,7 @@
 #include "run_config.hpp"
 #include "run_scheduler.hpp"
 #include "run_stages.hpp"
+#include "shared.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
 #include "umbrella/fab/parts/process_profile.hpp"
@@ -54,6 +55,7 @@ int run_pipeline(const RunOptions& o) {
                        c["optimize"]["quick_max_iterations"].get<int>() >= 1,
                    "optimize.max_iterations and optimize.quick_max_iterations must be >= 1");
   design::optimization_algorithm_from_string(c["optimize"]["algorithm"]);
+  parse_objective(c["optimize"]["objective"].get<std::string>());
 
   const std::string in = fs::absolute(o.input).string();
   StageRunner runner(p, o.force);
@@ -113,8 +115,8 @@ int run_pipeline(const RunOptions& o) {
              })});
   run_stage({"analyze",
              {p.path("validate/deployed.json")},
-             {"validate/analysis.json", "validate/path.svg", "validate/motion.json"},
-             {{"analysis", c["analysis"]}, {"quick", o.quick}},
+             {"validate/analysis.json", "validate/path.svg", "validate/motion.json", "validate/spacers.json"},
+             {{"analysis", c["analysis"]}, {"quick", o.quick}, {"process", c["fabrication"]["process"]}},
              done([&] { stage_analyze(p, o, c); })});
   run_stage({"export", {optimized}, export_outputs(prof), {{"fabrication", c["fabrication"]}}, done([&] {
                stage_export(p, prof);
@@ -130,16 +132,21 @@ int run_pipeline(const RunOptions& o) {
   };
   const json before = usable("preview") ? deviation_figures(p.path("preview/report.json")) : json::object();
   const json after = usable("validate") ? deviation_figures(p.path("validate/report.json")) : json::object();
-  json summary = {{"format", "umbrella-fab/run"},
-                  {"version", 1},
-                  {"units", "mm"},
-                  {"input", in},
-                  {"quick", o.quick},
-                  {"process", prof.name},
-                  {"deviation_initial", before},
-                  {"deviation_optimized", after},
-                  {"settings", c},
-                  {"stages", json::array()}};
+  json summary = {
+      {"format", "umbrella-fab/run"},
+      {"version", 1},
+      {"units", "mm"},
+      {"input", in},
+      {"quick", o.quick},
+      {"process", prof.name},
+      {"deviation_initial", before},
+      {"deviation_optimized", after},
+      {"objective", usable("optimize") ? io::read_json(p.path("optimize/report.json")).value("objective", "")
+                                       : c["optimize"]["objective"].get<std::string>()},
+      // The actuators replaced by the spacers that are built (validate/spacers.json).
+      {"spacer_check", usable("analyze") ? io::read_json(p.path("validate/spacers.json")) : json::object()},
+      {"settings", c},
+      {"stages", json::array()}};
   for (const auto& r : records) summary["stages"].push_back(stage_json(r));
   if (optimized_worse_than_initial(summary))
     spdlog::warn(
@@ -218,7 +225,7 @@ std::vector<std::pair<std::string, std::string>> read_batch(const std::string& f
 
 void register_run(CLI::App& app, Action& action) {
   struct Opts {
-    std::string input, output, config, process, batch;
+    std::string input, output, config, process, batch, objective;
     bool quick = false, force = false;
   };
   auto o = std::make_shared<Opts>();
@@ -238,6 +245,10 @@ void register_run(CLI::App& app, Action& action) {
   sub->add_option("-o,--output", o->output, "output folder (with --batch: parent of the per-design folders)");
   sub->add_option("--config", o->config, "settings JSON (see samples/run/*.json; unknown keys are errors)");
   sub->add_option("--process", o->process, "process profile: sls-pa12 (default), cnc-pp-pmma or FILE.json");
+  sub->add_option(
+      "--objective", o->objective,
+      "terms of the height optimisation, as optimize --objective (default fit,energy,force: no plate "
+      "pair the spacers cannot hold; fit,energy for studies); overrides optimize.objective");
   sub->add_flag("--quick", o->quick, "fewer optimisation iterations, fewer modes and path samples");
   sub->add_flag("--force", o->force, "redo every stage even when its outputs are up to date");
   sub->add_option("--batch", o->batch, "run every design listed in FILE, one after another");
@@ -252,6 +263,7 @@ void register_run(CLI::App& app, Action& action) {
         config = merge_config(config, user, o->config);
       }
       if (!o->process.empty()) config["fabrication"]["process"] = o->process;
+      if (!o->objective.empty()) config["optimize"]["objective"] = parse_objective(o->objective).str();
       if (o->batch.empty()) {
         UMBRELLA_REQUIRE(!o->input.empty(), "run: give a target surface or design (or --batch FILE)");
         UMBRELLA_REQUIRE(!o->output.empty(), "run: -o OUT is required");

@@ -40,12 +40,17 @@ nlohmann::json default_config() {
       {"preview", {{"max_iterations", 0}}},
       {"optimize",
        {{"max_iterations", 100},
-        {"quick_max_iterations", 15},
+        // The force term needs about 30 L-BFGS iterations to clear the dome's tensile plates
+        // (15 left 12 of 74 in tension), 50 to bring its deviation below 1.3 %.
+        {"quick_max_iterations", 50},
         {"algorithm", "lbfgs"},
         {"single_height", false},
+        // The plate-force term is on: a plate pair in tension cannot be held by the passive
+        // spacers that are built (paper §5.2.3); "fit,energy" turns it off for studies.
+        {"objective", "fit,energy,force"},
         {"fit_weight", 1e6},
         {"energy_weight", 1.0},
-        {"force_weight", 0.0},
+        {"force_weight", 1e10},
         // Attraction continuation (optimize --attraction-schedule): one more optimisation stage
         // per weight, each from the previous stage's best heights; empty: one stage at 0.1.
         {"attraction_schedule", json::array()}}},

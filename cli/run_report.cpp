@@ -378,7 +378,7 @@ void worse_than_initial_note(io::HtmlReport& html, const json& run, const json& 
 void summary_section(io::HtmlReport& html, const json& run, const json& design_summary, const json& validate,
                      const std::optional<DeployedPicture>& before,
                      const std::optional<DeployedPicture>& after, const json& preview, const json& analysis,
-                     const json& exported) {
+                     const json& exported, const json& spacers) {
   html.heading("Summary");
   auto tension = [](const std::optional<DeployedPicture>& pic) {
     return pic ? num(tension_count(pic->plates)) : kMissing;
@@ -398,6 +398,13 @@ void summary_section(io::HtmlReport& html, const json& run, const json& design_s
        {"deviation mean, optimised design (%)", deviation_cell(after, validate, false)},
        {"plates in tension (spacer cannot hold), initial", tension(before)},
        {"plates in tension, optimised", tension(after)},
+       {"spacer check (spacers instead of actuators)",
+        spacers.empty()                      ? kMissing
+        : !spacers.value("converged", false) ? "not converged"
+        : spacers.value("holds", false)
+            ? "holds"
+            : std::to_string(spacers.value("lost_contact", 0)) + " of " +
+                  std::to_string(spacers.value("spacer_count", 0)) + " spacers lose contact"},
        {"lowest non-rigid stiffness eigenvalue (model units)",
         stiffness.empty() ? kMissing : num(stiffness.value("lowest_nontrivial", 0.0))},
        {"stiffness modes computed: rigid motions / non-rigid",
@@ -487,14 +494,21 @@ void optimisation_section(io::HtmlReport& html, const json& opt) {
   html.paragraph("NLopt " + opt.value("algorithm", std::string()) + ": " +
                  opt.value("status", std::string()) + " after " + std::to_string(opt.value("iterations", 0)) +
                  " iterations (" + std::to_string(opt.value("evaluations", 0)) + " equilibrium solves, " +
-                 num(opt.value("optimization_time_s", 0.0), 3) +
-                 " s). J = (γ/U0)·E + (β/l0²)·T. Start: " + opt.value("start", std::string("preview")) + ".");
+                 num(opt.value("optimization_time_s", 0.0), 3) + " s). Objective " +
+                 opt.value("objective", std::string("fit,energy")) + ": J = (γ/U0)·E + (β/l0²)·T" +
+                 (opt.value("weights", json::object()).value("force", 0.0) > 0
+                      ? " + (ι/l0²)·D̂ (plates in tension)"
+                      : "") +
+                 ". Start: " + opt.value("start", std::string("preview")) + ".");
   std::vector<std::vector<std::string>> hist;
   for (const auto& h : opt["history"])
     hist.push_back({std::to_string(h.value("iteration", 0)), num(h["terms"].value("total", 0.0)),
                     num(h["terms"].value("energy", 0.0)), num(h["terms"].value("fit", 0.0)),
+                    num(h["terms"].value("force", 0.0)),
+                    std::to_string(h["terms"].value("tensile_plates", 0)),
                     num(h.value("gradient_norm", 0.0), 3), pct(h.value("deviation_max_rel", 0.0))});
-  html.table({"iteration", "J", "energy term", "fit term", "|dJ/dp|", "deviation max (%), with attraction"},
+  html.table({"iteration", "J", "energy term", "fit term", "force term", "plates in tension", "|dJ/dp|",
+              "deviation max (%), with attraction"},
              hist);
   const auto& top = opt["top_heights_mm"];
   const auto& bottom = opt["bottom_heights_mm"];
@@ -507,8 +521,47 @@ void optimisation_section(io::HtmlReport& html, const json& opt) {
   }
 }
 
+// What the spacers need sideways: the arms' tangential force against μ × compression, and
+// whether frictionless spacers would still hold.
+std::string friction_note(const json& sc) {
+  const int above = sc.value("above_friction", 0);
+  if (above == 0) return "";
+  std::string s = "; " + std::to_string(above) + " of " + std::to_string(sc.value("spacer_count", 0)) +
+                  " must take a lateral force above μ = " + num(sc.value("friction_coefficient", 0.0), 2) +
+                  " × their compression (up to " + num(sc.value("max_friction_ratio", 0.0), 3) +
+                  "×), so friction alone will not locate them: seat them (socket, pin or glue)";
+  const json f = sc.value("frictionless", json::object());
+  if (!f.empty() && f.value("converged", false) && !f.value("holds", false))
+    s += ", since frictionless spacers let " + std::to_string(f.value("lost_contact", 0)) +
+         " open and the joints move by up to " + num(f.value("max_joint_displacement_mm", 0.0), 3) + " mm";
+  return s;
+}
+
+// "holds" or "3 of 37 spacers lose contact (U001, U004, U012)", with the deviations.
+std::string spacer_check_line(const json& sc) {
+  std::string s =
+      "Spacer check (the actuators replaced by the spacers that are built: a spacer pushes, never "
+      "pulls): ";
+  if (!sc.value("converged", false))
+    return s + "the re-solve did not converge (" + sc.value("reason", "") + ").";
+  if (sc.value("holds", false)) {
+    s += "holds";
+  } else {
+    s += std::to_string(sc.value("lost_contact", 0)) + " of " + std::to_string(sc.value("spacer_count", 0)) +
+         " spacers lose contact";
+    std::string ids;
+    for (const auto& id : sc["lost_contact_ids"]) ids += (ids.empty() ? "" : ", ") + id.get<std::string>();
+    if (!ids.empty()) s += " (" + ids + ")";
+    if (!sc.value("in_basin", false)) s += ", and the structure leaves the deployed state";
+  }
+  return s + ", deviation " + pct(sc["deviation_actuated"].value("max_rel", 0.0)) + " % → " +
+         pct(sc["deviation_spacers"].value("max_rel", 0.0)) + " %, largest joint move " +
+         num(sc.value("max_joint_displacement_mm", 0.0), 3) + " mm" + friction_note(sc) +
+         " (validate/spacers.json: per spacer).";
+}
+
 void plate_forces_section(io::HtmlReport& html, const std::optional<DeployedPicture>& before,
-                          const std::optional<DeployedPicture>& after) {
+                          const std::optional<DeployedPicture>& after, const json& spacers) {
   html.heading("Plate forces");
   std::string text =
       "Normal force of the arms on each plate (positive: compression, which a spacer holds; red: tension, "
@@ -528,6 +581,7 @@ void plate_forces_section(io::HtmlReport& html, const std::optional<DeployedPict
                     "optimised design: compressive force per plate (N)"});
   }
   html.paragraph(text);
+  if (!spacers.empty()) html.paragraph(spacer_check_line(spacers));
   html.pictures(pics);
 }
 
@@ -647,6 +701,8 @@ void write_report(const RunPaths& p, const json& run) {
   const json validate = read_if(st.usable("validate"), p.path("validate/report.json"));
   const json opt = read_if(st.usable("optimize"), p.path("optimize/report.json"));
   const json analysis = read_if(st.usable("analyze"), p.path("validate/analysis.json"));
+  const json spacers = read_if(st.usable("analyze") && fs::exists(p.path("validate/spacers.json")),
+                               p.path("validate/spacers.json"));
   const json exported = read_if(st.usable("export"), p.path("fab/export.json"));
   const json bom = read_if(st.usable("export"), p.path("fab/bom.json"));
 
@@ -680,14 +736,14 @@ void write_report(const RunPaths& p, const json& run) {
                   " iterations; run without --quick for the converged design.",
               true);
 
-  summary_section(html, run, design_summary, validate, before, after, preview, analysis, exported);
+  summary_section(html, run, design_summary, validate, before, after, preview, analysis, exported, spacers);
   if (after) view3d_section(html, p, *after, !analysis.empty() && fs::exists(p.path("validate/motion.json")));
   if (before || after)
     deviation_section(html, before, after, preview, validate, png_before, png_after, hi_mm);
   if (st.usable("design") && fs::exists(p.path("design/flat.svg")))
     flattening_section(html, p, design_summary);
   if (!opt.empty()) optimisation_section(html, opt);
-  if (before || after) plate_forces_section(html, before, after);
+  if (before || after) plate_forces_section(html, before, after, spacers);
   if (!analysis.empty()) analysis_sections(html, p, analysis);
   if (!bom.empty()) bom_section(html, bom, exported);
   if (st.usable("layout")) layout_section(html, p);

@@ -6,11 +6,76 @@
 #include "run_stages.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
+#include "umbrella/fab/parts/parts.hpp"
+#include "umbrella/fab/parts/process_profile.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/simulate/analysis.hpp"
+#include "umbrella/simulate/spacer_check.hpp"
 
 namespace umbrella::cli::run {
 using json = nlohmann::json;
+
+namespace {
+
+json deviation_json(const simulate::Deviation& d) {
+  return {{"max_rel", d.max_rel}, {"mean_rel", d.mean_rel}, {"bbox_diagonal_mm", d.bbox_diagonal_mm}};
+}
+
+// validate/spacers.json: the spacer check (simulate/spacer_check.hpp) of the validated state, per
+// spacer and overall; the post length is fab's (s − plate thickness).
+json spacer_check_json(const simulate::SpacerCheck& c, const simulate::SpacerCheckOptions& o,
+                       double plate_thickness_mm) {
+  json spacers = json::array(), lost = json::array();
+  for (const auto& s : c.spacers) {
+    spacers.push_back({{"umbrella", s.umbrella},
+                       {"id", fab::umbrella_label(s.umbrella)},
+                       {"spacing_mm", s.spacing_mm},
+                       {"post_length_mm", s.spacing_mm - plate_thickness_mm},
+                       {"actuator_force_n", s.actuator_force_n},
+                       {"compression_n", s.compression_n},
+                       {"opening_mm", s.opening_mm},
+                       {"contact", s.contact},
+                       {"lateral_n", s.lateral_n},
+                       {"friction_ratio", s.friction_ratio},
+                       {"plate_displacement_mm", s.plate_displacement_mm}});
+    if (!s.contact) lost.push_back(fab::umbrella_label(s.umbrella));
+  }
+  return {{"format", "umbrella-fab/spacer-check"},
+          {"version", 1},
+          {"units", "mm"},
+          {"force_units", "N"},
+          {"holds", c.holds},
+          {"converged", c.converged},
+          {"reason", c.reason},
+          {"newton_iterations", c.newton_iterations},
+          {"spacer_count", c.spacers.size()},
+          {"lost_contact", c.lost_contact},
+          {"lost_contact_ids", lost},
+          {"in_basin", c.in_basin},
+          {"max_joint_displacement_mm", c.max_joint_displacement_mm},
+          {"basin_limit_mm", c.basin_limit_mm},
+          {"friction_coefficient", o.friction_coefficient},
+          {"above_friction", c.above_friction},
+          {"max_friction_ratio", c.max_friction_ratio},
+          {"frictionless",
+           {{"converged", c.frictionless_converged},
+            {"holds", c.frictionless_holds},
+            {"lost_contact", c.frictionless_lost_contact},
+            {"max_joint_displacement_mm", c.frictionless_max_joint_displacement_mm},
+            {"deviation", deviation_json(c.frictionless_held)}}},
+          {"deviation_actuated", deviation_json(c.actuated)},
+          {"deviation_spacers", deviation_json(c.held)},
+          {"settings",
+           {{"normal_stiffness_n_per_mm", o.spacer.normal_stiffness_n_per_mm},
+            {"lateral_stiffness_n_per_mm", o.spacer.lateral_stiffness_n_per_mm},
+            {"width_mm", o.spacer.width_mm},
+            {"contact_width_mm", o.spacer.contact_width_mm},
+            {"contact_tolerance_mm", o.contact_tolerance_mm},
+            {"basin_fraction", o.basin_fraction}}},
+          {"spacers", spacers}};
+}
+
+}  // namespace
 
 void stage_analyze(const RunPaths& p, const RunOptions& o, const json& c) {
   const json& ac = c["analysis"];
@@ -22,6 +87,13 @@ void stage_analyze(const RunPaths& p, const RunOptions& o, const json& c) {
   LoadedDeployment d = load_deployment(state);
   const Equilibrium eq = require_equilibrium(d, state, "the analysis");
   Progress bar("analyze");
+  // The spacer check first: the analysis below moves the model along the deployment path.
+  bar.update(0, "spacer check");
+  const fab::ProcessProfile prof = fab::load_profile(c["fabrication"]["process"]);
+  simulate::SpacerCheckOptions so;
+  so.spacer.width_mm = prof.spacer_width_mm;
+  const simulate::SpacerCheck spacers = simulate::spacer_check(d.model, d.scene.options, so);
+  io::write_json(p.path("validate/spacers.json"), spacer_check_json(spacers, so, prof.plate_thickness_mm));
   const AnalysisDocument a = analyse_deployment(
       d, eq, modes, intervals, [&bar](double f, const std::string& what) { bar.update(f, what); });
   const std::string svg = simulate::deployment_path_svg(a.path);
@@ -31,7 +103,10 @@ void stage_analyze(const RunPaths& p, const RunOptions& o, const json& c) {
   io::write_json(p.path("validate/motion.json"), motion_to_json(d.model, a.path, a.modes));
   bar.finish(str_cat(a.tensile_plates, " of ", a.forces.size(), " plates in tension; ", a.modes.rigid_modes,
                      " rigid modes, lowest non-rigid stiffness ", a.modes.lowest_nontrivial,
-                     a.path.has_interior_barrier ? "; bistable" : ""));
+                     a.path.has_interior_barrier ? "; bistable" : "", "; spacer check: ",
+                     spacers.holds ? "holds"
+                                   : str_cat(spacers.lost_contact, " of ", spacers.spacers.size(),
+                                             " spacers lose contact")));
 }
 
 }  // namespace umbrella::cli::run

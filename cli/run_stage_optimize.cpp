@@ -7,6 +7,7 @@
 #include "progress.hpp"
 #include "run_config.hpp"
 #include "run_stages.hpp"
+#include "shared.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
@@ -48,6 +49,11 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   opt.fit_weight = oc["fit_weight"].get<double>();
   opt.energy_weight = oc["energy_weight"].get<double>();
   opt.force_weight = oc["force_weight"].get<double>();  // ι of D̂ (1e10: no plate in tension, §5.2.3)
+  // optimize.objective (run --objective) switches terms off, as optimize --objective does.
+  const ObjectiveTerms terms = parse_objective(oc["objective"].get<std::string>());
+  if (!terms.fit) opt.fit_weight = 0;
+  if (!terms.energy) opt.energy_weight = 0;
+  if (!terms.force) opt.force_weight = 0;
   opt.single_height = oc["single_height"].get<bool>();
   opt.attraction_schedule = oc["attraction_schedule"].get<std::vector<double>>();
   opt.algorithm = design::optimization_algorithm_from_string(oc["algorithm"]);
@@ -76,7 +82,8 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"version", 1},
       {"units", "mm"},
       {"algorithm", oc["algorithm"]},
-      {"objective", opt.force_weight > 0 ? "fit,energy,force" : "fit,energy"},
+      // The terms that were on (a term with weight 0 is off whatever the list says).
+      {"objective", ObjectiveTerms{opt.fit_weight > 0, opt.energy_weight > 0, opt.force_weight > 0}.str()},
       {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}, {"force", opt.force_weight}}},
       {"single_height", opt.single_height},
       {"attraction_schedule", opt.attraction_schedule},

@@ -18,7 +18,9 @@ void SpacerSettings::validate() const {
   UMBRELLA_REQUIRE(positive(normal_stiffness_n_per_mm), "spacers: the normal stiffness must be > 0 N/mm");
   UMBRELLA_REQUIRE(std::isfinite(lateral_stiffness_n_per_mm) && lateral_stiffness_n_per_mm >= 0,
                    "spacers: the lateral stiffness must be >= 0 N/mm");
-  UMBRELLA_REQUIRE(std::isfinite(tilt_stiffness_nmm_per_rad), "spacers: the tilt stiffness must be finite");
+  UMBRELLA_REQUIRE(!tilt_stiffness_nmm_per_rad ||
+                       (std::isfinite(*tilt_stiffness_nmm_per_rad) && *tilt_stiffness_nmm_per_rad >= 0),
+                   "spacers: the tilt stiffness must be >= 0 N*mm/rad");
   UMBRELLA_REQUIRE(positive(width_mm), "spacers: the width must be > 0 mm");
   UMBRELLA_REQUIRE(positive(contact_width_mm), "spacers: the contact width must be > 0 mm");
 }
@@ -60,8 +62,8 @@ SpacerTerm::SpacerTerm(const Model& m, std::vector<int> umbrellas, std::vector<d
   }
   // Model units: energy N·mm / D³, length mm / D.
   const double R = s.width_mm / std::sqrt(3.0);
-  const double kr = s.tilt_stiffness_nmm_per_rad > 0 ? s.tilt_stiffness_nmm_per_rad
-                                                     : s.normal_stiffness_n_per_mm * 5 * R * R / 24;
+  const double kr = s.tilt_stiffness_nmm_per_rad ? *s.tilt_stiffness_nmm_per_rad
+                                                 : s.normal_stiffness_n_per_mm * 5 * R * R / 24;
   kn_ = s.normal_stiffness_n_per_mm / D_;
   kt_ = s.lateral_stiffness_n_per_mm / D_;
   kr_ = kr / (D_ * D_ * D_);
@@ -216,6 +218,8 @@ SpacerCheck spacer_check(const Model& actuated, const DeploymentOptions& scene, 
                    "spacer check: the contact tolerance must be >= 0 mm");
   UMBRELLA_REQUIRE(std::isfinite(o.basin_fraction) && o.basin_fraction > 0,
                    "spacer check: the basin fraction must be > 0");
+  UMBRELLA_REQUIRE(std::isfinite(o.friction_coefficient) && o.friction_coefficient >= 0,
+                   "spacer check: the friction coefficient must be >= 0");
   SpacerCheck out;
   Model before = actuated;
   before.reset_parametrization();
@@ -276,6 +280,8 @@ SpacerCheck spacer_check(const Model& actuated, const DeploymentOptions& scene, 
       s.plate_displacement_mm =
           std::max(s.plate_displacement_mm, D * (m.joint_position(j) - before.joint_position(j)).norm());
     if (!s.contact) ++out.lost_contact;
+    if (s.contact && s.friction_ratio > o.friction_coefficient) ++out.above_friction;
+    if (s.contact) out.max_friction_ratio = std::max(out.max_friction_ratio, s.friction_ratio);
     out.spacers.push_back(s);
   }
   out.basin_limit_mm = o.basin_fraction * target_mm.bbox_diagonal();
@@ -296,6 +302,19 @@ SpacerCheck spacer_check(const Model& actuated, const DeploymentOptions& scene, 
   out.actuated = measure_deviation(before, target_mm);
   out.held = measure_deviation(m, target_mm);
   out.state = m.state();
+  if (o.frictionless_variant) {
+    SpacerCheckOptions free = o;
+    free.frictionless_variant = false;
+    free.spacer.lateral_stiffness_n_per_mm = 0;
+    free.spacer.tilt_stiffness_nmm_per_rad = 0.0;
+    const SpacerCheck f = spacer_check(actuated, scene, free);
+    out.frictionless_checked = true;
+    out.frictionless_converged = f.converged;
+    out.frictionless_holds = f.holds;
+    out.frictionless_lost_contact = f.lost_contact;
+    out.frictionless_max_joint_displacement_mm = f.max_joint_displacement_mm;
+    out.frictionless_held = f.held;
+  }
   return out;
 }
 

@@ -138,9 +138,27 @@ TEST(SpacerCheck, ForceOptimisedDomeHolds) {
   EXPECT_TRUE(c.in_basin);
   EXPECT_LT(c.max_joint_displacement_mm, c.basin_limit_mm);
   EXPECT_NEAR(c.held.max_rel, c.actuated.max_rel, 0.1 * c.actuated.max_rel);
+  // The lateral force the spacers must supply is the arms' tangential force on the plates
+  // (plate_forces), several times their compression: friction alone does not locate them, and
+  // frictionless spacers let the plates slide until some open.
+  const auto forces = plate_forces(m);
+  for (const auto& s : c.spacers) {
+    const double arms = forces[2 * s.umbrella].tangential_n;  // the top plate's
+    EXPECT_NEAR(s.lateral_n, arms, 0.1 * arms + 0.05) << "umbrella " << s.umbrella;
+  }
+  EXPECT_GT(c.above_friction, 0);
+  ASSERT_TRUE(c.frictionless_checked);
+  EXPECT_TRUE(c.frictionless_converged);
+  EXPECT_FALSE(c.frictionless_holds);
+  EXPECT_GT(c.frictionless_lost_contact, 0);
+  EXPECT_GT(c.frictionless_max_joint_displacement_mm, 10 * c.max_joint_displacement_mm);
   std::printf(
-      "force-optimised dome: deviation %.3f %% -> %.3f %%, max joint move %.3f mm, %d Newton iterations\n",
-      100 * c.actuated.max_rel, 100 * c.held.max_rel, c.max_joint_displacement_mm, c.newton_iterations);
+      "force-optimised dome: deviation %.3f %% -> %.3f %%, max joint move %.3f mm, %d Newton iterations; %d "
+      "of %zu "
+      "above mu = 0.4 (max ratio %.2f); frictionless: %d lose contact, move %.2f mm, deviation %.3f %%\n",
+      100 * c.actuated.max_rel, 100 * c.held.max_rel, c.max_joint_displacement_mm, c.newton_iterations,
+      c.above_friction, c.spacers.size(), c.max_friction_ratio, c.frictionless_lost_contact,
+      c.frictionless_max_joint_displacement_mm, 100 * c.frictionless_held.max_rel);
 }
 
 // The un-optimised dome: 30 of its 74 plates are in tension. Spacers cannot pull, so some lose

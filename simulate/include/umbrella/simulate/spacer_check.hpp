@@ -7,6 +7,7 @@
 // The check re-solves the equilibrium with the spacers instead of the actuators (same Newton
 // solver, the final check's pins, no attraction) and reports per spacer whether it stayed in
 // contact, its compression force and how far the plates opened.
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -25,9 +26,10 @@ struct SpacerSettings {
   double normal_stiffness_n_per_mm = 5000;
   /// Lateral stiffness while pressed (static friction / glue), N/mm: the post's shear GA/L.
   double lateral_stiffness_n_per_mm = 2500;
-  /// Tilt stiffness while pressed, N·mm/rad; <= 0: the flat end's k_n·I/A = k_n·5R²/24 for the
-  /// hexagon of `width_mm` across flats (R = width/√3).
-  double tilt_stiffness_nmm_per_rad = 0;
+  /// Tilt stiffness, N·mm/rad; unset: the flat end's k_n·I/A = k_n·5R²/24 for the hexagon of
+  /// `width_mm` across flats (R = width/√3). 0 with a lateral stiffness of 0: a frictionless,
+  /// unglued post (pushes only).
+  std::optional<double> tilt_stiffness_nmm_per_rad;
   double width_mm = 8.0;  ///< across flats (fab's ProcessProfile::spacer_width_mm)
   /// Width of the C² onset of the contact (the penalty is cubic over the first `contact_width_mm`
   /// of compression, then quadratic): 1 µm, far below any length the check reports.
@@ -86,6 +88,13 @@ struct SpacerCheckOptions {
   /// opens by a few mm and the structure stays deployed); a collapse towards the rest state moves
   /// plates by the difference of rest and deployed spacing, tens of mm.
   double basin_fraction = 0.01;
+  /// Static friction coefficient on the spacer's free face (assumed, PA12 on PA12 or PMMA: about
+  /// 0.3–0.5): a spacer whose lateral force exceeds μ × its compression slips unless it is
+  /// located (a socket, a pin, glue on both faces).
+  double friction_coefficient = 0.4;
+  /// Also re-solve with frictionless, unglued spacers (no lateral or tilt hold): does the
+  /// structure stay without any lateral location?
+  bool frictionless_variant = true;
   /// Newton settings of the re-solve (the scene's, by default, with the release's tolerance).
   NewtonOptions newton;
   bool use_scene_newton = true;
@@ -116,7 +125,15 @@ struct SpacerCheck {
   double basin_limit_mm = 0;
   bool in_basin = false;  ///< max joint displacement <= basin_limit_mm
   bool holds = false;     ///< converged, every spacer in contact, in the basin
-  ModelState state;       ///< the spacer-held state (placed as the final check places)
+  /// Spacers in contact whose lateral force exceeds friction_coefficient × compression.
+  int above_friction = 0;
+  double max_friction_ratio = 0;
+  /// The frictionless variant (options.frictionless_variant): same criteria.
+  bool frictionless_checked = false, frictionless_converged = false, frictionless_holds = false;
+  int frictionless_lost_contact = 0;
+  double frictionless_max_joint_displacement_mm = 0;
+  Deviation frictionless_held;
+  ModelState state;  ///< the spacer-held state (placed as the final check places)
 };
 
 /// The check of the model's state (an equilibrium of `scene`, e.g. a validated deployment).
