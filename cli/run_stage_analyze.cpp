@@ -57,12 +57,14 @@ json spacer_check_json(const simulate::SpacerCheck& c, const simulate::SpacerChe
           {"friction_coefficient", o.friction_coefficient},
           {"above_friction", c.above_friction},
           {"max_friction_ratio", c.max_friction_ratio},
-          {"frictionless",
-           {{"converged", c.frictionless_converged},
-            {"holds", c.frictionless_holds},
-            {"lost_contact", c.frictionless_lost_contact},
-            {"max_joint_displacement_mm", c.frictionless_max_joint_displacement_mm},
-            {"deviation", deviation_json(c.frictionless_held)}}},
+          // Checked only when the located spacers hold (empty otherwise).
+          {"frictionless", c.frictionless_checked
+                               ? json{{"converged", c.frictionless_converged},
+                                      {"holds", c.frictionless_holds},
+                                      {"lost_contact", c.frictionless_lost_contact},
+                                      {"max_joint_displacement_mm", c.frictionless_max_joint_displacement_mm},
+                                      {"deviation", deviation_json(c.frictionless_held)}}
+                               : json::object()},
           {"deviation_actuated", deviation_json(c.actuated)},
           {"deviation_spacers", deviation_json(c.held)},
           {"settings",

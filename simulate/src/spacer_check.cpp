@@ -302,7 +302,8 @@ SpacerCheck spacer_check(const Model& actuated, const DeploymentOptions& scene, 
   out.actuated = measure_deviation(before, target_mm);
   out.held = measure_deviation(m, target_mm);
   out.state = m.state();
-  if (o.frictionless_variant) {
+  // Only a structure that holds with located spacers asks whether it would without them.
+  if (o.frictionless_variant && out.holds) {
     SpacerCheckOptions free = o;
     free.frictionless_variant = false;
     free.spacer.lateral_stiffness_n_per_mm = 0;

@@ -338,6 +338,26 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_GE(an["deployment_path"]["samples"].size(), 5u);
   EXPECT_NE(slurp(f("validate/path.svg")).find("</svg>"), std::string::npos);
 
+  // The default objective has the plate-force term (issue 18), and the spacer check of the
+  // validated state is in validate/spacers.json, run.json and report.html.
+  EXPECT_EQ(orep["objective"], "fit,energy,force");
+  EXPECT_GT(orep["weights"]["force"].get<double>(), 0);
+  EXPECT_EQ(run["objective"], "fit,energy,force");
+  const json sc = read_json(f("validate/spacers.json"));
+  EXPECT_EQ(sc["format"], "umbrella-fab/spacer-check");
+  ASSERT_EQ(sc["spacers"].size(), 4u);
+  int lost = 0;
+  for (const auto& s : sc["spacers"]) {
+    EXPECT_GT(s["post_length_mm"].get<double>(), 0);
+    EXPECT_LT(s["post_length_mm"].get<double>(), s["spacing_mm"].get<double>());
+    lost += !s["contact"].get<bool>();
+  }
+  EXPECT_EQ(sc["lost_contact"], lost);
+  EXPECT_EQ(sc["holds"].get<bool>(), sc["converged"].get<bool>() && lost == 0 && sc["in_basin"].get<bool>());
+  EXPECT_EQ(run["spacer_check"]["holds"], sc["holds"]);
+  EXPECT_NE(slurp(f("report.html")).find("Spacer check (the actuators replaced by the spacers"),
+            std::string::npos);
+
   // Fabrication: STEP in mm with every part, watertight STLs, BOM, export report, layout.
   const std::string step = slurp(f("fab/umbrella.step"));
   EXPECT_EQ(step.rfind("ISO-10303-21;", 0), 0u);
@@ -412,12 +432,15 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_EQ(read_json(f("validate/analysis.json"))["stiffness"]["nonrigid_modes"], 5);
 }
 
-// The small design's settings with `extra` merged in (one more top-level section).
+// The small design's settings with `extra` merged in (one more top-level section). Fit and energy
+// only: these tests are about how the run handles its stages, and in 3 iterations the force term's
+// first line search on this cap fails (every trial equilibrium runs out of iterations), which would
+// leave the heights unchanged.
 std::string small_config_with(const test::TempDir& tmp, const std::string& extra) {
   const std::string cfg = tmp.file("config.json");
   std::ofstream(cfg) << R"({"format": "umbrella-fab/run-config", "version": 1,
     "design": {"cells": 2, "anchor": "cell", "clip": "centroid"},
-    "optimize": {"quick_max_iterations": 3},
+    "optimize": {"quick_max_iterations": 3, "objective": "fit,energy"},
     "analysis": {"quick_modes": 2, "quick_path_intervals": 2}, )"
                      << extra << "}";
   return cfg;
@@ -487,8 +510,12 @@ TEST(RunCli, QuickRunOnTheReferenceSaddleTargetConverges) {
   const std::string target = write_reference_saddle_obj(tmp);
   const std::string out = tmp.file("out"), log = tmp.file("stderr");
   auto f = [&](const std::string& rel) { return (fs::path(out) / rel).string(); };
-  const int code = sh("'" + std::string(UMBRELLA_CLI) + "' run '" + target + "' -o '" + out + "' --quick >'" +
-                      tmp.file("stdout") + "' 2>'" + log + "'");
+  // 15 optimisation iterations (the quick budget before the force term was on by default, 50 now):
+  // the test is about convergence of every stage, and 50 cost a minute.
+  const std::string cfg = tmp.file("saddle.json");
+  std::ofstream(cfg) << R"({"optimize": {"quick_max_iterations": 15}})";
+  const int code = sh("'" + std::string(UMBRELLA_CLI) + "' run '" + target + "' -o '" + out + "' --config '" +
+                      cfg + "' --quick >'" + tmp.file("stdout") + "' 2>'" + log + "'");
   ASSERT_EQ(code, 0) << slurp(log);
   EXPECT_EQ(slurp(tmp.file("stdout")), "");
   EXPECT_EQ(slurp(log).find("did not converge"), std::string::npos) << slurp(log);
@@ -515,6 +542,7 @@ TEST(RunCli, AnOptimisedDesignWorseThanTheInitialOneIsFlagged) {
   const std::string kNote = "The optimised design, deployed from rest, deviates more than the initial design";
   ASSERT_LT(read_json(f("run.json"))["deviation_optimized"]["max_rel"].get<double>(),
             read_json(f("run.json"))["deviation_initial"]["max_rel"].get<double>());
+  EXPECT_EQ(read_json(f("run.json"))["objective"], "fit,energy");
   EXPECT_EQ(slurp(f("report.html")).find(kNote), std::string::npos) << "an improved design is not flagged";
 
   json preview = read_json(f("preview/report.json"));
@@ -588,6 +616,11 @@ TEST(RunCli, BadInputExitsWith2AndNamesTheProblem) {
   std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"attraction_schedule": [1e-3, 0]}})";
   EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
   EXPECT_NE(slurp(tmp.file("log")).find("optimize.attraction_schedule[1]: expected a number > 0, got 0"),
+            std::string::npos)
+      << slurp(tmp.file("log"));
+
+  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --objective fit,stress", tmp.file("log")), 2);
+  EXPECT_NE(slurp(tmp.file("log")).find("--objective: \"stress\" is not one of fit, energy, force"),
             std::string::npos)
       << slurp(tmp.file("log"));
 

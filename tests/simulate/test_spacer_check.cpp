@@ -190,6 +190,7 @@ TEST(SpacerCheck, DomeWithPlatesInTensionDoesNotHold) {
   // Opened by a few mm, not collapsed: still the deployed equilibrium's basin.
   EXPECT_TRUE(c.converged) << c.reason;
   EXPECT_TRUE(c.in_basin);
+  EXPECT_FALSE(c.frictionless_checked);  // nothing to learn from it when located spacers fail
   std::printf(
       "un-optimised dome: %d of %zu spacers lose contact, deviation %.3f %% -> %.3f %%, max joint move %.2f "
       "mm\n",

@@ -92,8 +92,8 @@ struct SpacerCheckOptions {
   /// 0.3–0.5): a spacer whose lateral force exceeds μ × its compression slips unless it is
   /// located (a socket, a pin, glue on both faces).
   double friction_coefficient = 0.4;
-  /// Also re-solve with frictionless, unglued spacers (no lateral or tilt hold): does the
-  /// structure stay without any lateral location?
+  /// Also re-solve with frictionless, unglued spacers (no lateral or tilt hold) when the check
+  /// holds: does the structure stay without any lateral location?
   bool frictionless_variant = true;
   /// Newton settings of the re-solve (the scene's, by default, with the release's tolerance).
   NewtonOptions newton;
