@@ -2,8 +2,10 @@
 // Does the deployed structure stay deployed when the actuators are replaced by the passive
 // spacers that are built (paper §5.2.3; fab's spacer: a rigid post of length s − plate thickness
 // between the plates, glued to one plate at most)? A spacer pushes and never pulls: it is a
-// one-sided contact on the plate gap a·(q_t − q_b) − s, and while it is pressed it holds the
-// plates laterally and against tilting (static friction on the free face, the glue on the other).
+// one-sided contact on the plate gap a·(q_t − q_b) − s, and it holds the plates laterally and
+// against tilting (static friction on the free face, the glue on the other; SpacerTerm says why
+// this hold is not switched off when a spacer opens, and the check reports whether friction can
+// supply it, and whether frictionless spacers would still hold).
 // The check re-solves the equilibrium with the spacers instead of the actuators (same Newton
 // solver, the final check's pins, no attraction) and reports per spacer whether it stayed in
 // contact, its compression force and how far the plates opened.
@@ -24,7 +26,7 @@ struct SpacerSettings {
   /// N/mm), so the post is nearly rigid next to what it holds, while the Hessian stays within
   /// ~20× the actuators' (k_h = 1 model unit = D N/mm, ≈ 260 N/mm on the dome).
   double normal_stiffness_n_per_mm = 5000;
-  /// Lateral stiffness while pressed (static friction / glue), N/mm: the post's shear GA/L.
+  /// Lateral stiffness (static friction / glue), N/mm: of the order of the post's shear GA/L.
   double lateral_stiffness_n_per_mm = 2500;
   /// Tilt stiffness, N·mm/rad; unset: the flat end's k_n·I/A = k_n·5R²/24 for the hexagon of
   /// `width_mm` across flats (R = width/√3). 0 with a lateral stiffness of 0: a frictionless,
