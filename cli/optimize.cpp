@@ -125,6 +125,7 @@ void register_optimize(CLI::App& app, Action& action) {
     double max_height_step = 0.25;
     std::vector<double> attraction_schedule;
     double ftol = 1e-7, xtol = 1e-7;
+    design::ConvergenceRule convergence;
     std::string force_threshold = "auto";
   };
   auto o = std::make_shared<Opts>();
@@ -165,6 +166,22 @@ void register_optimize(CLI::App& app, Action& action) {
       ->capture_default_str();
   sub->add_option("--max-iters", o->max_iterations, "accepted optimisation iterations")
       ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  sub->add_option(
+         "--converge-window", o->convergence.window,
+         "stop once, over this many accepted iterations, J fell by less than --converge-objective and "
+         "the best max deviation improved by less than --converge-deviation (0: run to --max-iters "
+         "or NLopt's tolerances)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  sub->add_option("--converge-objective", o->convergence.objective_change,
+                  "relative decrease of J over the window below which J has stalled")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--converge-deviation", o->convergence.deviation_change,
+                  "relative improvement of the best max deviation over the window below which the shape has "
+                  "stalled")
+      ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   sub->add_option("--ftol", o->ftol, "NLopt relative objective tolerance")
       ->check(CLI::Range(0.0, 1.0))
@@ -214,6 +231,7 @@ void register_optimize(CLI::App& app, Action& action) {
       opt.single_height = o->single_height;
       opt.algorithm = design::optimization_algorithm_from_string(o->algorithm);
       opt.max_iterations = o->max_iterations;
+      opt.convergence = o->convergence;
       opt.relative_objective_tolerance = o->ftol;
       opt.relative_parameter_tolerance = o->xtol;
       opt.equilibrium.max_iterations = o->equilibrium_iterations;
@@ -241,8 +259,9 @@ void register_optimize(CLI::App& app, Action& action) {
           hopt.num_variables(), o->algorithm, o->objective, opt.fit_weight, opt.energy_weight,
           opt.force_weight, hopt.force_threshold() * std::pow(model.length_scale(), 2));
       const design::OptimizationReport rep = design::run_height_optimization(hopt, opt);
-      spdlog::info("NLopt status {} after {} iterations / {} evaluations ({} rejected), {:.1f} s", rep.status,
-                   rep.iterations, rep.evaluations, rep.rejected_evaluations, rep.wall_time_s);
+      spdlog::info("optimiser status {} after {} iterations / {} evaluations ({} rejected), {:.1f} s: {}",
+                   rep.status, rep.iterations, rep.evaluations, rep.rejected_evaluations, rep.wall_time_s,
+                   rep.stop_reason);
 
       // Two validations: the authors' (release the attraction from the optimised equilibrium,
       // pinned: method-notes §3.6) and a deployment of the optimised design from rest, which a

@@ -77,13 +77,20 @@ CgResult steihaug_cg(const std::function<VectorXd(const VectorXd&)>& H, const Ve
 
 }  // namespace
 
+double projected_gradient_norm(const VectorXd& g, const VectorXd& p, const VectorXd& lower) {
+  double s = 0;
+  for (int i = 0; i < g.size(); ++i)
+    if (!(p[i] <= lower[i] * (1 + 1e-12) && g[i] > 0)) s += g[i] * g[i];
+  return std::sqrt(s);
+}
+
 // Bound-constrained trust-region Newton-CG (the authors' Knitro "active-set + CG" in spirit):
 // the variables at their lower bound with the gradient pushing outwards are held; Steihaug CG
 // on the others with exact Hessian-vector products (hessian_vector_product); the step is
 // projected onto the bounds, and accepted when J decreases by at least 10 % of the model's
 // prediction; the radius grows after good steps and shrinks after poor or rejected ones.
 void run_newton_cg(HeightOptimizer& hopt, const OptimizationOptions& options, OptimizationReport& rep,
-                   VectorXd& p, double& J, VectorXd& g) {
+                   VectorXd& p, double& J, VectorXd& g, ConvergenceMonitor& monitor) {
   const VectorXd lower = hopt.lower_bounds();
   const int nv = static_cast<int>(p.size());
   const int max_evaluations =
@@ -145,9 +152,16 @@ void run_newton_cg(HeightOptimizer& hopt, const OptimizationOptions& options, Op
       hopt.remember_best();
       g = hopt.gradient();
       ++rep.iterations;
-      IterationRecord rec{rep.iterations, evaluations, t, g.norm(), hopt.deviation().max_rel};
+      IterationRecord rec{
+          rep.iterations,          evaluations, t, g.norm(), projected_gradient_norm(g, p, lower),
+          hopt.deviation().max_rel};
       rep.history.push_back(rec);
       if (options.on_iteration) options.on_iteration(rec);
+      rep.stop_reason = monitor.add(J, rec.deviation_max_rel, rec.projected_gradient_norm);
+      if (!rep.stop_reason.empty()) {
+        rep.status = "CONVERGED";
+        break;
+      }
       if (rho > 0.75 && d.norm() > 0.8 * radius) radius *= 2;
       if (std::abs(previous - J) <= options.relative_objective_tolerance * std::abs(J)) {
         rep.status = "FTOL_REACHED";

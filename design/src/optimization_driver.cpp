@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <nlopt.hpp>
 #include <tuple>
 
@@ -64,6 +65,19 @@ nlopt::algorithm nlopt_algorithm(OptimizationAlgorithm a) {
   return nlopt::LD_LBFGS;
 }
 
+// The stop in words when the convergence rule did not fire (the cap or NLopt's own tolerances).
+std::string stop_reason_of_status(const std::string& status, const OptimizationOptions& o) {
+  if (status == "MAX_ITERATIONS")
+    return str_cat("reached the cap of ", o.max_iterations,
+                   " accepted iterations (max_iterations) before converging");
+  if (status == "MAXEVAL_REACHED") return "reached the cap on objective evaluations (max_evaluations)";
+  if (status == "FTOL_REACHED") return "the last step changed J by less than the relative tolerance (ftol)";
+  if (status == "XTOL_REACHED")
+    return "the last step changed the heights by less than the relative tolerance (xtol)";
+  if (status == "GRADIENT_TOLERANCE") return "the projected gradient fell below gradient_tolerance";
+  return str_cat("the optimiser stopped: ", status);
+}
+
 }  // namespace
 
 OptimizationReport run_height_optimization(HeightOptimizer& hopt, const OptimizationOptions& options) {
@@ -83,10 +97,17 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   rep.gradient_norm_before = g.norm();
   VectorXd best_p = p;
   double best_J = rep.before.total;
+  ConvergenceMonitor monitor(options.convergence);
   {
-    IterationRecord rec{0, 1, rep.before, rep.gradient_norm_before, hopt.deviation().max_rel};
+    IterationRecord rec{0,
+                        1,
+                        rep.before,
+                        rep.gradient_norm_before,
+                        projected_gradient_norm(g, p, lower),
+                        hopt.deviation().max_rel};
     rep.history.push_back(rec);
     if (options.on_iteration) options.on_iteration(rec);
+    monitor.add(rec.terms.total, rec.deviation_max_rel, rec.projected_gradient_norm);
   }
 
   // Leave the optimizer at the best equilibrium (warm start from it: zero or one Newton step) and
@@ -100,12 +121,13 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     rep.deviation_after = hopt.deviation();
     std::tie(rep.top_mm, rep.bottom_mm) = hopt.heights_mm(best_p);
     rep.newton_iterations = hopt.newton_iterations() - newton0;
+    if (rep.stop_reason.empty()) rep.stop_reason = stop_reason_of_status(rep.status, options);
     rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;
   };
   if (options.algorithm == OptimizationAlgorithm::NewtonCg) {
     double J = best_J;
-    run_newton_cg(hopt, options, rep, best_p, J, g);
+    run_newton_cg(hopt, options, rep, best_p, J, g, monitor);
     best_J = J;
     return finish();
   }
@@ -121,9 +143,11 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     VectorXd* best_p;
     double* best_J;
     bool* hit_max;
+    ConvergenceMonitor* monitor;
+    const VectorXd* lower;
     int evaluations = 1;
     int stage_iterations0 = 0;  // budgets apply per attraction stage
-  } ctx{&hopt, nullptr, &options, &rep, &best_p, &best_J, &hit_max_iterations};
+  } ctx{&hopt, nullptr, &options, &rep, &best_p, &best_J, &hit_max_iterations, &monitor, &lower};
   auto objective = [](const std::vector<double>& xv, std::vector<double>& grad, void* data) -> double {
     auto& c = *static_cast<Ctx*>(data);
     const VectorXd x = Eigen::Map<const VectorXd>(xv.data(), static_cast<int>(xv.size()));
@@ -138,21 +162,25 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       std::fill(grad.begin(), grad.end(), 0.0);
       return HUGE_VAL;
     }
-    double gnorm = 0;
+    double gnorm = 0, pgnorm = std::numeric_limits<double>::quiet_NaN();
     if (!grad.empty()) {
       const VectorXd gp = c.h->gradient();
       std::copy(gp.data(), gp.data() + gp.size(), grad.begin());
       gnorm = gp.norm();
+      pgnorm = projected_gradient_norm(gp, x, *c.lower);
     }
     if (t.total < *c.best_J) {
       *c.best_J = t.total;
       *c.best_p = x;
       c.h->remember_best();
       ++c.rep->iterations;
-      IterationRecord rec{c.rep->iterations, c.evaluations, t, gnorm, c.h->deviation().max_rel};
+      IterationRecord rec{c.rep->iterations, c.evaluations, t, gnorm, pgnorm, c.h->deviation().max_rel};
       c.rep->history.push_back(rec);
       if (c.options->on_iteration) c.options->on_iteration(rec);
-      if (c.rep->iterations - c.stage_iterations0 >= c.options->max_iterations) {
+      c.rep->stop_reason = c.monitor->add(t.total, rec.deviation_max_rel, pgnorm);
+      if (!c.rep->stop_reason.empty()) {
+        c.o->force_stop();
+      } else if (c.rep->iterations - c.stage_iterations0 >= c.options->max_iterations) {
         *c.hit_max = true;
         c.o->force_stop();
       }
@@ -164,6 +192,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   // point with a fresh memory, at most max_restarts times, within the same budgets.
   for (std::size_t stage = 0; stage <= options.attraction_schedule.size(); ++stage) {
     hit_max_iterations = false;
+    rep.stop_reason.clear();
     ctx.stage_iterations0 = rep.iterations;
     const int stage_evaluations0 = ctx.evaluations;
     if (stage > 0) {
@@ -176,6 +205,8 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       best_J = t.total;
       spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %",
                    hopt.simulation_attraction(), t.total, 100 * hopt.deviation().max_rel);
+      monitor.reset();  // each stage converges on its own
+      monitor.add(t.total, hopt.deviation().max_rel, std::numeric_limits<double>::quiet_NaN());
     }
     for (int run = 0;; ++run) {
       const int iterations_before = rep.iterations;
@@ -197,8 +228,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
         rep.status = nlopt_status(r);
         rep.success = r > 0;
       } catch (const nlopt::forced_stop&) {
-        rep.status = hit_max_iterations ? "MAX_ITERATIONS" : "FORCED_STOP";
-        rep.success = hit_max_iterations;  // our own stopping rule on accepted iterations
+        const bool converged = !rep.stop_reason.empty();
+        rep.status = converged ? "CONVERGED" : hit_max_iterations ? "MAX_ITERATIONS" : "FORCED_STOP";
+        rep.success = converged || hit_max_iterations;  // our own stopping rules on accepted iterations
       } catch (const nlopt::roundoff_limited&) {
         rep.status = "ROUNDOFF_LIMITED";  // a failure code of NLopt, reported as such
         rep.success = false;

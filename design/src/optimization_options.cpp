@@ -69,6 +69,7 @@ void OptimizationOptions::validate() const {
                    "optimize: --max-iters must lie in [1, 100000], got ", max_iterations);
   UMBRELLA_REQUIRE(relative_objective_tolerance >= 0 && relative_parameter_tolerance >= 0,
                    "optimize: tolerances must be >= 0");
+  convergence.validate();
   equilibrium.validate();
 }
 

@@ -66,8 +66,10 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
                  {"evaluation", it.evaluations},
                  {"terms", terms_to_json(it.terms)},
                  {"gradient_norm", it.gradient_norm},
+                 {"projected_gradient_norm", it.projected_gradient_norm},
                  {"deviation_max_rel", it.deviation_max_rel}});
   return {{"status", r.status},
+          {"stop_reason", r.stop_reason},
           {"success", r.success},
           {"iterations", r.iterations},
           {"evaluations", r.evaluations},

@@ -50,7 +50,41 @@ struct IterationRecord {
   int evaluations = 0;
   ObjectiveTerms terms;
   double gradient_norm = 0;
+  double projected_gradient_norm = 0;  ///< components held at their lower bound removed
   double deviation_max_rel = 0;
+};
+
+/// When an optimisation (stage) has converged — the design has stopped improving (issue 22). On
+/// the dome the maximum deviation stops improving after ~15 iterations and oscillates by ±5 %
+/// while J keeps creeping down in the energy term for 60 more, so a rule on the latest values
+/// never fires; it compares the best-so-far values over a window instead. Converged when either
+///  * over the last `window` accepted iterations J fell by less than `objective_change` (relative
+///    to the current J) and the best maximum deviation so far improved by less than
+///    `deviation_change` (relative to it): the shape and the objective both stalled; or
+///  * the projected gradient norm fell below `gradient_ratio` × its value at the stage's start.
+/// max_iterations stays the cap; the report says which rule stopped (OptimizationReport::stop_reason).
+struct ConvergenceRule {
+  int window = 10;                 ///< accepted iterations; 0 switches the rule off
+  double objective_change = 0.03;  ///< relative decrease of J over the window
+  double deviation_change = 0.01;  ///< relative improvement of the best max deviation over the window
+  double gradient_ratio = 1e-3;    ///< projected gradient norm relative to the stage's first
+  void validate() const;
+};
+
+/// Applies a ConvergenceRule to the accepted iterates of one stage.
+class ConvergenceMonitor {
+ public:
+  explicit ConvergenceMonitor(const ConvergenceRule& rule) : rule_(rule) {}
+  /// Forgets the iterates (a new attraction stage starts its own window).
+  void reset();
+  /// Records an accepted iterate (the stage's start first); `projected_gradient_norm` may be NaN
+  /// when unknown. Returns why the stage has converged, or an empty string.
+  std::string add(double J, double deviation_max_rel, double projected_gradient_norm);
+
+ private:
+  ConvergenceRule rule_;
+  std::vector<double> J_, best_deviation_;
+  double gradient0_ = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct OptimizationOptions {
@@ -78,6 +112,8 @@ struct OptimizationOptions {
   OptimizationAlgorithm algorithm = OptimizationAlgorithm::Lbfgs;
   /// Stop after this many accepted (objective-decreasing) iterations, per attraction stage. Default 100.
   int max_iterations = 100;
+  /// The usual exit: stop once the design has stopped improving (ConvergenceRule).
+  ConvergenceRule convergence;
   /// newton-cg: initial trust radius as a fraction of min_height, and the stop on the projected
   /// gradient norm relative to max(1, |J|).
   double trust_radius = 0.05;
@@ -170,10 +206,12 @@ class HeightOptimizer {
 };
 
 struct OptimizationReport {
-  std::string status;    ///< NLopt result ("FTOL_REACHED", "ROUNDOFF_LIMITED", ...)
-  bool success = false;  ///< NLopt returned a success code (> 0)
-  int iterations = 0;    ///< accepted, objective-decreasing iterations
-  int evaluations = 0;   ///< objective evaluations (equilibrium solves)
+  std::string
+      status;  ///< "CONVERGED" (ConvergenceRule), "MAX_ITERATIONS", NLopt's result ("FTOL_REACHED", ...)
+  std::string stop_reason;  ///< why it stopped, in words (the rule that fired, or the status)
+  bool success = false;     ///< NLopt returned a success code (> 0)
+  int iterations = 0;       ///< accepted, objective-decreasing iterations
+  int evaluations = 0;      ///< objective evaluations (equilibrium solves)
   int newton_iterations = 0;
   int rejected_evaluations = 0;     ///< failed equilibria (returned +∞, never accepted)
   int restarts = 0;                 ///< NLopt restarts after line-search failures (max_restarts)
