@@ -6,6 +6,7 @@
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <tuple>
 
@@ -31,6 +32,19 @@ void apply_fixed(SpMat& H, const std::vector<bool>& fixed) {
     for (SpMat::InnerIterator it(H, k); it; ++it)
       if (fixed[it.row()] || fixed[it.col()]) it.valueRef() = (it.row() == it.col()) ? 1.0 : 0.0;
 }
+
+// Adds the wall time of its scope to a profile entry.
+class ScopedTimer {
+ public:
+  explicit ScopedTimer(double& total) : total_(total), t0_(std::chrono::steady_clock::now()) {}
+  ~ScopedTimer() { total_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0_).count(); }
+  ScopedTimer(const ScopedTimer&) = delete;
+  ScopedTimer& operator=(const ScopedTimer&) = delete;
+
+ private:
+  double& total_;
+  std::chrono::steady_clock::time_point t0_;
+};
 
 double max_row_sum(const SpMat& A) {
   VectorXd rs = VectorXd::Zero(A.rows());
@@ -67,8 +81,11 @@ struct HeightOptimizer::Impl {
   int accepted_version = 0, factor_version = -1;
   std::unique_ptr<Eigen::CholmodDecomposition<SpMat, Eigen::Lower>> factor;
   std::vector<bool> factor_fixed;
+  std::vector<int> analyzed_outer, analyzed_inner;  // the pattern factor's analysis was done for
+  simulate::Triplets hessian_triplets;
   int predictions_used = 0, predictions_tried = 0;
   int solves = 0, newton_iterations = 0;
+  EvaluationProfile profile;
 
   explicit Impl(const simulate::Model& m) : model(m) {}
 
@@ -121,48 +138,78 @@ struct HeightOptimizer::Impl {
   // variables removed, factorised once per accepted state.
   void factorize_at_accepted() {
     if (factor && factor_version == accepted_version) return;
+    ScopedTimer timer(profile.factorization_s);
+    ++profile.factorizations;
     model.set_state(accepted);
     apply_rest_lengths(accepted_rest);
     model.reset_parametrization();
     const int n = model.num_dofs();
     VectorXd gU = VectorXd::Zero(n);
-    simulate::Triplets trip;
-    problem->evaluate(&gU, &trip);
-    factor_fixed = fixed_variables(gU);
     SpMat H(n, n);
-    H.setFromTriplets(trip.begin(), trip.end());
-    SpMat M(n, n);
     {
-      simulate::Triplets mt;
-      model.mass_metric(mt);
-      M.setFromTriplets(mt.begin(), mt.end());
+      ScopedTimer assembly_timer(profile.assembly_s);
+      hessian_triplets.clear();  // keeps its capacity: no reallocation per evaluation
+      problem->evaluate(&gU, &hessian_triplets);
+      H.setFromTriplets(hessian_triplets.begin(), hessian_triplets.end());
     }
-    H += 0.0 * M;  // share the metric's pattern so a shifted matrix has the same structure
+    factor_fixed = fixed_variables(gU);
     apply_fixed(H, factor_fixed);
-    apply_fixed(M, factor_fixed);
     // CHOLMOD picks simplicial or supernodal itself (as in the Newton solver: the rod Hessians are
-    // too sparse for a supernodal factorisation to pay); LLᵀ, so an indefinite H fails.
+    // too sparse for a supernodal factorisation to pay); LLᵀ, so an indefinite H fails. The
+    // symbolic analysis is redone only when the pattern changes (it does not between evaluations:
+    // fixed variables keep their entries as zeros), 5 ms of the dome's ~35 ms per factorisation.
+    analyze_if_new_pattern(H);
+    factor->factorize(H);
+    if (factor->info() != Eigen::Success) factorize_shifted(H);
+    factor_version = accepted_version;
+  }
+
+  void analyze_if_new_pattern(const SpMat& A) {
+    const bool same = factor && analyzed_outer.size() == static_cast<std::size_t>(A.outerSize() + 1) &&
+                      std::equal(analyzed_outer.begin(), analyzed_outer.end(), A.outerIndexPtr()) &&
+                      analyzed_inner.size() == static_cast<std::size_t>(A.nonZeros()) &&
+                      std::equal(analyzed_inner.begin(), analyzed_inner.end(), A.innerIndexPtr());
+    if (same) return;
+    ScopedTimer analysis_timer(profile.analysis_s);
+    ++profile.analyses;
     factor = std::make_unique<Eigen::CholmodDecomposition<SpMat, Eigen::Lower>>();
     factor->setMode(Eigen::CholmodAuto);
     factor->cholmod().final_asis = 0;
     factor->cholmod().final_ll = 1;
     factor->cholmod().print = 0;
-    factor->analyzePattern(H);
-    factor->factorize(H);
+    factor->analyzePattern(A);
+    analyzed_outer.assign(A.outerIndexPtr(), A.outerIndexPtr() + A.outerSize() + 1);
+    analyzed_inner.assign(A.innerIndexPtr(), A.innerIndexPtr() + A.nonZeros());
+  }
+
+  // H indefinite at x* (rare): shift it by the mass metric, τ grown ×4 until the factorisation
+  // succeeds (the adjoint is then only approximate; logged). The metric is assembled only here,
+  // 6 ms per evaluation on the dome when it was built every time.
+  void factorize_shifted(const SpMat& H) {
+    const int n = model.num_dofs();
+    SpMat M(n, n);
+    {
+      ScopedTimer metric_timer(profile.metric_s);
+      simulate::Triplets mt;
+      model.mass_metric(mt);
+      M.setFromTriplets(mt.begin(), mt.end());
+    }
+    apply_fixed(M, factor_fixed);
+    const SpMat Hm = H + 0.0 * M;  // the union pattern, shared by every shifted matrix
+    analyze_if_new_pattern(Hm);
     double tau = 0;
     const double scale = max_row_sum(H) / std::max(max_row_sum(M), 1e-300);
-    for (int tries = 0; factor->info() != Eigen::Success && tries < 60; ++tries) {
-      // Indefinite at x*: shift by the metric (the adjoint is then only approximate; logged).
+    for (int tries = 0; tries < 60; ++tries) {
       tau = tau == 0 ? 1e-10 : 4 * tau;
-      factor->factorize(SpMat(H + (tau * scale) * M));
+      factor->factorize(SpMat(Hm + (tau * scale) * M));
+      if (factor->info() == Eigen::Success) break;
     }
     if (factor->info() != Eigen::Success) {
       factor.reset();
+      analyzed_outer.clear();
       throw SolverError("optimize: the equilibrium Hessian could not be factorised");
     }
-    if (tau > 0)
-      spdlog::warn("optimize: equilibrium Hessian indefinite, adjoint solved with metric shift {:.2e}", tau);
-    factor_version = accepted_version;
+    spdlog::warn("optimize: equilibrium Hessian indefinite, adjoint solved with metric shift {:.2e}", tau);
   }
 
   // First-order prediction of the equilibrium for new rest lengths L (method-notes §3.5): from
@@ -332,8 +379,12 @@ int HeightOptimizer::equilibrium_solves() const {
 int HeightOptimizer::newton_iterations() const {
   return impl_->newton_iterations;
 }
+const EvaluationProfile& HeightOptimizer::profile() const {
+  return impl_->profile;
+}
 
 simulate::Deviation HeightOptimizer::deviation() const {
+  ScopedTimer timer(impl_->profile.deviation_s);
   return simulate::measure_deviation(impl_->model, *impl_->target_mm);
 }
 
@@ -392,16 +443,35 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
   }
   // Warm start from the last accepted equilibrium, moved by the first-order prediction of the
   // equilibrium change (method-notes §3.5) when that lowers the energy.
+  ++I.profile.evaluations;
   I.model.set_state(I.accepted);
   I.apply_rest_lengths(L);
-  I.predict_equilibrium(L);
-  const simulate::NewtonReport r =
-      simulate::solve_equilibrium(*I.problem, I.opt.equilibrium, I.newton_workspace.get());
+  {
+    // The prediction's own time, without the factorisation it may trigger (counted there).
+    const double factorization0 = I.profile.factorization_s;
+    {
+      ScopedTimer timer(I.profile.prediction_s);
+      I.predict_equilibrium(L);
+    }
+    I.profile.prediction_s -= I.profile.factorization_s - factorization0;
+  }
+  simulate::NewtonReport r;
+  {
+    ScopedTimer timer(I.profile.equilibrium_s);
+    r = simulate::solve_equilibrium(*I.problem, I.opt.equilibrium, I.newton_workspace.get());
+  }
   ++I.solves;
   I.newton_iterations += r.iterations;
+  spdlog::debug("optimize: evaluation {}: {} Newton iterations, {:.3f} s ({}), prediction {}/{} used",
+                I.profile.evaluations, r.iterations, r.time_total_s, r.reason, I.predictions_used,
+                I.predictions_tried);
   if (!r.converged) return reject("equilibrium failed: " + r.reason);
   I.model.reset_parametrization();
-  const ObjectiveTerms t = I.terms();
+  ObjectiveTerms t;
+  {
+    ScopedTimer timer(I.profile.terms_s);
+    t = I.terms();
+  }
   if (!std::isfinite(t.total)) return reject("objective is not finite at the equilibrium");
   I.accepted = I.model.state();
   I.accepted_rest = L;
@@ -553,6 +623,8 @@ VectorXd HeightOptimizer::gradient() {
   m.reset_parametrization();
   const int n = m.num_dofs();
   I.factorize_at_accepted();
+  ++I.profile.gradients;
+  ScopedTimer timer(I.profile.adjoint_s);
   const std::vector<bool>& fixed = I.factor_fixed;
   // ∂J/∂x = (γ/U0) ∂E/∂x + ∂T/∂x (closest points re-projected: envelope theorem, §2.6).
   VectorXd gE = VectorXd::Zero(n), gT = VectorXd::Zero(n);

@@ -3,6 +3,8 @@
 
 #include <spdlog/spdlog.h>
 #include <chrono>
+#include <cstdlib>
+#include <ctime>
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
@@ -44,6 +46,11 @@ struct OptimizeRow {
   std::string validation_reason;
   double validated_max_rel = 0, validated_mean_rel = 0;
   design::PlateSummary plates;
+  double setup_s = 0;       ///< HeightOptimizer construction: the re-solve in the optimisation scene
+  double total_s = 0;       ///< setup + run_height_optimization: the optimisation's whole cost
+  double deployment_s = 0;  ///< the validation: the optimised design deployed from rest, same run
+  int deployment_newton_iterations = 0;
+  design::EvaluationProfile profile;
   bool released = false;
   double released_max_rel = 0;
   design::PlateSummary released_plates;
@@ -60,8 +67,12 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
   opt.algorithm = c.algorithm;
   opt.max_iterations = max_iterations;
   try {
+    const auto t0 = Clock::now();
     design::HeightOptimizer hopt(deployed, opt);
+    row.setup_s = seconds_since(t0);
     row.report = design::run_height_optimization(hopt, opt);
+    row.total_s = seconds_since(t0);
+    row.profile = hopt.profile();
     simulate::Model rel = hopt.model();
     const simulate::DeploymentReport rr = design::release_validation(hopt, dep, &rel);
     row.released = rr.converged;
@@ -74,11 +85,46 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
     row.validation_reason = val.reason;
     row.validated_max_rel = val.deviation.max_rel;
     row.validated_mean_rel = val.deviation.mean_rel;
+    row.deployment_s = val.wall_time_s;
+    row.deployment_newton_iterations = val.newton_iterations;
     row.plates = design::summarize_plate_forces(simulate::plate_forces(check));
   } catch (const std::exception& e) {
     row.error = e.what();
   }
   return row;
+}
+
+// The conditions of a measurement, for the report: UTC date, threads, 1-minute load average.
+std::string utc_now() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%d %H:%M UTC", std::gmtime(&t));
+  return buf;
+}
+std::string threads_setting() {
+  const char* v = std::getenv("OMP_NUM_THREADS");
+  return v && *v ? v : "all cores (OMP_NUM_THREADS unset)";
+}
+double load_average() {
+  double l[1] = {NAN};
+  return getloadavg(l, 1) == 1 ? l[0] : NAN;
+}
+
+// Where the optimisation's time went, per evaluation (ms), from the optimizer's profile.
+std::string profile_row(const std::string& name, const design::OptimizationReport& rep,
+                        const design::EvaluationProfile& p) {
+  const double n = std::max(1, p.evaluations);
+  const double known =
+      p.prediction_s + p.equilibrium_s + p.terms_s + p.factorization_s + p.adjoint_s + p.deviation_s;
+  auto ms = [&](double s) { return bench_number(1e3 * s / n); };
+  std::ostringstream os;
+  os << "| " << name << " | " << p.evaluations << " | " << bench_number(1e3 * rep.wall_time_s / n) << " | "
+     << ms(p.equilibrium_s) << " | " << bench_number(static_cast<double>(rep.newton_iterations) / n) << " | "
+     << ms(p.prediction_s) << " | " << ms(p.terms_s) << " | " << ms(p.factorization_s) << " ("
+     << p.factorizations << ", assembly " << ms(p.assembly_s) << ", metric " << ms(p.metric_s)
+     << ", analysis " << ms(p.analysis_s) << ") | " << ms(p.adjoint_s) << " | " << ms(p.deviation_s) << " | "
+     << ms(rep.wall_time_s - known) << " |\n";
+  return os.str();
 }
 
 }  // namespace
@@ -94,6 +140,8 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
     UMBRELLA_REQUIRE(known, "bench optimize: --only: unknown configuration \"", name, "\"");
   }
   fs::create_directories(o.out);
+  const std::string started = utc_now();
+  const double load_start = load_average();
   simulate::DeploymentOptions dep;
   dep.model.edges_per_segment = o.subdivisions;
   simulate::Model deployed(d, dep.model);
@@ -114,17 +162,20 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
       spdlog::warn("  {} failed: {}", c.name, r.error);
     else
       spdlog::info(
-          "  {}: {:.1f} s, {} iterations, {} evaluations, validated max {:.4f} %, {} plates in tension",
-          c.name, r.report.wall_time_s, r.report.iterations, r.report.evaluations, 100 * r.validated_max_rel,
-          r.plates.tensile_count);
+          "  {}: {:.1f} s = {:.2f} deployments ({:.1f} s), {} iterations ({}), {} evaluations, validated max "
+          "{:.4f} %, {} plates in tension",
+          c.name, r.total_s, r.total_s / r.deployment_s, r.deployment_s, r.report.iterations, r.report.status,
+          r.report.evaluations, 100 * r.validated_max_rel, r.plates.tensile_count);
   }
-  const double t0 = rows.empty() || !rows.front().error.empty() ? NAN : rows.front().report.wall_time_s;
+  const double t0 = rows.empty() || !rows.front().error.empty() ? NAN : rows.front().total_s;
+  const double load_end = load_average();
 
   std::ostringstream csv, md;
   csv << "# umbrella-fab bench optimize; units: deviations relative to the target bounding-box diagonal, "
          "forces N, times s; time_ratio against the first row (same process)\n"
       << "config,algorithm,force_term,single_height,status,iterations,evaluations,rejected,newton_"
-         "iterations,seconds,time_ratio,J_before,J_after,deviation_opt_max_rel,deviation_validated_max_"
+         "iterations,seconds,time_ratio,deployment_seconds,deployments,J_before,J_after,deviation_opt_max_"
+         "rel,deviation_validated_max_"
          "rel,deviation_validated_mean_rel,tensile_plates,min_compressive_force_n,deviation_released_max_"
          "rel,"
          "tensile_plates_released,error\n";
@@ -137,10 +188,19 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
         "rest* = "
         "the optimised design deployed from its rest state with the defaults (final check pinned, no "
         "attraction). Time ratio against the first row. "
-        "The authors' figures are for the dome on their machine (Knitro Newton-CG, 12 threads).\n\n"
-     << "| configuration | status | its | evals | Newton its | time (s) | × first | J after | max dev "
+        "The authors' figures are for the dome on their machine (Knitro Newton-CG, 12 threads). "
+        "Time: the optimiser's construction (setup: the re-solve in the optimisation scene) and its run. "
+        "*× deployment*: that time over the time of the from-rest deployment of the same "
+        "(optimised) design measured right after it in the same process, the figure that travels between "
+        "machines.\n\n"
+     << "Measured " << started << ", threads: " << threads_setting() << ", load average (1 min) "
+     << bench_number(load_start) << " at the start, " << bench_number(load_end)
+     << " at the end (2 cores).\n\n"
+     << "| configuration | status | its | evals | Newton its | time (s) (of it setup) | × first | deployment "
+        "(s) | × "
+        "deployment | J after | max dev "
         "(released) | max dev (from rest) | plates in tension (released / from rest) | authors "
-        "|\n|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   nlohmann::json list = nlohmann::json::array();
   for (const auto& r : rows) {
     const auto& c = r.config;
@@ -148,46 +208,77 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
     const bool ok = r.error.empty();
     csv << csv_quote(c.name) << ',' << design::to_string(c.algorithm) << ',' << (c.force ? 1 : 0) << ','
         << (c.single_height ? 1 : 0) << ',' << rep.status << ',' << rep.iterations << ',' << rep.evaluations
-        << ',' << rep.rejected_evaluations << ',' << rep.newton_iterations << ',' << rep.wall_time_s << ','
-        << rep.wall_time_s / t0 << ',' << rep.before.total << ',' << rep.after.total << ','
-        << rep.deviation_after.max_rel << ',' << r.validated_max_rel << ',' << r.validated_mean_rel << ','
-        << r.plates.tensile_count << ',' << r.plates.min_compressive_force << ',' << r.released_max_rel << ','
+        << ',' << rep.rejected_evaluations << ',' << rep.newton_iterations << ',' << r.setup_s << ','
+        << r.total_s << ',' << r.total_s / t0 << ',' << r.deployment_s << ',' << r.total_s / r.deployment_s
+        << ',' << rep.before.total << ',' << rep.after.total << ',' << rep.deviation_after.max_rel << ','
+        << r.validated_max_rel << ',' << r.validated_mean_rel << ',' << r.plates.tensile_count << ','
+        << r.plates.min_compressive_force << ',' << r.released_max_rel << ','
         << r.released_plates.tensile_count << ',' << csv_quote(r.error) << '\n';
     if (ok)
       md << "| " << c.name << " | " << rep.status << " | " << rep.iterations << " | " << rep.evaluations
-         << " | " << rep.newton_iterations << " | " << bench_number(rep.wall_time_s) << " | "
-         << bench_number(rep.wall_time_s / t0) << " | " << bench_number(rep.after.total, 4) << " | "
+         << " | " << rep.newton_iterations << " | " << bench_number(r.total_s) << " ("
+         << bench_number(r.setup_s, 2) << ") | " << bench_number(r.total_s / t0) << " | "
+         << bench_number(r.deployment_s) << " | " << bench_number(r.total_s / r.deployment_s) << " | "
+         << bench_number(rep.after.total, 4) << " | "
          << (r.released ? bench_number(100 * r.released_max_rel, 4) + " %" : "not converged") << " | "
          << (r.validated ? bench_number(100 * r.validated_max_rel, 4) + " %" : "not converged") << " | "
          << r.released_plates.tensile_count << " / " << r.plates.tensile_count << " | " << c.authors
          << " |\n";
     else
-      md << "| " << c.name << " | error: " << md_escape(r.error) << " | | | | | | | | | | " << c.authors
+      md << "| " << c.name << " | error: " << md_escape(r.error) << " | | | | | | | | | | | | " << c.authors
          << " |\n";
-    list.push_back({{"config", c.name},
-                    {"algorithm", design::to_string(c.algorithm)},
-                    {"force_term", c.force},
-                    {"single_height", c.single_height},
-                    {"error", r.error},
-                    {"report", ok ? design::optimization_report_to_json(rep) : nlohmann::json(nullptr)},
-                    {"time_ratio", ok && std::isfinite(t0) ? nlohmann::json(rep.wall_time_s / t0)
-                                                           : nlohmann::json(nullptr)},
-                    {"validation",
-                     {{"converged", r.validated},
-                      {"reason", r.validation_reason},
-                      {"max_rel", r.validated_max_rel},
-                      {"mean_rel", r.validated_mean_rel}}},
-                    {"release_validation",
-                     {{"converged", r.released},
-                      {"max_rel", r.released_max_rel},
-                      {"tensile_plates", r.released_plates.tensile_count},
-                      {"min_compressive_force", r.released_plates.min_compressive_force}}},
-                    {"plates",
-                     {{"tensile_count", r.plates.tensile_count},
-                      {"min_compressive_force", r.plates.min_compressive_force},
-                      {"force_units", "N"}}},
-                    {"authors", c.authors}});
+    list.push_back(
+        {{"config", c.name},
+         {"algorithm", design::to_string(c.algorithm)},
+         {"force_term", c.force},
+         {"single_height", c.single_height},
+         {"error", r.error},
+         {"report", ok ? design::optimization_report_to_json(rep) : nlohmann::json(nullptr)},
+         {"time_ratio", ok && std::isfinite(t0) ? nlohmann::json(r.total_s / t0) : nlohmann::json(nullptr)},
+         {"setup_s", r.setup_s},
+         {"optimization_s", r.total_s},
+         {"deployment_s", r.deployment_s},
+         {"deployments", ok ? bench_json_number(r.total_s / r.deployment_s) : nlohmann::json(nullptr)},
+         {"deployment_newton_iterations", r.deployment_newton_iterations},
+         {"profile",
+          {{"evaluations", r.profile.evaluations},
+           {"gradients", r.profile.gradients},
+           {"factorizations", r.profile.factorizations},
+           {"analyses", r.profile.analyses},
+           {"prediction_s", r.profile.prediction_s},
+           {"equilibrium_s", r.profile.equilibrium_s},
+           {"terms_s", r.profile.terms_s},
+           {"deviation_s", r.profile.deviation_s},
+           {"analysis_s", r.profile.analysis_s},
+           {"factorization_s", r.profile.factorization_s},
+           {"adjoint_s", r.profile.adjoint_s}}},
+         {"validation",
+          {{"converged", r.validated},
+           {"reason", r.validation_reason},
+           {"max_rel", r.validated_max_rel},
+           {"mean_rel", r.validated_mean_rel}}},
+         {"release_validation",
+          {{"converged", r.released},
+           {"max_rel", r.released_max_rel},
+           {"tensile_plates", r.released_plates.tensile_count},
+           {"min_compressive_force", r.released_plates.min_compressive_force}}},
+         {"plates",
+          {{"tensile_count", r.plates.tensile_count},
+           {"min_compressive_force", r.plates.min_compressive_force},
+           {"force_units", "N"}}},
+         {"authors", c.authors}});
   }
+  md << "\n## Where the time goes (ms per evaluation)\n\nOne evaluation = the first-order prediction of the "
+        "equilibrium, the Newton re-solve, the objective terms; an accepted one also the adjoint gradient, "
+        "which "
+        "factorises the equilibrium Hessian (shared with the next prediction) and solves with it. *other*: "
+        "NLopt, "
+        "the best-state bookkeeping, the final re-solve.\n\n"
+     << "| configuration | evals | total | equilibrium | Newton its | prediction | terms | factorisation "
+        "(count, of it: Hessian assembly, mass metric, symbolic analysis) | adjoint | deviation | other "
+        "|\n|---|---|---|---|---|---|---|---|---|---|---|\n";
+  for (const auto& r : rows)
+    if (r.error.empty()) md << profile_row(r.config.name, r.report, r.profile);
   const std::string base = (fs::path(o.out) / "optimize").string();
   core::write_file_atomically(base + ".csv", [&](std::ostream& os) { os << csv.str(); });
   core::write_file_atomically(base + ".md", [&](std::ostream& os) { os << md.str(); });
@@ -196,6 +287,10 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
                                   {"units", "mm"},
                                   {"design", o.design},
                                   {"umbrellas", d.umbrellas.size()},
+                                  {"measured", started},
+                                  {"threads", threads_setting()},
+                                  {"load_average_start", bench_json_number(load_start)},
+                                  {"load_average_end", bench_json_number(load_end)},
                                   {"input_deviation_max_rel", before.deviation.max_rel},
                                   {"input_tensile_plates", plates_before.tensile_count},
                                   {"rows", list}});

@@ -140,6 +140,17 @@ struct OptimizationOptions {
   static simulate::NewtonOptions default_equilibrium();
 };
 
+/// Where a HeightOptimizer's time goes (cumulative wall seconds since construction; issue 22's
+/// profile of one evaluation): the first-order prediction of the equilibrium, the Newton re-solve,
+/// the objective terms, the factorisation of the equilibrium Hessian that the adjoint and the
+/// prediction share (analysis_s: its symbolic analysis, part of factorization_s), and the rest of gradient().
+struct EvaluationProfile {
+  int evaluations = 0, gradients = 0, factorizations = 0, analyses = 0;
+  double prediction_s = 0, equilibrium_s = 0, terms_s = 0, deviation_s = 0;
+  double analysis_s = 0, factorization_s = 0, adjoint_s = 0;
+  double assembly_s = 0, metric_s = 0;  ///< parts of factorization_s: the Hessian, the mass metric
+};
+
 /// The optimisation problem: owns a copy of the model (at a deployed state) and the simulation
 /// Problem, which stay alive across evaluations so that every equilibrium is warm-started from the
 /// last accepted one.
@@ -199,6 +210,7 @@ class HeightOptimizer {
   std::pair<std::vector<double>, std::vector<double>> heights_mm(const Eigen::VectorXd& p) const;
   int equilibrium_solves() const;
   int newton_iterations() const;
+  const EvaluationProfile& profile() const;
 
  private:
   struct Impl;
