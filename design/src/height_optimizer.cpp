@@ -214,7 +214,8 @@ struct HeightOptimizer::Impl {
 
   // First-order prediction of the equilibrium for new rest lengths L (method-notes §3.5): from
   // g(x*, L_acc) = 0, δx = −H⁻¹ (∂²E/∂x∂L) δL. The mixed product is a central difference of ∇E
-  // over L along δL (exact to O(h²)). Kept only when it lowers the energy, as the authors do;
+  // over L along δL (exact to O(h²)). Kept only when it lowers the energy, as the authors do
+  // (or the largest of 1, 1/2, 1/4, 1/8 of it that does);
   // the model is at the accepted state with rest lengths L on entry and on a rejected prediction.
   void predict_equilibrium(const VectorXd& L) {
     const VectorXd dL = L - accepted_rest;
@@ -242,15 +243,22 @@ struct HeightOptimizer::Impl {
     const VectorXd dx = -factor->solve(rhs);
     if (!dx.allFinite()) return;
     const double U_start = problem->energy();
-    VectorXd x = model.x() + dx;
+    const VectorXd x0 = model.x();
     const double lo = model.terminal_length_lower_bound();
-    for (const auto& te : model.terminals()) x[te.length_dof] = std::max(x[te.length_dof], lo);
-    model.set_x(x);
-    const double U_pred = problem->energy();
-    if (std::isfinite(U_pred) && U_pred < U_start) {
-      model.reset_parametrization();
-      ++predictions_used;
-    } else {
+    // Backtracking along the prediction: a large design step (a line search's first trial) can
+    // overshoot where the energy is far from quadratic, and a rejected prediction then leaves the
+    // Newton solve a long way from the accepted state (the dome's first trial: 36 iterations
+    // instead of 25). A fraction of the step that lowers the energy is still a better start.
+    for (double t = 1; t >= 0.125; t *= 0.5) {
+      VectorXd x = x0 + t * dx;
+      for (const auto& te : model.terminals()) x[te.length_dof] = std::max(x[te.length_dof], lo);
+      model.set_x(x);
+      const double U_pred = problem->energy();
+      if (std::isfinite(U_pred) && U_pred < U_start) {
+        model.reset_parametrization();
+        ++predictions_used;
+        return;
+      }
       model.set_state(accepted);
     }
   }
