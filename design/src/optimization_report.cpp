@@ -1,6 +1,7 @@
 // After the optimisation: the release validation, the optimised design, plate-force summaries and
 // the JSON report.
 #include <algorithm>
+#include <cmath>
 #include <limits>
 #include <nlohmann/json.hpp>
 
@@ -66,7 +67,10 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
                  {"evaluation", it.evaluations},
                  {"terms", terms_to_json(it.terms)},
                  {"gradient_norm", it.gradient_norm},
-                 {"projected_gradient_norm", it.projected_gradient_norm},
+                 // null where the evaluation computed no gradient (SLSQP's line search)
+                 {"projected_gradient_norm", std::isfinite(it.projected_gradient_norm)
+                                                 ? nlohmann::json(it.projected_gradient_norm)
+                                                 : nlohmann::json(nullptr)},
                  {"deviation_max_rel", it.deviation_max_rel}});
   return {{"status", r.status},
           {"stop_reason", r.stop_reason},
