@@ -20,8 +20,13 @@ void register_bench_optimize(CLI::App& bench, Action& action) {
   sub->add_option("design", o->design, "design file (.json, or the authors' .json.gz)")->required();
   sub->add_option("-o,--out", o->out, "output folder")->required();
   sub->add_option("--only", o->only, "run only these configurations (names as in the report)");
-  sub->add_option("--max-iters", o->max_iterations, "accepted iterations per run")
+  sub->add_option("--max-iters", o->max_iterations, "accepted iterations per run (the cap)")
       ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
+  sub->add_option(
+         "--converge-window", o->convergence_window,
+         "the stopping rule's window of accepted iterations (0: run every configuration to --max-iters)")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")
       ->check(CLI::Range(5, 200))

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <sstream>
+#include <thread>
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
@@ -58,7 +59,7 @@ struct OptimizeRow {
 };
 
 OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const simulate::Model& deployed,
-                       const simulate::DeploymentOptions& dep, int max_iterations) {
+                       const simulate::DeploymentOptions& dep, int max_iterations, int convergence_window) {
   OptimizeRow row;
   row.config = c;
   design::OptimizationOptions opt;
@@ -66,6 +67,7 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
   opt.single_height = c.single_height;
   opt.algorithm = c.algorithm;
   opt.max_iterations = max_iterations;
+  opt.convergence.window = convergence_window;
   try {
     const auto t0 = Clock::now();
     design::HeightOptimizer hopt(deployed, opt);
@@ -156,7 +158,7 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
   std::vector<OptimizeRow> rows;
   for (const auto& c : configs) {
     spdlog::info("bench optimize: {}", c.name);
-    rows.push_back(run_config(c, d, deployed, dep, o.max_iterations));
+    rows.push_back(run_config(c, d, deployed, dep, o.max_iterations, o.convergence_window));
     const auto& r = rows.back();
     if (!r.error.empty())
       spdlog::warn("  {} failed: {}", c.name, r.error);
@@ -194,8 +196,14 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
         "(optimised) design measured right after it in the same process, the figure that travels between "
         "machines.\n\n"
      << "Measured " << started << ", threads: " << threads_setting() << ", load average (1 min) "
-     << bench_number(load_start) << " at the start, " << bench_number(load_end)
-     << " at the end (2 cores).\n\n"
+     << bench_number(load_start) << " at the start, " << bench_number(load_end) << " at the end on "
+     << std::thread::hardware_concurrency() << " cores. Stop: "
+     << (o.convergence_window > 0
+             ? str_cat("the convergence rule (window ", o.convergence_window, ", J < ",
+                       100 * design::ConvergenceRule{}.objective_change, " %, best max deviation < ",
+                       100 * design::ConvergenceRule{}.deviation_change, " %), ")
+             : std::string("convergence rule off, "))
+     << "cap " << o.max_iterations << " accepted iterations.\n\n"
      << "| configuration | status | its | evals | Newton its | time (s) (of it setup) | × first | deployment "
         "(s) | × "
         "deployment | J after | max dev "

@@ -18,7 +18,8 @@ struct OptimizeStudyOptions {
   std::string design;             ///< the design's file name, for the reports
   std::string out;                ///< output folder (created)
   std::vector<std::string> only;  ///< configurations to run (names as in the report); empty = all
-  int max_iterations = 100;       ///< accepted iterations per run
+  int max_iterations = 100;       ///< accepted iterations per run (the cap)
+  int convergence_window = 10;    ///< the stopping rule's window (design::ConvergenceRule); 0: off
   int subdivisions = 10;          ///< edges per rod segment
 };
 
