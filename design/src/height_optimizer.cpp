@@ -2,6 +2,7 @@
 // gradient by the adjoint method and exact Hessian-vector products (HeightOptimizer). One cohesive
 // algorithm: the equilibrium re-solves, the adjoint and the second-order products share the
 // factorised Hessian and the state bookkeeping of Impl.
+#include <spdlog/fmt/ranges.h>
 #include <spdlog/spdlog.h>
 #include <Eigen/CholmodSupport>
 #include <Eigen/SparseCore>
@@ -470,9 +471,10 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
   }
   ++I.solves;
   I.newton_iterations += r.iterations;
-  spdlog::debug("optimize: evaluation {}: {} Newton iterations, {:.3f} s ({}), prediction {}/{} used",
-                I.profile.evaluations, r.iterations, r.time_total_s, r.reason, I.predictions_used,
-                I.predictions_tried);
+  spdlog::debug(
+      "optimize: evaluation {}: {} Newton iterations, {:.3f} s ({}), prediction {}/{} used, |g| {:.2e}",
+      I.profile.evaluations, r.iterations, r.time_total_s, r.reason, I.predictions_used, I.predictions_tried,
+      fmt::join(r.gradient_history, " "));
   if (!r.converged) return reject("equilibrium failed: " + r.reason);
   I.model.reset_parametrization();
   ObjectiveTerms t;

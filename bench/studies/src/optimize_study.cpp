@@ -50,6 +50,9 @@ struct OptimizeRow {
   double setup_s = 0;       ///< HeightOptimizer construction: the re-solve in the optimisation scene
   double total_s = 0;       ///< setup + run_height_optimization: the optimisation's whole cost
   double deployment_s = 0;  ///< the validation: the optimised design deployed from rest, same run
+  /// The same two costs in CPU seconds of the process: with one thread they do not grow with the
+  /// machine's load the way wall times do on a shared machine, so their ratio is the steadier one.
+  double total_cpu_s = 0, deployment_cpu_s = 0;
   int deployment_newton_iterations = 0;
   design::EvaluationProfile profile;
   bool released = false;
@@ -57,6 +60,10 @@ struct OptimizeRow {
   design::PlateSummary released_plates;
   std::string error;
 };
+
+double cpu_seconds_since(std::clock_t c0) {
+  return static_cast<double>(std::clock() - c0) / CLOCKS_PER_SEC;
+}
 
 OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const simulate::Model& deployed,
                        const simulate::DeploymentOptions& dep, int max_iterations, int convergence_window) {
@@ -70,10 +77,12 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
   opt.convergence.window = convergence_window;
   try {
     const auto t0 = Clock::now();
+    const std::clock_t c0 = std::clock();
     design::HeightOptimizer hopt(deployed, opt);
     row.setup_s = seconds_since(t0);
     row.report = design::run_height_optimization(hopt, opt);
     row.total_s = seconds_since(t0);
+    row.total_cpu_s = cpu_seconds_since(c0);
     row.profile = hopt.profile();
     simulate::Model rel = hopt.model();
     const simulate::DeploymentReport rr = design::release_validation(hopt, dep, &rel);
@@ -81,13 +90,16 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
     row.released_max_rel = rr.deviation.max_rel;
     row.released_plates = design::summarize_plate_forces(simulate::plate_forces(rel));
     const core::Design out = design::design_with_heights(d, row.report.top_mm, row.report.bottom_mm);
+    const auto t1 = Clock::now();
+    const std::clock_t c1 = std::clock();
     simulate::Model check(out, dep.model);
     const simulate::DeploymentReport val = simulate::deploy(check, dep);
+    row.deployment_s = seconds_since(t1);
+    row.deployment_cpu_s = cpu_seconds_since(c1);
     row.validated = val.converged;
     row.validation_reason = val.reason;
     row.validated_max_rel = val.deviation.max_rel;
     row.validated_mean_rel = val.deviation.mean_rel;
-    row.deployment_s = val.wall_time_s;
     row.deployment_newton_iterations = val.newton_iterations;
     row.plates = design::summarize_plate_forces(simulate::plate_forces(check));
   } catch (const std::exception& e) {
@@ -164,10 +176,11 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
       spdlog::warn("  {} failed: {}", c.name, r.error);
     else
       spdlog::info(
-          "  {}: {:.1f} s = {:.2f} deployments ({:.1f} s), {} iterations ({}), {} evaluations, validated max "
+          "  {}: {:.1f} s = {:.2f} deployments (CPU; one: {:.1f} s), {} iterations ({}), {} evaluations, "
+          "validated max "
           "{:.4f} %, {} plates in tension",
-          c.name, r.total_s, r.total_s / r.deployment_s, r.deployment_s, r.report.iterations, r.report.status,
-          r.report.evaluations, 100 * r.validated_max_rel, r.plates.tensile_count);
+          c.name, r.total_s, r.total_cpu_s / r.deployment_cpu_s, r.deployment_s, r.report.iterations,
+          r.report.status, r.report.evaluations, 100 * r.validated_max_rel, r.plates.tensile_count);
   }
   const double t0 = rows.empty() || !rows.front().error.empty() ? NAN : rows.front().total_s;
   const double load_end = load_average();
@@ -176,7 +189,8 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
   csv << "# umbrella-fab bench optimize; units: deviations relative to the target bounding-box diagonal, "
          "forces N, times s; time_ratio against the first row (same process)\n"
       << "config,algorithm,force_term,single_height,status,iterations,evaluations,rejected,newton_"
-         "iterations,seconds,time_ratio,deployment_seconds,deployments,J_before,J_after,deviation_opt_max_"
+         "iterations,seconds,time_ratio,deployment_seconds,deployments,cpu_seconds,deployment_cpu_seconds,"
+         "deployments_cpu,J_before,J_after,deviation_opt_max_"
          "rel,deviation_validated_max_"
          "rel,deviation_validated_mean_rel,tensile_plates,min_compressive_force_n,deviation_released_max_"
          "rel,"
@@ -192,7 +206,8 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
         "attraction). Time ratio against the first row. "
         "The authors' figures are for the dome on their machine (Knitro Newton-CG, 12 threads). "
         "Time: the optimiser's construction (setup: the re-solve in the optimisation scene) and its run. "
-        "*× deployment*: that time over the time of the from-rest deployment of the same "
+        "*× deployment*: that time over the time (wall, and CPU of the process, steadier under load) of the "
+        "from-rest deployment of the same "
         "(optimised) design measured right after it in the same process, the figure that travels between "
         "machines.\n\n"
      << "Measured " << started << ", threads: " << threads_setting() << ", load average (1 min) "
@@ -206,7 +221,7 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
      << "cap " << o.max_iterations << " accepted iterations.\n\n"
      << "| configuration | status | its | evals | Newton its | time (s) (of it setup) | × first | deployment "
         "(s) | × "
-        "deployment | J after | max dev "
+        "deployment (wall / CPU) | J after | max dev "
         "(released) | max dev (from rest) | plates in tension (released / from rest) | authors "
         "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   nlohmann::json list = nlohmann::json::array();
@@ -218,6 +233,7 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
         << (c.single_height ? 1 : 0) << ',' << rep.status << ',' << rep.iterations << ',' << rep.evaluations
         << ',' << rep.rejected_evaluations << ',' << rep.newton_iterations << ',' << r.setup_s << ','
         << r.total_s << ',' << r.total_s / t0 << ',' << r.deployment_s << ',' << r.total_s / r.deployment_s
+        << ',' << r.total_cpu_s << ',' << r.deployment_cpu_s << ',' << r.total_cpu_s / r.deployment_cpu_s
         << ',' << rep.before.total << ',' << rep.after.total << ',' << rep.deviation_after.max_rel << ','
         << r.validated_max_rel << ',' << r.validated_mean_rel << ',' << r.plates.tensile_count << ','
         << r.plates.min_compressive_force << ',' << r.released_max_rel << ','
@@ -226,11 +242,11 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
       md << "| " << c.name << " | " << rep.status << " | " << rep.iterations << " | " << rep.evaluations
          << " | " << rep.newton_iterations << " | " << bench_number(r.total_s) << " ("
          << bench_number(r.setup_s, 2) << ") | " << bench_number(r.total_s / t0) << " | "
-         << bench_number(r.deployment_s) << " | " << bench_number(r.total_s / r.deployment_s) << " | "
-         << bench_number(rep.after.total, 4) << " | "
-         << (r.released ? bench_number(100 * r.released_max_rel, 4) + " %" : "not converged") << " | "
-         << (r.validated ? bench_number(100 * r.validated_max_rel, 4) + " %" : "not converged") << " | "
-         << r.released_plates.tensile_count << " / " << r.plates.tensile_count << " | " << c.authors
+         << bench_number(r.deployment_s) << " | " << bench_number(r.total_s / r.deployment_s) << " / "
+         << bench_number(r.total_cpu_s / r.deployment_cpu_s) << " | " << bench_number(rep.after.total, 4)
+         << " | " << (r.released ? bench_number(100 * r.released_max_rel, 4) + " %" : "not converged")
+         << " | " << (r.validated ? bench_number(100 * r.validated_max_rel, 4) + " %" : "not converged")
+         << " | " << r.released_plates.tensile_count << " / " << r.plates.tensile_count << " | " << c.authors
          << " |\n";
     else
       md << "| " << c.name << " | error: " << md_escape(r.error) << " | | | | | | | | | | | | " << c.authors
@@ -246,6 +262,10 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
          {"setup_s", r.setup_s},
          {"optimization_s", r.total_s},
          {"deployment_s", r.deployment_s},
+         {"optimization_cpu_s", r.total_cpu_s},
+         {"deployment_cpu_s", r.deployment_cpu_s},
+         {"deployments_cpu",
+          ok ? bench_json_number(r.total_cpu_s / r.deployment_cpu_s) : nlohmann::json(nullptr)},
          {"deployments", ok ? bench_json_number(r.total_s / r.deployment_s) : nlohmann::json(nullptr)},
          {"deployment_newton_iterations", r.deployment_newton_iterations},
          {"profile",
