@@ -150,8 +150,11 @@ struct HeightOptimizer::Impl {
     {
       ScopedTimer assembly_timer(profile.assembly_s);
       hessian_triplets.clear();  // keeps its capacity: no reallocation per evaluation
-      problem->evaluate(&gU, &hessian_triplets);
+      // Only the lower triangle, which is all the factorisation reads (as the Newton solver
+      // assembles): the rods, most of the work, then skip the upper triangle's triplets.
+      for (const auto& term : problem->terms()) term->evaluate_lower(model, &gU, &hessian_triplets);
       H.setFromTriplets(hessian_triplets.begin(), hessian_triplets.end());
+      H = SpMat(H.triangularView<Eigen::Lower>());  // terms that emit both triangles
     }
     factor_fixed = fixed_variables(gU);
     apply_fixed(H, factor_fixed);
@@ -199,7 +202,8 @@ struct HeightOptimizer::Impl {
     const SpMat Hm = H + 0.0 * M;  // the union pattern, shared by every shifted matrix
     analyze_if_new_pattern(Hm);
     double tau = 0;
-    const double scale = max_row_sum(H) / std::max(max_row_sum(M), 1e-300);
+    const double scale =
+        max_row_sum(SpMat(H.selfadjointView<Eigen::Lower>())) / std::max(max_row_sum(M), 1e-300);
     for (int tries = 0; tries < 60; ++tries) {
       tau = tau == 0 ? 1e-10 : 4 * tau;
       factor->factorize(SpMat(Hm + (tau * scale) * M));
