@@ -22,6 +22,7 @@ py::dict record_dict(const design::IterationRecord& r) {
   d["force"] = r.terms.force;
   d["tensile_plates"] = r.terms.tensile_plates;
   d["gradient_norm"] = r.gradient_norm;
+  d["projected_gradient_norm"] = r.projected_gradient_norm;
   d["deviation_max_rel"] = r.deviation_max_rel;
   return d;
 }
@@ -36,6 +37,9 @@ design::OptimizationOptions optimization_options(Kwargs& kw) {
   opt.single_height = kw.get<bool>("single_height", false);
   opt.algorithm = design::optimization_algorithm_from_string(kw.get<std::string>("algorithm", "lbfgs"));
   opt.max_iterations = kw.get<int>("max_iterations", opt.max_iterations);
+  opt.convergence.window = kw.get<int>("converge_window", opt.convergence.window);
+  opt.convergence.objective_change = kw.get<double>("converge_objective", opt.convergence.objective_change);
+  opt.convergence.deviation_change = kw.get<double>("converge_deviation", opt.convergence.deviation_change);
   opt.relative_objective_tolerance = kw.get<double>("ftol", opt.relative_objective_tolerance);
   opt.relative_parameter_tolerance = kw.get<double>("xtol", opt.relative_parameter_tolerance);
   opt.equilibrium.max_iterations = kw.get<int>("equilibrium_iterations", opt.equilibrium.max_iterations);
@@ -137,7 +141,9 @@ void bind_optimize(py::module_& m) {
       "Optimises the top and bottom height of every umbrella (paper §5.2) from a Deployment (an equilibrium "
       "of its scene, at its spacing factor) or a Design (deployed first with the defaults). Options: "
       "fit_weight (1e6), energy_weight (1), force_weight (0: off), force_threshold (N; None: automatic), "
-      "single_height, algorithm (lbfgs, mma, slsqp, tnewton, newton-cg), max_iterations (100), ftol, xtol, "
+      "single_height, algorithm (lbfgs, mma, slsqp, tnewton, newton-cg), max_iterations (100: the cap), "
+      "converge_window (10; 0: off), converge_objective (0.03), converge_deviation (0.01) (the stopping "
+      "rule: the report's status CONVERGED and stop_reason), ftol, xtol, "
       "equilibrium_iterations, max_height_step, attraction_schedule, subdivisions (Design start); "
       "callback(record) once per accepted iteration. Returns (Design, report dict). The optimised design "
       "is not validated here: deploy it (as run's validate stage does).");

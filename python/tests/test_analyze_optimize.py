@@ -55,6 +55,9 @@ def test_optimize_lowers_the_objective_and_returns_a_design(dome, dome_deployed)
     # One record for the start (iteration 0), then one per accepted iteration.
     assert [r["iteration"] for r in records] == list(range(report["iterations"] + 1))
     assert report["objective_after"]["total"] < report["objective_before"]["total"]
+    # Two iterations are fewer than the stopping rule's window: the cap stops, and says so.
+    assert report["status"] == "MAX_ITERATIONS"
+    assert "cap of 2 accepted iterations" in report["stop_reason"]
     assert not np.allclose(opt.heights, dome.heights)
     assert opt.heights.min() >= 32 - 1e-9  # bounded below by min_height
     np.testing.assert_array_equal(opt.segments, dome.segments)
@@ -67,6 +70,8 @@ def test_optimize_bad_input(dome, dome_deployed):
         uf.optimize(dome_deployed, algorithm="simplex")
     with pytest.raises(ValueError):
         uf.optimize(dome_deployed, max_iterations=0)
+    with pytest.raises(ValueError, match="convergence window"):
+        uf.optimize(dome_deployed, converge_window=-1)
     with pytest.raises(ValueError, match="--subdivisions"):
         uf.optimize(dome_deployed, subdivisions=7)
     with pytest.raises(TypeError):
