@@ -119,7 +119,12 @@ TEST(DeployedScene, SpacersAndOptimisationFollowTheStatesSpacingFactor) {
                                  q(tmp.file("opt-report.json")));
   ASSERT_EQ(o.code, 0) << o.err;
   EXPECT_EQ(core::read_design(opt).params.target_spacing_factor, 8.0);
-  EXPECT_EQ(read_json(tmp.file("opt-report.json"))["scene"]["separation"]["factor"], 8.0);
+  const auto report = read_json(tmp.file("opt-report.json"));
+  EXPECT_EQ(report["scene"]["separation"]["factor"], 8.0);
+  // Two iterations are fewer than the convergence rule's window: the cap stops, and the report says so.
+  EXPECT_EQ(report["status"], "MAX_ITERATIONS");
+  EXPECT_NE(report["stop_reason"].get<std::string>().find("cap of 2 accepted iterations"), std::string::npos)
+      << report["stop_reason"];
 }
 
 }  // namespace
