@@ -265,20 +265,7 @@ void register_optimize(CLI::App& app, Action& action) {
 
       core::write_design(out, o->output);
       if (!o->released.empty()) {
-        // The released model carries the optimised rest lengths but the input design's heights:
-        // the document records the optimised design, whose model has the same rest lengths in mm
-        // (its length unit, the rest bounding box, differs with the heights).
-        simulate::Model record(out, dep.model);
-        record.set_state_from(released.state(), released.length_scale());
-        // A Newton step or two removes the round-off of the conversion (a guard: |g| ~ 1e-12).
-        simulate::DeploymentOptions settle = dep;
-        settle.from_current_state = true;
-        settle.weights = {1.0};
-        settle.attraction = 0;
-        const simulate::DeploymentReport settled = simulate::deploy(record, settle);
-        if (!settled.converged)
-          throw SolverError("--released: the released state does not settle on the optimised design: " +
-                            settled.reason);
+        const simulate::Model record = design::released_on_optimised_design(released, out, dep);
         io::write_json(o->released, simulate::deployed_state_to_json(record, dep));
       }
       if (!o->report.empty()) {

@@ -3,20 +3,18 @@
 #include <spdlog/spdlog.h>
 
 #include <filesystem>
-#include <sstream>
 
 #include "commands.hpp"
 #include "deployed_input.hpp"
+#include "plan_files.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
-#include "umbrella/core/file_util.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
 #include "umbrella/simulate/equilibria.hpp"
 
 namespace umbrella::cli {
 namespace {
-namespace fs = std::filesystem;
 
 struct PlanTarget {
   core::Design design;
@@ -42,18 +40,6 @@ PlanTarget plan_target(const std::string& input) {
   t.state = m.state();
   t.what = "the default (guided) deployment of " + input;
   return t;
-}
-
-std::string supports_csv(const simulate::DeploymentPlan& p) {
-  std::ostringstream os;
-  os << "# units: mm; posts stand on the floor (the plane through the lowest joint of the target state)\n"
-        "support,joint,x_mm,y_mm,z_mm,post_height_mm\n";
-  for (std::size_t k = 0; k < p.supports.size(); ++k) {
-    const auto& s = p.supports[k];
-    os << k + 1 << ',' << s.joint << ',' << s.position_mm.x() << ',' << s.position_mm.y() << ','
-       << s.position_mm.z() << ',' << s.post_height_mm << '\n';
-  }
-  return os.str();
 }
 
 std::vector<int> support_counts(const std::vector<std::string>& items) {
@@ -126,16 +112,7 @@ void register_plan(CLI::App& app, Action& action) {
       nlohmann::json j = simulate::plan_to_json(p);
       j["input"] = o->input;
       j["target"]["source"] = t.what;
-      fs::create_directories(o->output);
-      const fs::path dir(o->output);
-      core::write_file_atomically((dir / "supports.csv").string(),
-                                  [&](std::ostream& os) { os << supports_csv(p); });
-      simulate::Model final_state(t.design, t.scene.model);
-      final_state.set_state(p.outcome.state);
-      simulate::DeploymentOptions recorded = t.scene;
-      recorded.from_current_state = false;
-      io::write_json((dir / "final.json").string(), simulate::deployed_state_to_json(final_state, recorded));
-      io::write_json((dir / "plan.json").string(), j);
+      write_plan_files(p, j, t.design, t.scene, o->output);
       if (!o->report.empty()) io::write_json(o->report, j);
       spdlog::info(
           "plan: {} ({} steps, {} supports): final deviation max {:.3f} % (target state {:.3f} %), "

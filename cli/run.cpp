@@ -29,6 +29,17 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+json plan_summary(const json& plan) {
+  return {{"procedure", plan["procedure"]["name"]},
+          {"reaches_target", plan["reaches_target"]},
+          {"steps", plan["steps"].size()},
+          {"supports", plan["supports"].size()},
+          {"final_deviation", plan["final"]["deviation"]},
+          {"target_deviation", plan["target"]["deviation"]},
+          {"distance_to_target", plan["final"]["distance_to_target"]},
+          {"file", "plan/plan.json"}};
+}
+
 json deviation_figures(const std::string& report_json) {
   const json r = io::read_json(report_json);
   return r.value("deviation", json::object());
@@ -43,7 +54,7 @@ int run_pipeline(const RunOptions& o) {
   UMBRELLA_REQUIRE(!o.output.empty(), "run: no output folder (-o)");
   RunPaths p{o.output};
   for (const char* sub :
-       {"", "design", "preview", "optimize", "validate", "fab", "layout", "report", ".stages"})
+       {"", "design", "preview", "optimize", "plan", "validate", "fab", "layout", "report", ".stages"})
     fs::create_directories(p.path(sub));
   const json& c = o.config;
   // Validate every section before the first long stage, so a typo costs nothing.
@@ -106,10 +117,15 @@ int run_pipeline(const RunOptions& o) {
              [&] { return stage_deploy(p, design_json, "preview", preview_options(c)); }});
   run_stage({"optimize",
              {design_json, p.path("preview/deployed.json")},
-             {"optimize/design.json", "optimize/report.json"},
+             {"optimize/design.json", "optimize/report.json", "optimize/released.json"},
              {{"optimize", c["optimize"]}, {"quick", o.quick}},
              done([&] { stage_optimize(p, o, c); })});
   const std::string optimized = p.path("optimize/design.json");
+  run_stage({"plan",
+             {p.path("optimize/released.json")},
+             {"plan/plan.json", "plan/final.json", "plan/supports.csv"},
+             {{"plan", c["plan"]}, {"deploy", c["deploy"]}, {"quick", o.quick}},
+             [&] { return stage_plan(p, o, c); }});
   run_stage({"validate", {optimized}, in_dir("validate", deploy_files), {{"deploy", c["deploy"]}}, done([&] {
                stage_deploy(p, optimized, "validate", deployment_options(c["deploy"]));
              })});
@@ -145,6 +161,8 @@ int run_pipeline(const RunOptions& o) {
                                        : c["optimize"]["objective"].get<std::string>()},
       // The actuators replaced by the spacers that are built (validate/spacers.json).
       {"spacer_check", usable("analyze") ? io::read_json(p.path("validate/spacers.json")) : json::object()},
+      // How a builder reaches the optimised equilibrium from the flat assembly (plan/plan.json).
+      {"plan", usable("plan") ? plan_summary(io::read_json(p.path("plan/plan.json"))) : json::object()},
       {"settings", c},
       {"stages", json::array()}};
   for (const auto& r : records) summary["stages"].push_back(stage_json(r));

@@ -54,6 +54,14 @@ nlohmann::json default_config() {
         // Attraction continuation (optimize --attraction-schedule): one more optimisation stage
         // per weight, each from the previous stage's best heights; empty: one stage at 0.1.
         {"attraction_schedule", json::array()}}},
+      // The deployment plan (umbrella-fab plan) from the optimiser's released equilibrium: the
+      // procedure that brings the flat assembly to it; supports: the numbers of temporary posts
+      // to try when no insertion order does (empty: none).
+      {"plan",
+       {{"same_tolerance", 2e-3},
+        {"stages", 4},
+        {"orders", true},
+        {"supports", json::array({3, 6, 12, 24})}}},
       {"analysis", {{"modes", 10}, {"path_intervals", 16}, {"quick_modes", 6}, {"quick_path_intervals", 8}}},
       {"fabrication",
        {{"process", "sls-pa12"},
@@ -150,6 +158,22 @@ simulate::DeploymentOptions preview_options(const json& c) {
   UMBRELLA_REQUIRE(budget >= 0, "preview.max_iterations must be >= 0 (0: deploy.max_iterations)");
   if (budget > 0) opt.newton.max_iterations = budget;
   return opt;
+}
+
+simulate::PlanOptions plan_options(const json& c) {
+  simulate::PlanOptions o;
+  o.same_tolerance = c["same_tolerance"].get<double>();
+  o.stages = c["stages"].get<int>();
+  o.try_orders = c["orders"].get<bool>();
+  UMBRELLA_REQUIRE(o.same_tolerance > 0 && o.same_tolerance < 0.5, "plan.same_tolerance must be in (0, 0.5)");
+  UMBRELLA_REQUIRE(o.stages >= 1 && o.stages <= 100, "plan.stages must be in 1..100");
+  o.support_counts.clear();
+  for (const auto& n : c["supports"]) {
+    UMBRELLA_REQUIRE(n.is_number_integer() && n.get<int>() >= 3 && n.get<int>() <= 1000,
+                     "plan.supports: expected numbers of supports in 3..1000, got ", n.dump());
+    o.support_counts.push_back(n.get<int>());
+  }
+  return o;
 }
 
 bool is_design_file(const std::string& path) {

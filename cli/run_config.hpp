@@ -6,6 +6,7 @@
 
 #include "umbrella/design/from_target.hpp"
 #include "umbrella/simulate/deployment.hpp"
+#include "umbrella/simulate/equilibria.hpp"
 
 namespace umbrella::cli::run {
 
@@ -15,6 +16,8 @@ design::DesignOptions design_options(const nlohmann::json& c, const std::string&
 simulate::DeploymentOptions deployment_options(const nlohmann::json& c);
 /// The preview's deployment options: `deploy` with the `preview` section's Newton budget.
 simulate::DeploymentOptions preview_options(const nlohmann::json& c);
+/// The `plan` section as plan options (checked; throws InvalidInput naming the key).
+simulate::PlanOptions plan_options(const nlohmann::json& c);
 /// A design file (.json, .json.gz) rather than a target surface: the design stage only copies it.
 bool is_design_file(const std::string& path);
 

@@ -347,7 +347,8 @@ void status_notes(io::HtmlReport& html, const StageStatus& st, const json& previ
                   "): its figures below are of the last iterate and marked \"not converged\". The preview is "
                   "information only; the run went on.",
               true);
-  for (const char* stage : {"design", "preview", "optimize", "validate", "analyze", "export", "layout"})
+  for (const char* stage :
+       {"design", "preview", "optimize", "plan", "validate", "analyze", "export", "layout"})
     if (st.status(stage) == "failed")
       html.note(
           std::string("Stage ") + stage + " failed: " + st.message(stage) +
@@ -560,6 +561,61 @@ std::string spacer_check_line(const json& sc) {
          " (validate/spacers.json: per spacer).";
 }
 
+// plan/plan.json: how a builder brings the flat assembly to the optimised equilibrium, in order.
+void plan_section(io::HtmlReport& html, const json& plan) {
+  html.heading("Deployment plan");
+  const bool reaches = plan.value("reaches_target", false);
+  html.paragraph(
+      "From the flat assembly to the optimiser's equilibrium, released (" +
+      pct(plan["target"]["deviation"].value("max_rel", 0.0)) +
+      " % max deviation): " + plan["procedure"].value("name", std::string()) + " — " +
+      plan["procedure"].value("description", std::string()) +
+      ". Simulated from rest step by step with nothing guiding the structure; the flat assembly is "
+      "first bowed by hand the target's way (at most " +
+      num(plan["initial_bow"].value("amplitude_mm", 0.0)) + " mm at a joint).");
+  if (!reaches)
+    html.note("No procedure tried reaches the optimised equilibrium: the closest ends " +
+                  pct(plan["final"].value("distance_to_target", 0.0)) +
+                  " % of the diagonal (joint RMS) from it, at " +
+                  pct(plan["final"]["deviation"].value("max_rel", 0.0)) +
+                  " % max deviation. A builder gets another equilibrium than the one optimised.",
+              true);
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& st : plan["steps"]) {
+    const std::size_t spacers = st["umbrellas"].size();
+    rows.push_back({std::to_string(st.value("number", 0)), st.value("label", std::string()),
+                    spacers == 0 ? "all" : std::to_string(spacers), std::to_string(st["supports"].size()),
+                    st.contains("deviation") ? pct(st["deviation"].value("max_rel", 0.0)) : "",
+                    st.contains("elastic_energy_nmm") ? num(st.value("elastic_energy_nmm", 0.0)) : "",
+                    std::to_string(st.value("newton_iterations", 0))});
+  }
+  html.table({"step", "what the builder does", "umbrellas with spacers", "supports", "deviation max (%)",
+              "elastic energy (N·mm)", "Newton iterations"},
+             rows, "the plan, in order (plan/plan.json)");
+  if (!plan["supports"].empty()) {
+    std::vector<std::vector<std::string>> posts;
+    int k = 0;
+    for (const auto& sp : plan["supports"])
+      posts.push_back({"S" + std::to_string(++k), std::to_string(sp.value("joint", -1)),
+                       num(sp["position_mm"][0].get<double>()) + ", " +
+                           num(sp["position_mm"][1].get<double>()) + ", " +
+                           num(sp["position_mm"][2].get<double>()),
+                       num(sp.value("post_height_mm", 0.0))});
+    html.table(
+        {"post", "joint", "position (mm)", "height above the floor (mm)"}, posts,
+        "temporary supports: place them first, remove them when every spacer is in (plan/supports.step, "
+        "supports.stl, supports-floor.dxf)");
+  }
+  std::vector<std::vector<std::string>> tried;
+  for (const auto& t : plan["tried"])
+    tried.push_back({t.value("name", std::string()), t.value("reason", std::string()),
+                     t["distance_to_target"].is_number() ? pct(t["distance_to_target"].get<double>()) : "—",
+                     pct(t["deviation"].value("max_rel", 0.0))});
+  html.table({"procedure tried", "simulation", "distance to the target (% of the diagonal, joint RMS)",
+              "deviation max (%)"},
+             tried, "every attempt, simplest first");
+}
+
 void plate_forces_section(io::HtmlReport& html, const std::optional<DeployedPicture>& before,
                           const std::optional<DeployedPicture>& after, const json& spacers) {
   html.heading("Plate forces");
@@ -743,6 +799,7 @@ void write_report(const RunPaths& p, const json& run) {
   if (st.usable("design") && fs::exists(p.path("design/flat.svg")))
     flattening_section(html, p, design_summary);
   if (!opt.empty()) optimisation_section(html, opt);
+  if (st.usable("plan")) plan_section(html, io::read_json(p.path("plan/plan.json")));
   if (before || after) plate_forces_section(html, before, after, spacers);
   if (!analysis.empty()) analysis_sections(html, p, analysis);
   if (!bom.empty()) bom_section(html, bom, exported);

@@ -12,6 +12,7 @@
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
 #include "umbrella/io/json_io.hpp"
+#include "umbrella/simulate/deployed_state.hpp"
 
 namespace umbrella::cli::run {
 using json = nlohmann::json;
@@ -90,7 +91,20 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"max_iterations", opt.max_iterations},
       {"start", start}};
   j.update(design::optimization_report_to_json(rep));
+  // The equilibrium the optimiser tracked, released (the authors' validation): the plan stage's
+  // target, which a deployment from rest may not reach (a multistable design).
+  const simulate::DeploymentOptions dep = deployment_options(c["deploy"]);
+  simulate::Model released = hopt.model();
+  const simulate::DeploymentReport rel = design::release_validation(hopt, dep, &released);
+  if (!rel.converged)
+    throw SolverError("the release of the optimised equilibrium did not converge: " + rel.reason);
+  j["released"] = {{"deviation", design::deviation_to_json(rel.deviation)},
+                   {"newton_iterations", rel.newton_iterations},
+                   {"file", "optimize/released.json"}};
   core::write_design(out, p.path("optimize/design.json"));
+  io::write_json(
+      p.path("optimize/released.json"),
+      simulate::deployed_state_to_json(design::released_on_optimised_design(released, out, dep), dep));
   io::write_json(p.path("optimize/report.json"), j);
 }
 

@@ -26,6 +26,11 @@ std::string stage_deploy(const RunPaths& p, const std::string& design_file, cons
                          const simulate::DeploymentOptions& opt);
 /// optimize/: the optimised heights and the optimisation report.
 void stage_optimize(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
+/// plan/: the deployment plan to the optimiser's released equilibrium (plan.json, final.json,
+/// supports.csv, and the support posts when it needs any). Returns "" or, when no procedure
+/// reaches the target, why (information: the later stages still run). --quick tries every spacer
+/// at once and then supports, not the insertion orders.
+std::string stage_plan(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
 /// validate/analysis.json, path.svg and motion.json: the analysis of the validated state.
 void stage_analyze(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
 /// fab/: the export's files for the process.

@@ -49,15 +49,16 @@ if [ "$mode" = sample ]; then
   if grep -q "umbrella_python" "$build/build.ninja"; then targets+=(umbrella_python); fi
   step "build ${targets[*]} ($jobs jobs)"
   cmake --build "$build" --target "${targets[@]}" -j "$jobs"
-  step "main job on the bundled dome: target surface -> design -> deploy -> optimise -> validate -> fabrication files -> report"
+  step "main job on the bundled dome: target surface -> design -> deploy -> optimise -> plan -> validate -> fabrication files -> report"
   out=out/dome
   "$build/cli/umbrella-fab" run samples/targets/hemisphere.obj -o "$out" --config samples/run/dome.json --quick
   step "done"
   echo "open $root/$out/report.html (self-contained). Outputs in $root/$out, all lengths in mm:"
   echo "  design/     design.json, flat.svg (flattened grid, scale factors), summary.json"
   echo "  preview/    deployment of the initial design: deployed.json, deployed.ply, report.json"
-  echo "  optimize/   design.json with optimised heights, report.json (history)"
-  echo "  validate/   deployment of the optimised design (pinned, no attraction), analysis.json, path.svg"
+  echo "  optimize/   design.json with optimised heights, report.json (history), released.json (its equilibrium)"
+  echo "  plan/       plan.json: how to deploy from the flat assembly to that equilibrium (steps, supports)"
+  echo "  validate/   deployment of the optimised design (pinned, no attraction), analysis.json, spacers.json"
   echo "  fab/        umbrella.step, umbrella.stl (one-piece print), spacers.stl, bom.csv/json, export.json"
   echo "  layout/     bed01.stl/.svg + bed.json (SLS build volume) or sheets + layout.json (CNC)"
   echo "  run.json    stages, times, deviations and the settings used"

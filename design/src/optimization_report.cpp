@@ -26,6 +26,20 @@ simulate::DeploymentReport release_validation(const HeightOptimizer& opt,
   return r;
 }
 
+simulate::Model released_on_optimised_design(const simulate::Model& released, const core::Design& optimised,
+                                             const simulate::DeploymentOptions& deployment) {
+  simulate::Model record(optimised, released.options());
+  record.set_state_from(released.state(), released.length_scale());
+  simulate::DeploymentOptions settle = deployment;
+  settle.from_current_state = true;
+  settle.weights = {1.0};
+  settle.attraction = 0;
+  const simulate::DeploymentReport r = simulate::deploy(record, settle);
+  if (!r.converged)
+    throw SolverError("the released optimised state does not settle on the optimised design: " + r.reason);
+  return record;
+}
+
 core::Design design_with_heights(const core::Design& d, const std::vector<double>& top_mm,
                                  const std::vector<double>& bottom_mm) {
   core::Design out = d;

@@ -170,7 +170,7 @@ TEST_F(Conventions, MainHelpFitsEightyColumns) {
     EXPECT_GT(lines.size(), 10u);
     for (const auto& line : lines) EXPECT_LE(line.size(), 80u) << env << ": " << line;
     // One line per subcommand, each with its summary.
-    for (const char* name : {"import-reference", "design", "deploy", "analyze", "optimize", "export",
+    for (const char* name : {"import-reference", "design", "deploy", "analyze", "optimize", "plan", "export",
                              "layout", "validate", "bench", "run"}) {
       int found = 0;
       for (const auto& line : lines)
@@ -185,7 +185,7 @@ TEST_F(Conventions, MainHelpFitsEightyColumns) {
 
 // The full description is under SUBCOMMAND --help, wrapped to the terminal's width.
 TEST_F(Conventions, SubcommandHelpIsWrappedToTheTerminal) {
-  for (const char* name : {"deploy", "run", "export", "analyze"}) {
+  for (const char* name : {"deploy", "run", "export", "analyze", "plan"}) {
     const Outcome r = run(std::string(name) + " --help", "COLUMNS=72");
     ASSERT_EQ(r.code, 0) << name;
     const auto lines = lines_of(r.out);

@@ -4,11 +4,15 @@
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
+#include <algorithm>
 #include <cstdlib>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "umbrella/core/file_util.hpp"
+#include "umbrella/io/dxf.hpp"
+#include "umbrella/io/step_writer.hpp"
+#include "umbrella/io/stl_io.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::cli {
@@ -71,6 +75,46 @@ TEST_F(PlanCli, UnreachableTargetExitsThreeWithTheClosestAttempt) {
             p["target"]["deviation"]["max_rel"].get<double>());
   EXPECT_NE(core::read_file_maybe_gzip(tmp.file("log")).find("no procedure tried reaches the target"),
             std::string::npos);
+}
+
+// The optimised reference saddle needs temporary supports; they come out as parts that parse
+// back: valid solids (STEP), a closed mesh (STL), closed footprints on the floor template (DXF).
+TEST_F(PlanCli, OptimisedSaddleNeedsSupportsWhichAreWrittenAsParts) {
+  const std::string out = tmp.file("plan");
+  ASSERT_EQ(run("plan '" + kReleasedSaddle + "' -o '" + out + "' --no-orders", tmp.file("log")), 0)
+      << core::read_file_maybe_gzip(tmp.file("log"));
+  const auto p = read(out + "/plan.json");
+  ASSERT_TRUE(p["reaches_target"].get<bool>());
+  const std::size_t n = p["supports"].size();
+  ASSERT_GE(n, 3u);
+  EXPECT_EQ(p["procedure"]["name"], std::to_string(n) + " supports");
+  ASSERT_EQ(p["steps"].size(), 2u);
+  EXPECT_TRUE(p["steps"][1]["supports"].empty());  // removed before the final state
+  EXPECT_NEAR(p["final"]["deviation"]["max_rel"].get<double>(),
+              p["target"]["deviation"]["max_rel"].get<double>(), 5e-3);
+  ASSERT_EQ(p["bom"]["parts"].size(), n);
+  const auto step = io::read_step(out + "/supports.step");
+  ASSERT_EQ(step.size(), n);
+  for (std::size_t k = 0; k < n; ++k) {
+    const auto& part = p["bom"]["parts"][k];
+    EXPECT_EQ(step[k].name, part["part"].get<std::string>());
+    EXPECT_TRUE(step[k].solid.valid()) << step[k].name;
+    EXPECT_NEAR(step[k].solid.volume(), part["volume_mm3"].get<double>(),
+                1e-6 * part["volume_mm3"].get<double>());
+    // The cup's rim is at the held joint's height above the floor.
+    EXPECT_NEAR(part["height_mm"].get<double>(),
+                std::max(3.0, p["supports"][k]["post_height_mm"].get<double>()), 1e-9);
+    EXPECT_NEAR(step[k].solid.bounds().hi.z(), p["supports"][k]["position_mm"][2].get<double>(), 1e-3);
+  }
+  EXPECT_EQ(io::step_file_length_unit(out + "/supports.step"), "millimetre");
+  const io::MeshCheck mesh = io::check_mesh(io::read_stl_binary(out + "/supports.stl"));
+  EXPECT_TRUE(mesh.ok());
+  const io::DxfDocument dxf = io::read_dxf(out + "/supports-floor.dxf");
+  EXPECT_EQ(dxf.insunits, 4);
+  std::size_t footprints = 0;
+  for (const auto& pl : dxf.polylines)
+    if (pl.layer == "SUPPORTS") footprints += pl.closed ? 1 : 0;
+  EXPECT_EQ(footprints, n);
 }
 
 TEST_F(PlanCli, BadOptionsExitTwoBeforeAnySolve) {

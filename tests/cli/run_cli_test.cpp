@@ -358,6 +358,19 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_NE(slurp(f("report.html")).find("Spacer check (the actuators replaced by the spacers"),
             std::string::npos);
 
+  // The deployment plan to the optimiser's released equilibrium (issue 18): its files, its summary
+  // in run.json and its section in report.html.
+  const json released = read_json(f("optimize/released.json"));
+  EXPECT_EQ(released["format"], "umbrella-fab/deployed");
+  const json plan = read_json(f("plan/plan.json"));
+  EXPECT_EQ(plan["format"], "umbrella-fab/plan");
+  EXPECT_EQ(run["plan"]["procedure"], plan["procedure"]["name"]);
+  EXPECT_EQ(run["plan"]["reaches_target"], plan["reaches_target"]);
+  EXPECT_GE(plan["tried"].size(), 1u);
+  EXPECT_EQ(read_json(f("plan/final.json"))["format"], "umbrella-fab/deployed");
+  EXPECT_NE(slurp(f("plan/supports.csv")).find("# units: mm"), std::string::npos);
+  EXPECT_NE(slurp(f("report.html")).find("Deployment plan"), std::string::npos);
+
   // Fabrication: STEP in mm with every part, watertight STLs, BOM, export report, layout.
   const std::string step = slurp(f("fab/umbrella.step"));
   EXPECT_EQ(step.rfind("ISO-10303-21;", 0), 0u);
@@ -412,7 +425,7 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
       run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "' --quick", tmp.file("log2")), 0)
       << slurp(tmp.file("log2"));
   const auto s2 = skipped_stages(f("run.json"));
-  EXPECT_EQ(s2.size(), 8u);
+  EXPECT_EQ(s2.size(), 9u);
   for (const auto& [stage, skipped] : s2) EXPECT_TRUE(skipped) << stage << " re-ran although nothing changed";
   auto t2 = mtimes(out);
   t2.erase("run.json");
@@ -426,7 +439,7 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
       run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "' --quick", tmp.file("log3")), 0)
       << slurp(tmp.file("log3"));
   const auto s3 = skipped_stages(f("run.json"));
-  EXPECT_EQ(s3.size(), 8u);
+  EXPECT_EQ(s3.size(), 9u);
   for (const auto& [stage, skipped] : s3)
     EXPECT_EQ(skipped, stage != "analyze" && stage != "report") << stage;
   EXPECT_EQ(read_json(f("validate/analysis.json"))["stiffness"]["nonrigid_modes"], 5);
@@ -524,6 +537,9 @@ TEST(RunCli, QuickRunOnTheReferenceSaddleTargetConverges) {
   const auto stages = stages_by_name(f("run.json"));
   for (const char* s : {"design", "preview", "optimize", "validate", "analyze", "export", "layout", "report"})
     EXPECT_EQ(stages.at(s)["status"], "ran") << s;
+  // The plan ran; whether it reaches the optimised equilibrium is information (reported).
+  const std::string plan = stages.at("plan")["status"];
+  EXPECT_TRUE(plan == "ran" || plan == "not converged") << plan;
   EXPECT_EQ(read_json(f("run.json"))["exit_code"], 0);
 }
 

@@ -250,6 +250,15 @@ simulate::DeploymentReport release_validation(const HeightOptimizer& opt,
                                               const simulate::DeploymentOptions& deployment,
                                               simulate::Model* released = nullptr);
 
+/// The released state (release_validation's `released`) as a model of the optimised design
+/// `optimised` (design_with_heights of the report's heights): the released model carries the
+/// optimised rest lengths on the input design, whose length unit (the rest bounding box) differs
+/// with the heights. Converted and settled by a Newton step or two under `deployment` without
+/// attraction, so that it is an equilibrium of the design a deployed.json records. Throws
+/// SolverError when it does not settle.
+simulate::Model released_on_optimised_design(const simulate::Model& released, const core::Design& optimised,
+                                             const simulate::DeploymentOptions& deployment);
+
 /// The report as JSON (units mm; objective terms already weighted; history per accepted
 /// iteration), the part that `optimize --report` and `run` share.
 nlohmann::json optimization_report_to_json(const OptimizationReport& r);

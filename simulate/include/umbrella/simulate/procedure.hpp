@@ -47,8 +47,11 @@ struct DeploymentProcedure {
 
 /// The bow towards `reference` (a deployed state of the same design): the quadratic part of its
 /// joints' heights over the rest state (after rigid alignment), scaled to `amplitude` (a fraction
-/// of the target diagonal; 0.5 % by default: 5 mm on a 1 m structure, a gentle hand).
-InitialBow bow_towards(const Model& reference, double amplitude = 5e-3);
+/// of the target diagonal; 2 % by default: 18 mm on the 0.9 m dome, what a hand does to the flat
+/// assembly). Measured: 0.5 % left the bundled force-optimised dome buckling to its mirror image
+/// whatever the order; 2 % brings it and the reference dome to the target with every spacer at
+/// once, and does not change the optimised reference saddle's outcome (another shape; supports).
+InitialBow bow_towards(const Model& reference, double amplitude = 2e-2);
 
 struct StepOutcome {
   std::string label;

@@ -1,0 +1,82 @@
+// The files of a deployment plan (plan_files.hpp).
+#include "plan_files.hpp"
+
+#include <filesystem>
+#include <sstream>
+
+#include "umbrella/core/file_util.hpp"
+#include "umbrella/fab/parts/support_posts.hpp"
+#include "umbrella/io/dxf.hpp"
+#include "umbrella/io/json_io.hpp"
+#include "umbrella/io/step_writer.hpp"
+#include "umbrella/io/stl_io.hpp"
+#include "umbrella/simulate/deployed_state.hpp"
+
+namespace umbrella::cli {
+namespace {
+namespace fs = std::filesystem;
+
+std::string supports_csv(const simulate::DeploymentPlan& p) {
+  std::ostringstream os;
+  os << "# units: mm; posts stand on the floor (the plane through the lowest joint of the target state)\n"
+        "support,joint,x_mm,y_mm,z_mm,post_height_mm\n";
+  for (std::size_t k = 0; k < p.supports.size(); ++k) {
+    const auto& s = p.supports[k];
+    os << k + 1 << ',' << s.joint << ',' << s.position_mm.x() << ',' << s.position_mm.y() << ','
+       << s.position_mm.z() << ',' << s.post_height_mm << '\n';
+  }
+  return os.str();
+}
+
+// The posts as parts: STEP (one named solid each) and STL for printing, the 1:1 floor template
+// (DXF) for placing them; their bill of materials goes into the plan.
+nlohmann::json write_support_parts(const simulate::DeploymentPlan& p, const fs::path& dir) {
+  std::vector<fab::SupportPostSpec> specs;
+  for (const auto& s : p.supports) specs.push_back({s.joint, s.position_mm, s.post_height_mm});
+  const std::vector<fab::SupportPost> posts = fab::build_support_posts(specs);
+  std::vector<io::StepPart> step;
+  core::TriangleMesh mesh;
+  nlohmann::json bom = nlohmann::json::array();
+  for (const auto& post : posts) {
+    step.push_back(
+        {post.name, post.solid, "support post (any rigid stock; SLS PA12 as printed)", {0.9, 0.5, 0.1}});
+    io::append_mesh(mesh, io::triangulate(post.solid, io::MeshOptions{}, post.name));
+    bom.push_back({{"part", post.name},
+                   {"joint", post.joint},
+                   {"height_mm", post.height_mm},
+                   {"cup_depth_mm", post.cup_depth_mm},
+                   {"volume_mm3", post.solid.volume()},
+                   {"quantity", 1}});
+  }
+  io::StepOptions so;
+  so.assembly_name = "deployment-supports";
+  io::write_step((dir / "supports.step").string(), step, so);
+  io::write_stl_binary((dir / "supports.stl").string(), mesh, "deployment supports");
+  io::write_dxf((dir / "supports-floor.dxf").string(), fab::support_floor_template(posts, specs));
+  return {
+      {"parts", bom},
+      {"files", {"supports.step", "supports.stl", "supports-floor.dxf"}},
+      {"note",
+       "hexagonal posts standing on the floor, each ending in a cup the joint sits in (its rim at the "
+       "joint's height); supports-floor.dxf is a 1:1 template of where they stand (check its 100 mm scale "
+       "bar after printing)"}};
+}
+
+}  // namespace
+
+void write_plan_files(const simulate::DeploymentPlan& p, nlohmann::json& j, const core::Design& design,
+                      const simulate::DeploymentOptions& scene, const std::string& out) {
+  fs::create_directories(out);
+  const fs::path dir(out);
+  core::write_file_atomically((dir / "supports.csv").string(),
+                              [&](std::ostream& os) { os << supports_csv(p); });
+  if (!p.supports.empty()) j["bom"] = write_support_parts(p, dir);
+  simulate::Model final_state(design, scene.model);
+  final_state.set_state(p.outcome.state);
+  simulate::DeploymentOptions recorded = scene;
+  recorded.from_current_state = false;
+  io::write_json((dir / "final.json").string(), simulate::deployed_state_to_json(final_state, recorded));
+  io::write_json((dir / "plan.json").string(), j);
+}
+
+}  // namespace umbrella::cli

@@ -1,0 +1,19 @@
+#pragma once
+// The files of a deployment plan, as `plan` and `run`'s plan stage write them into a folder:
+// plan.json, supports.csv, final.json (the state the plan ends in) and, when the plan needs
+// temporary supports, the posts as parts (supports.step, supports.stl, supports-floor.dxf) with
+// their bill of materials in plan.json.
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "umbrella/simulate/equilibria.hpp"
+
+namespace umbrella::cli {
+
+/// Writes the folder `dir` (created when missing); `document` is plan_to_json(plan) plus what
+/// the caller adds, and gains "bom" when there are supports. Every file atomically.
+void write_plan_files(const simulate::DeploymentPlan& plan, nlohmann::json& document,
+                      const core::Design& design, const simulate::DeploymentOptions& scene,
+                      const std::string& dir);
+
+}  // namespace umbrella::cli
