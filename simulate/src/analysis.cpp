@@ -10,6 +10,7 @@
 #include <memory>
 #include <sstream>
 
+#include "scene_terms.hpp"
 #include "umbrella/core/error.hpp"
 
 namespace umbrella::simulate {
@@ -100,19 +101,6 @@ ActuatorSettings scene_actuators(const Model& m, const DeploymentOptions& scene)
     act.target_spacing.push_back(f * d.params.thickness / m.length_scale());
   }
   return act;
-}
-
-// Gravity as the scene asks for it; a density of its own needs the masses of a model whose
-// materials carry that density (same rods, same rest lengths).
-std::unique_ptr<GravityTerm> scene_gravity(const Model& m, const DeploymentOptions& scene) {
-  const double g_mm_s2 = 1000 * scene.gravity_acceleration;
-  if (!scene.gravity_density) return std::make_unique<GravityTerm>(m, g_mm_s2, scene.gravity_direction);
-  core::Design heavy = m.design();
-  for (auto& material : heavy.materials) material.density = *scene.gravity_density;
-  Model masses(heavy, m.options());
-  for (int s = 0; s < static_cast<int>(m.segments().size()); ++s)
-    masses.set_segment_rest_length(s, m.segment_rest_length(s));
-  return std::make_unique<GravityTerm>(masses, g_mm_s2, scene.gravity_direction);
 }
 
 // Problem of the scene without attraction (stiffness is a property of the physical structure).

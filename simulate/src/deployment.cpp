@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cmath>
 
+#include "scene_terms.hpp"
 #include "umbrella/core/error.hpp"
 
 namespace umbrella::simulate {
@@ -175,21 +176,7 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
     attraction = t.get();
     problem.add(std::move(t));
   }
-  if (opt.gravity) {
-    const double g = 1000 * opt.gravity_acceleration;  // mm/s²
-    if (opt.gravity_density) {
-      // The term takes each segment's mass from its material: a copy of the model whose
-      // materials carry the requested density (and the same rest lengths) supplies it.
-      core::Design dd = d;
-      for (auto& mat : dd.materials) mat.density = *opt.gravity_density;
-      Model masses(dd, model.options());
-      for (std::size_t s = 0; s < d.segments.size(); ++s)
-        masses.set_segment_rest_length(static_cast<int>(s), model.segment_rest_length(static_cast<int>(s)));
-      problem.add(std::make_unique<GravityTerm>(masses, g, opt.gravity_direction));
-    } else {
-      problem.add(std::make_unique<GravityTerm>(model, g, opt.gravity_direction));
-    }
-  }
+  if (opt.gravity) problem.add(scene_gravity(model, opt));
   if (!opt.supports.empty()) {
     std::vector<SupportPoint> held = opt.supports;
     for (auto& sp : held) {

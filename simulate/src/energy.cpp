@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 
+#include "plate_pair_term.hpp"
 #include "rod_kernels.hpp"
 #include "umbrella/core/error.hpp"
 
@@ -18,10 +19,8 @@ double ActuatorTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const {
   for (std::size_t k = 0; k < s_.umbrellas.size(); ++k) {
     const int u = s_.umbrellas[k];
     const int jt = um[u].top_joint, jb = um[u].bottom_joint;
-    const int dt = m.joints()[jt].dof, db = m.joints()[jb].dof;
     const Vec3 nt0 = m.joints()[jt].frame.col(2), nb0 = m.joints()[jb].frame.col(2);
     const double w = s_.weights[k], s = s_.target_spacing[k];
-    const VectorXd& x = m.x();
     auto energy = [&](auto qt, auto wt, auto qb, auto wb) {
       using S = std::decay_t<decltype(qt.x)>;
       const V3<S> nt = ad::rotate(wt, V3<S>::constant(nt0));
@@ -34,24 +33,7 @@ double ActuatorTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const {
       return w * (s_.k_alpha * ad::dot(nt, nb) + (0.5 * s_.k_height) * (dh * dh) +
                   (0.5 * s_.k_tangent) * (ad::dot(u, u) - h * h));
     };
-    if (!g && !H) {
-      auto v3 = [&](int d) { return V3<double>(x[d], x[d + 1], x[d + 2]); };
-      total += energy(v3(dt), v3(dt + 3), v3(db), v3(db + 3));
-      continue;
-    }
-    using S = D2<12>;
-    auto var3 = [&](int d, int i) {
-      return V3<S>(S::variable(x[d], i), S::variable(x[d + 1], i + 1), S::variable(x[d + 2], i + 2));
-    };
-    const S e = energy(var3(dt, 0), var3(dt + 3, 3), var3(db, 6), var3(db + 3, 9));
-    total += e.v;
-    const int idx[12] = {dt, dt + 1, dt + 2, dt + 3, dt + 4, dt + 5,
-                         db, db + 1, db + 2, db + 3, db + 4, db + 5};
-    if (g)
-      for (int a = 0; a < 12; ++a) (*g)[idx[a]] += e.g[a];
-    if (H)
-      for (int a = 0; a < 12; ++a)
-        for (int b = 0; b < 12; ++b) H->emplace_back(idx[a], idx[b], e.h(a, b));
+    total += plate_pair_energy(m, jt, jb, energy, g, H);
   }
   return total;
 }

@@ -6,7 +6,9 @@
 #include <cmath>
 #include <type_traits>
 
+#include "plate_pair_term.hpp"
 #include "rod_kernels.hpp"
+#include "scene_terms.hpp"
 #include "umbrella/core/error.hpp"
 
 namespace umbrella::simulate {
@@ -90,13 +92,11 @@ double SpacerTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const {
   for (std::size_t k = 0; k < umbrellas_.size(); ++k) {
     const int u = umbrellas_[k];
     const int jt = um[u].top_joint, jb = um[u].bottom_joint;
-    const int dt = m.joints()[jt].dof, db = m.joints()[jb].dof;
     const Vec3 nt0 = m.joints()[jt].frame.col(2), nb0 = m.joints()[jb].frame.col(2);
     // The bottom plate's rotation since insertion, up to its pending ω.
     const Eigen::Matrix3d rel = m.joints()[jb].frame * bottom_frame0_[k].transpose();
     const Vec3 offset = rel * offset0_[k], top_normal = rel * top_normal0_[k];
     const double s = spacing_[k];
-    const VectorXd& x = m.x();
     auto energy = [&](auto qt, auto wt, auto qb, auto wb) {
       using S = std::decay_t<decltype(qt.x)>;
       const V3<S> nt = ad::rotate(wt, V3<S>::constant(nt0));
@@ -114,25 +114,8 @@ double SpacerTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const {
           pressed + (0.5 * kt_) * (ad::dot(slip, slip) - along * along) + (0.5 * kr_) * ad::dot(tilt, tilt);
       return e;
     };
-    if (!g && !H) {
-      auto v3 = [&](int d) { return V3<double>(x[d], x[d + 1], x[d + 2]); };
-      total += energy(v3(dt), v3(dt + 3), v3(db), v3(db + 3));
-      continue;
-    }
-    using S = D2<12>;
-    auto var3 = [&](int d, int i) {
-      return V3<S>(S::variable(x[d], i), S::variable(x[d + 1], i + 1), S::variable(x[d + 2], i + 2));
-    };
-    const S e = energy(var3(dt, 0), var3(dt + 3, 3), var3(db, 6), var3(db + 3, 9));
-    total += e.v;
-    const int idx[12] = {dt, dt + 1, dt + 2, dt + 3, dt + 4, dt + 5,
-                         db, db + 1, db + 2, db + 3, db + 4, db + 5};
-    if (g)
-      for (int i = 0; i < 12; ++i) (*g)[idx[i]] += e.g[i];
-    // Every entry, also for an open spacer: the solver's sparsity pattern must not change.
-    if (H)
-      for (int i = 0; i < 12; ++i)
-        for (int j = 0; j < 12; ++j) H->emplace_back(idx[i], idx[j], e.h(i, j));
+    // Every Hessian entry, also for an open spacer: the solver's sparsity pattern must not change.
+    total += plate_pair_energy(m, jt, jb, energy, g, H);
   }
   return total;
 }
@@ -176,17 +159,6 @@ std::pair<std::vector<int>, std::vector<double>> scene_spacers(const Model& m,
     spacing.push_back(f * d.params.thickness / m.length_scale());
   }
   return {umbrellas, spacing};
-}
-
-std::unique_ptr<GravityTerm> scene_gravity(const Model& m, const DeploymentOptions& scene) {
-  const double g_mm_s2 = 1000 * scene.gravity_acceleration;
-  if (!scene.gravity_density) return std::make_unique<GravityTerm>(m, g_mm_s2, scene.gravity_direction);
-  core::Design heavy = m.design();
-  for (auto& material : heavy.materials) material.density = *scene.gravity_density;
-  Model masses(heavy, m.options());
-  for (int s = 0; s < static_cast<int>(m.segments().size()); ++s)
-    masses.set_segment_rest_length(s, m.segment_rest_length(s));
-  return std::make_unique<GravityTerm>(masses, g_mm_s2, scene.gravity_direction);
 }
 
 // The release's Newton settings (deploy(): the final check's tolerance and budget).

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "finite_difference.hpp"
+#include "term_evaluator.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/simulate/deployment.hpp"
 #include "umbrella/simulate/energy.hpp"
@@ -21,19 +22,7 @@ core::TriangleMesh scaled(const core::TriangleMesh& t, double s) {
   return r;
 }
 
-test::Evaluator term_evaluator(Model& m, const EnergyTerm& term) {
-  return [&m, &term](const Eigen::VectorXd& x, Eigen::VectorXd* g, Eigen::SparseMatrix<double>* H) {
-    m.set_x(x);
-    Triplets t;
-    if (g) *g = Eigen::VectorXd::Zero(m.num_dofs());
-    const double e = term.evaluate(m, g, H ? &t : nullptr);
-    if (H) {
-      H->resize(m.num_dofs(), m.num_dofs());
-      H->setFromTriplets(t.begin(), t.end());
-    }
-    return e;
-  };
-}
+using test_terms::term_evaluator;
 
 // A deformed state with non-zero ω, α and θ everywhere.
 Eigen::VectorXd perturbed(const Model& m, unsigned seed, double size = 1e-3) {

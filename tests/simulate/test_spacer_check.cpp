@@ -10,6 +10,7 @@
 
 #include "finite_difference.hpp"
 #include "shared_states.hpp"
+#include "term_evaluator.hpp"
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/simulate/analysis.hpp"
 #include "umbrella/simulate/spacer_check.hpp"
@@ -84,17 +85,7 @@ TEST(SpacerCheck, TermDerivatives) {
   EXPECT_GT(open, 5);
   EXPECT_GT(onset, 5);
   EXPECT_GT(pressed, 5);
-  auto f = [&m, &term](const Eigen::VectorXd& y, Eigen::VectorXd* g, Eigen::SparseMatrix<double>* H) {
-    m.set_x(y);
-    Triplets t;
-    if (g) *g = Eigen::VectorXd::Zero(m.num_dofs());
-    const double e = term.evaluate(m, g, H ? &t : nullptr);
-    if (H) {
-      H->resize(m.num_dofs(), m.num_dofs());
-      H->setFromTriplets(t.begin(), t.end());
-    }
-    return e;
-  };
+  const test::Evaluator f = test_terms::term_evaluator(m, term);
   for (unsigned seed : {11u, 12u}) {
     const auto r = test::check_derivatives(f, x, test::random_direction(m.num_dofs(), seed));
     EXPECT_LT(r.gradient_error, 1e-6) << "seed " << seed;
