@@ -1,6 +1,6 @@
-// `plan` as a user meets it (issue 18): the reference dome's plan is every spacer at once, with
-// the files it promises; a target no procedure reaches exits 3 with the closest attempt in the
-// report (never a silent fallback); bad options exit 2 before any solve.
+// `plan` and `analyze --equilibria` as a user meets them (issue 18): the reference dome's plan is every
+// spacer at once, with the files it promises; a target no procedure reaches exits 3 with the closest attempt
+// in the report (never a silent fallback); bad options exit 2 before any solve.
 #include <gtest/gtest.h>
 #include <sys/wait.h>
 
@@ -115,6 +115,37 @@ TEST_F(PlanCli, OptimisedSaddleNeedsSupportsWhichAreWrittenAsParts) {
   for (const auto& pl : dxf.polylines)
     if (pl.layer == "SUPPORTS") footprints += pl.closed ? 1 : 0;
   EXPECT_EQ(footprints, n);
+}
+
+// analyze --equilibria writes the census into the analysis report (stdout here: data only there,
+// the progress on stderr).
+TEST_F(PlanCli, AnalyzeEquilibriaReportsTheDomeAsMonostable) {
+  const std::string d = tmp.file("dome.json"), dep = tmp.file("deployed.json"),
+                    rep = tmp.file("analysis.json");
+  ASSERT_EQ(
+      run("import-reference '" UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz' -o '" + d + "'", tmp.file("log")),
+      0);
+  ASSERT_EQ(run("deploy '" + d + "' -o '" + dep + "'", tmp.file("log")), 0);
+  const std::string cmd = "'" + std::string(UMBRELLA_CLI) + "' analyze '" + dep +
+                          "' --modes 0 --equilibria --report - >'" + rep + "' 2>'" + tmp.file("err") + "'";
+  ASSERT_EQ(std::system(cmd.c_str()), 0) << core::read_file_maybe_gzip(tmp.file("err"));
+  const auto a = read(rep);
+  const auto& c = a["equilibria"];
+  EXPECT_FALSE(c["multistable"].get<bool>());
+  EXPECT_EQ(c["target"], 0);
+  ASSERT_GE(c["equilibria"].size(), 1u);
+  const auto& target = c["equilibria"][0];
+  EXPECT_TRUE(target["stable"].get<bool>());
+  EXPECT_GT(target["lowest_eigenvalue"].get<double>(), 0);
+  EXPECT_LT(target["distance_to_given"].get<double>(), c["same_tolerance"].get<double>());
+  EXPECT_EQ(target["procedures"][0], "given state");
+  for (std::size_t k = 1; k < c["equilibria"].size(); ++k) EXPECT_EQ(c["equilibria"][k]["mirror_of"], 0);
+  EXPECT_EQ(c["procedures"].size(), 5u);  // four orders and the guided default
+  for (const auto& p : c["procedures"]) {
+    EXPECT_TRUE(p["converged"].get<bool>()) << p["name"];
+    EXPECT_TRUE(p["equilibrium"].is_number()) << p["name"];
+  }
+  EXPECT_NE(core::read_file_maybe_gzip(tmp.file("err")).find("monostable"), std::string::npos);
 }
 
 TEST_F(PlanCli, BadOptionsExitTwoBeforeAnySolve) {
