@@ -2,9 +2,11 @@
 #include "plan_files.hpp"
 
 #include <filesystem>
+#include <map>
 #include <sstream>
 
 #include "umbrella/core/file_util.hpp"
+#include "umbrella/fab/parts/parts.hpp"
 #include "umbrella/fab/parts/support_posts.hpp"
 #include "umbrella/io/dxf.hpp"
 #include "umbrella/io/json_io.hpp"
@@ -62,6 +64,45 @@ nlohmann::json write_support_parts(const simulate::DeploymentPlan& p, const fs::
        "bar after printing)"}};
 }
 
+// The builder's checklist, one action per line in the order of the plan: bow the flat assembly
+// (unsupported plans), place the posts, insert (or close part of the way) each umbrella's spacer
+// step by step, remove the posts.
+std::string assembly_order_csv(const simulate::DeploymentPlan& p) {
+  std::ostringstream os;
+  os << "# units: mm; the plan's order (plan.json has each step's simulated deviation and energy)\n"
+        "order,step,action,part,umbrella,joint,x_mm,y_mm,height_mm\n";
+  int order = 0;
+  auto row = [&](int step, const std::string& action, const std::string& part, const std::string& umbrella,
+                 const std::string& joint, const std::string& x, const std::string& y, const std::string& h) {
+    os << ++order << ',' << step << ',' << action << ',' << part << ',' << umbrella << ',' << joint << ','
+       << x << ',' << y << ',' << h << '\n';
+  };
+  if (p.supports.empty() && p.procedure.bow.any())
+    row(0, "bow the flat assembly by hand the target's way", "", "", "", "", "",
+        std::to_string(p.procedure.bow.amplitude_mm));
+  for (std::size_t k = 0; k < p.supports.size(); ++k) {
+    const auto& s = p.supports[k];
+    row(0, "place post", "S" + std::to_string(k + 1), "", std::to_string(s.joint),
+        std::to_string(s.position_mm.x()), std::to_string(s.position_mm.y()),
+        std::to_string(s.post_height_mm));
+  }
+  std::map<int, double> done;  // umbrella -> fraction of the way already reached
+  for (std::size_t k = 0; k < p.procedure.steps.size(); ++k) {
+    const auto& step = p.procedure.steps[k];
+    const int number = static_cast<int>(k) + 1;
+    for (const auto& [u, f] : step.umbrellas) {
+      if (done.count(u) && done[u] >= f) continue;
+      row(number,
+          f >= 1 ? "insert spacer" : "close plates to " + std::to_string(static_cast<int>(100 * f)) + " %",
+          fab::umbrella_label(u) + "/spacer", fab::umbrella_label(u), "", "", "", "");
+      done[u] = f;
+    }
+    if (k > 0 && step.supports.empty() && !p.procedure.steps[k - 1].supports.empty())
+      row(number, "remove every post", "", "", "", "", "", "");
+  }
+  return os.str();
+}
+
 }  // namespace
 
 void write_plan_files(const simulate::DeploymentPlan& p, nlohmann::json& j, const core::Design& design,
@@ -71,6 +112,9 @@ void write_plan_files(const simulate::DeploymentPlan& p, nlohmann::json& j, cons
   core::write_file_atomically((dir / "supports.csv").string(),
                               [&](std::ostream& os) { os << supports_csv(p); });
   if (!p.supports.empty()) j["bom"] = write_support_parts(p, dir);
+  core::write_file_atomically((dir / "assembly-order.csv").string(),
+                              [&](std::ostream& os) { os << assembly_order_csv(p); });
+  j["assembly_order"] = "assembly-order.csv";
   simulate::Model final_state(design, scene.model);
   final_state.set_state(p.outcome.state);
   simulate::DeploymentOptions recorded = scene;

@@ -1,6 +1,7 @@
 #pragma once
 // The files of a deployment plan, as `plan` and `run`'s plan stage write them into a folder:
-// plan.json, supports.csv, final.json (the state the plan ends in) and, when the plan needs
+// plan.json, supports.csv, assembly-order.csv (the builder's checklist, one action per line in
+// order), final.json (the state the plan ends in) and, when the plan needs
 // temporary supports, the posts as parts (supports.step, supports.stl, supports-floor.dxf) with
 // their bill of materials in plan.json.
 #include <nlohmann/json.hpp>

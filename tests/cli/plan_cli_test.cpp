@@ -29,6 +29,12 @@ nlohmann::json read(const std::string& path) {
   return nlohmann::json::parse(core::read_file_maybe_gzip(path));
 }
 
+int count_of(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) ++n;
+  return n;
+}
+
 const std::string kReleasedSaddle =
     UMBRELLA_SOURCE_DIR "/tests/simulate/data/saddle_optimized_released.json.gz";
 
@@ -59,6 +65,11 @@ TEST_F(PlanCli, ReferenceDomeIsDeployedWithEverySpacerAtOnce) {
   const auto f = read(out + "/final.json");
   EXPECT_EQ(f["format"], "umbrella-fab/deployed");
   EXPECT_NE(core::read_file_maybe_gzip(out + "/supports.csv").find("# units: mm"), std::string::npos);
+  // The builder's checklist: bow it, then every spacer (37 umbrellas), nothing else.
+  const std::string order = core::read_file_maybe_gzip(out + "/assembly-order.csv");
+  EXPECT_EQ(count_of(order, ",bow the flat assembly"), 1);
+  EXPECT_EQ(count_of(order, ",insert spacer,"), 37);
+  EXPECT_EQ(count_of(order, ",place post,"), 0);
 }
 
 TEST_F(PlanCli, UnreachableTargetExitsThreeWithTheClosestAttempt) {
@@ -109,6 +120,13 @@ TEST_F(PlanCli, OptimisedSaddleNeedsSupportsWhichAreWrittenAsParts) {
   EXPECT_EQ(io::step_file_length_unit(out + "/supports.step"), "millimetre");
   const io::MeshCheck mesh = io::check_mesh(io::read_stl_binary(out + "/supports.stl"));
   EXPECT_TRUE(mesh.ok());
+  // The checklist: the posts first, every spacer (32 umbrellas), the posts removed at the end.
+  const std::string order = core::read_file_maybe_gzip(out + "/assembly-order.csv");
+  EXPECT_EQ(count_of(order, ",place post,"), static_cast<int>(n));
+  EXPECT_EQ(count_of(order, ",insert spacer,"), 32);
+  EXPECT_EQ(count_of(order, ",remove every post,"), 1);
+  EXPECT_LT(order.find(",place post,"), order.find(",insert spacer,"));
+  EXPECT_GT(order.find(",remove every post,"), order.rfind(",insert spacer,"));
   const io::DxfDocument dxf = io::read_dxf(out + "/supports-floor.dxf");
   EXPECT_EQ(dxf.insunits, 4);
   std::size_t footprints = 0;
