@@ -15,6 +15,7 @@
 #include "umbrella/simulate/analysis_document.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
 #include "umbrella/simulate/deployment_report.hpp"
+#include "umbrella/simulate/equilibria.hpp"
 #include "umbrella/simulate/scene.hpp"
 
 namespace umbrella::python {
@@ -159,6 +160,51 @@ py::dict deviation_dict(py::object self) {
   return r;
 }
 
+// analyze --equilibria as a call: the census of the stable equilibria a builder may reach.
+py::dict equilibria(const PyDeployment& d, double same_tolerance) {
+  UMBRELLA_REQUIRE(same_tolerance > 0 && same_tolerance < 0.5, "same_tolerance: ", same_tolerance,
+                   " is not in (0, 0.5)");
+  simulate::LoadedDeployment state = d.state;
+  nlohmann::json j;
+  {
+    py::gil_scoped_release nogil;
+    simulate::require_equilibrium(state, d.source, "the census");
+    simulate::CensusOptions o;
+    o.same_tolerance = same_tolerance;
+    j = simulate::census_to_json(
+        simulate::equilibrium_census(state.model.design(), state.scene.options, state.model.state(), o));
+  }
+  return to_python(j);
+}
+
+// umbrella-fab plan as a call: the plan document (dict) and the state it ends in (a Deployment).
+py::tuple plan(const PyDeployment& d, double same_tolerance, int stages, bool orders,
+               const std::vector<int>& supports) {
+  simulate::PlanOptions o;
+  o.same_tolerance = same_tolerance;
+  o.stages = stages;
+  o.try_orders = orders;
+  o.support_counts = supports;
+  UMBRELLA_REQUIRE(same_tolerance > 0 && same_tolerance < 0.5, "same_tolerance: ", same_tolerance,
+                   " is not in (0, 0.5)");
+  UMBRELLA_REQUIRE(stages >= 1 && stages <= 100, "stages: ", stages, " is not in 1..100");
+  for (int n : supports) UMBRELLA_REQUIRE(n >= 3 && n <= 1000, "supports: ", n, " is not in 3..1000");
+  simulate::LoadedDeployment state = d.state;
+  nlohmann::json j;
+  simulate::DeploymentPlan p;
+  {
+    py::gil_scoped_release nogil;
+    simulate::require_equilibrium(state, d.source, "the plan");
+    p = simulate::plan_deployment(state.model.design(), state.scene.options, state.model.state(), o);
+    j = simulate::plan_to_json(p);
+  }
+  simulate::LoadedDeployment final_state = state;
+  final_state.model.set_state(p.outcome.state);
+  final_state.scene.options.from_current_state = false;
+  return py::make_tuple(to_python(j),
+                        PyDeployment{final_state, std::nullopt, nullptr, "the plan's final state"});
+}
+
 }  // namespace
 
 void bind_deploy(py::module_& m) {
@@ -263,6 +309,16 @@ void bind_deploy(py::module_& m) {
       "of a deployed equilibrium (the `analyze` report as a dict, plus mode_vectors). plot / csv: files for "
       "the path energy. callback(fraction, what). Raises ValueError for a state that is not an equilibrium "
       "of its scene.");
+  m.def("equilibria", &equilibria, py::arg("deployment"), py::arg("same_tolerance") = 2e-3,
+        "Multistability (analyze --equilibria): deploys the design from rest by every procedure `plan` knows "
+        "and "
+        "the guided default, adds this state and returns the census (dict): the distinct stable equilibria "
+        "with their procedures, deviation, energy, lowest eigenvalue and mirror_of; multistable; target.");
+  m.def("plan", &plan, py::arg("deployment"), py::arg("same_tolerance") = 2e-3, py::arg("stages") = 4,
+        py::arg("orders") = true, py::arg("supports") = std::vector<int>{3, 6, 12, 24},
+        "A deployment plan from the flat rest state to this equilibrium (umbrella-fab plan): returns (plan, "
+        "final) with plan the plan.json document (dict; plan['reaches_target'] says whether it does) and "
+        "final the Deployment it ends in. The GIL is released while it solves.");
 }
 
 }  // namespace umbrella::python

@@ -76,3 +76,19 @@ def test_optimize_bad_input(dome, dome_deployed):
         uf.optimize(dome_deployed, subdivisions=7)
     with pytest.raises(TypeError):
         uf.optimize(dome_deployed, iterations=3)
+
+
+def test_plan_of_the_dome_is_every_spacer_at_once(dome_deployed):
+    # Issue 18: the plan from the flat assembly to the deployed dome (bowed the target's way, all
+    # spacers at once), the state it ends in, and bad arguments refused before any solve.
+    plan, final = uf.plan(dome_deployed, orders=False, supports=[])
+    assert plan["format"] == "umbrella-fab/plan"
+    assert plan["reaches_target"] is True
+    assert plan["procedure"]["name"] == "all at once"
+    assert plan["final"]["distance_to_target"] < plan["same_tolerance"]
+    assert abs(plan["final"]["deviation"]["max_rel"] - plan["target"]["deviation"]["max_rel"]) < 1e-3
+    assert final.joints.shape == dome_deployed.joints.shape
+    with pytest.raises(ValueError, match="supports"):
+        uf.plan(dome_deployed, supports=[2])
+    with pytest.raises(ValueError, match="same_tolerance"):
+        uf.equilibria(dome_deployed, same_tolerance=0)
