@@ -157,6 +157,10 @@ int run_pipeline(const RunOptions& o) {
       {"process", prof.name},
       {"deviation_initial", before},
       {"deviation_optimized", after},
+      // Which procedure the validated figure comes from (the plan's own is under "plan").
+      {"deviation_optimized_procedure",
+       "the simulator's default deployment from rest (attraction-guided, then released), placed by the "
+       "correspondences"},
       {"objective", usable("optimize") ? io::read_json(p.path("optimize/report.json")).value("objective", "")
                                        : c["optimize"]["objective"].get<std::string>()},
       // The actuators replaced by the spacers that are built (validate/spacers.json).

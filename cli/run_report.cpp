@@ -395,6 +395,18 @@ void summary_section(io::HtmlReport& html, const json& run, const json& design_s
        {"degrees of freedom", validate.empty() ? kMissing : std::to_string(validate.value("dofs", 0))},
        {"deviation max, initial design (%)", deviation_cell(before, preview, true)},
        {"deviation max, optimised design (%)", deviation_cell(after, validate, true)},
+       {"optimised design validated by",
+        after ? "the simulator's default deployment from rest (attraction-guided, then released; placed by "
+                "the correspondences)"
+              : kMissing},
+       {"deployment plan (plan/plan.json)",
+        run.value("plan", json::object()).empty()
+            ? kMissing
+            : run["plan"].value("procedure", std::string()) +
+                  (run["plan"].value("reaches_target", false)
+                       ? ", reaches the optimised equilibrium: "
+                       : ", does not reach the optimised equilibrium: ") +
+                  pct(run["plan"]["final_deviation"].value("max_rel", 0.0)) + " % max deviation (best fit)"},
        {"deviation mean, initial design (%)", deviation_cell(before, preview, false)},
        {"deviation mean, optimised design (%)", deviation_cell(after, validate, false)},
        {"plates in tension (spacer cannot hold), initial", tension(before)},

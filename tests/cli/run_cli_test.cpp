@@ -370,6 +370,10 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_EQ(read_json(f("plan/final.json"))["format"], "umbrella-fab/deployed");
   EXPECT_NE(slurp(f("plan/supports.csv")).find("# units: mm"), std::string::npos);
   EXPECT_NE(slurp(f("report.html")).find("Deployment plan"), std::string::npos);
+  // The validated figure says which procedure it comes from (issue 18 item 5).
+  EXPECT_NE(run["deviation_optimized_procedure"].get<std::string>().find("default deployment from rest"),
+            std::string::npos);
+  EXPECT_NE(slurp(f("report.html")).find("optimised design validated by"), std::string::npos);
 
   // Fabrication: STEP in mm with every part, watertight STLs, BOM, export report, layout.
   const std::string step = slurp(f("fab/umbrella.step"));
