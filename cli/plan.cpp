@@ -53,8 +53,7 @@ std::vector<int> support_counts(const std::vector<std::string>& items) {
     } catch (const std::exception&) {
       used = 0;
     }
-    if (used != item.size() || n < 3 || n > 1000)
-      throw InvalidInput("--supports: \"" + item + "\" is not a number of supports in [3, 1000] (or none)");
+    if (used != item.size()) throw InvalidInput("--supports: \"" + item + "\" is not a number (or none)");
     counts.push_back(n);
   }
   return counts;
@@ -106,7 +105,8 @@ void register_plan(CLI::App& app, Action& action) {
       po.same_tolerance = o->same_tolerance;
       po.stages = o->stages;
       po.try_orders = !o->no_orders;
-      po.support_counts = support_counts(o->supports);  // bad input fails before any solve
+      po.support_counts = support_counts(o->supports);
+      po.validate();  // bad input fails before any solve
       const PlanTarget t = plan_target(o->input);
       const simulate::DeploymentPlan p = simulate::plan_deployment(t.design, t.scene, t.state, po);
       nlohmann::json j = simulate::plan_to_json(p);

@@ -165,14 +165,13 @@ simulate::PlanOptions plan_options(const json& c) {
   o.same_tolerance = c["same_tolerance"].get<double>();
   o.stages = c["stages"].get<int>();
   o.try_orders = c["orders"].get<bool>();
-  UMBRELLA_REQUIRE(o.same_tolerance > 0 && o.same_tolerance < 0.5, "plan.same_tolerance must be in (0, 0.5)");
-  UMBRELLA_REQUIRE(o.stages >= 1 && o.stages <= 100, "plan.stages must be in 1..100");
   o.support_counts.clear();
   for (const auto& n : c["supports"]) {
-    UMBRELLA_REQUIRE(n.is_number_integer() && n.get<int>() >= 3 && n.get<int>() <= 1000,
-                     "plan.supports: expected numbers of supports in 3..1000, got ", n.dump());
+    UMBRELLA_REQUIRE(n.is_number_integer(), "plan.supports: expected whole numbers of supports, got ",
+                     n.dump());
     o.support_counts.push_back(n.get<int>());
   }
+  o.validate();  // the ranges, as `plan` checks them
   return o;
 }
 

@@ -6,6 +6,7 @@
 #include "run_stages.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
+#include "umbrella/design/optimization.hpp"
 #include "umbrella/fab/parts/parts.hpp"
 #include "umbrella/fab/parts/process_profile.hpp"
 #include "umbrella/io/json_io.hpp"
@@ -16,10 +17,6 @@ namespace umbrella::cli::run {
 using json = nlohmann::json;
 
 namespace {
-
-json deviation_json(const simulate::Deviation& d) {
-  return {{"max_rel", d.max_rel}, {"mean_rel", d.mean_rel}, {"bbox_diagonal_mm", d.bbox_diagonal_mm}};
-}
 
 // validate/spacers.json: the spacer check (simulate/spacer_check.hpp) of the validated state, per
 // spacer and overall; the post length is fab's (s − plate thickness).
@@ -63,10 +60,10 @@ json spacer_check_json(const simulate::SpacerCheck& c, const simulate::SpacerChe
                                       {"holds", c.frictionless_holds},
                                       {"lost_contact", c.frictionless_lost_contact},
                                       {"max_joint_displacement_mm", c.frictionless_max_joint_displacement_mm},
-                                      {"deviation", deviation_json(c.frictionless_held)}}
+                                      {"deviation", design::deviation_to_json(c.frictionless_held)}}
                                : json::object()},
-          {"deviation_actuated", deviation_json(c.actuated)},
-          {"deviation_spacers", deviation_json(c.held)},
+          {"deviation_actuated", design::deviation_to_json(c.actuated)},
+          {"deviation_spacers", design::deviation_to_json(c.held)},
           {"settings",
            {{"normal_stiffness_n_per_mm", o.spacer.normal_stiffness_n_per_mm},
             {"lateral_stiffness_n_per_mm", o.spacer.lateral_stiffness_n_per_mm},

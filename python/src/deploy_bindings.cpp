@@ -162,15 +162,14 @@ py::dict deviation_dict(py::object self) {
 
 // analyze --equilibria as a call: the census of the stable equilibria a builder may reach.
 py::dict equilibria(const PyDeployment& d, double same_tolerance) {
-  UMBRELLA_REQUIRE(same_tolerance > 0 && same_tolerance < 0.5, "same_tolerance: ", same_tolerance,
-                   " is not in (0, 0.5)");
+  simulate::CensusOptions o;
+  o.same_tolerance = same_tolerance;
+  o.validate();
   simulate::LoadedDeployment state = d.state;
   nlohmann::json j;
   {
     py::gil_scoped_release nogil;
     simulate::require_equilibrium(state, d.source, "the census");
-    simulate::CensusOptions o;
-    o.same_tolerance = same_tolerance;
     j = simulate::census_to_json(
         simulate::equilibrium_census(state.model.design(), state.scene.options, state.model.state(), o));
   }
@@ -185,10 +184,7 @@ py::tuple plan(const PyDeployment& d, double same_tolerance, int stages, bool or
   o.stages = stages;
   o.try_orders = orders;
   o.support_counts = supports;
-  UMBRELLA_REQUIRE(same_tolerance > 0 && same_tolerance < 0.5, "same_tolerance: ", same_tolerance,
-                   " is not in (0, 0.5)");
-  UMBRELLA_REQUIRE(stages >= 1 && stages <= 100, "stages: ", stages, " is not in 1..100");
-  for (int n : supports) UMBRELLA_REQUIRE(n >= 3 && n <= 1000, "supports: ", n, " is not in 3..1000");
+  o.validate();
   simulate::LoadedDeployment state = d.state;
   nlohmann::json j;
   simulate::DeploymentPlan p;

@@ -89,10 +89,25 @@ DeploymentProcedure supported_procedure(const core::Design& d, const DeploymentO
 
 }  // namespace
 
+void CensusOptions::validate() const {
+  UMBRELLA_REQUIRE(same_tolerance > 0 && same_tolerance < 0.5, "equilibria: same_tolerance ", same_tolerance,
+                   " is not in (0, 0.5)");
+  UMBRELLA_REQUIRE(mirror_tolerance > 0 && mirror_tolerance < 0.5, "equilibria: mirror_tolerance ",
+                   mirror_tolerance, " is not in (0, 0.5)");
+  UMBRELLA_REQUIRE(stages >= 1 && stages <= 100, "equilibria: stages ", stages, " is not in 1..100");
+}
+
+void PlanOptions::validate() const {
+  UMBRELLA_REQUIRE(same_tolerance > 0 && same_tolerance < 0.5, "plan: same_tolerance ", same_tolerance,
+                   " is not in (0, 0.5)");
+  UMBRELLA_REQUIRE(stages >= 1 && stages <= 100, "plan: stages ", stages, " is not in 1..100");
+  for (int n : support_counts)
+    UMBRELLA_REQUIRE(n >= 3 && n <= 1000, "plan: supports: ", n, " is not a number of supports in 3..1000");
+}
+
 EquilibriumCensus equilibrium_census(const core::Design& d, const DeploymentOptions& scene,
                                      const std::optional<ModelState>& given, const CensusOptions& o) {
-  UMBRELLA_REQUIRE(o.same_tolerance > 0 && o.same_tolerance < 1,
-                   "equilibria: the tolerance must lie in (0, 1)");
+  o.validate();
   EquilibriumCensus c;
   c.same_tolerance = o.same_tolerance;
   const double diagonal = TargetSurface(d.target).bbox_diagonal();
@@ -174,7 +189,7 @@ EquilibriumCensus equilibrium_census(const core::Design& d, const DeploymentOpti
 
 DeploymentPlan plan_deployment(const core::Design& d, const DeploymentOptions& scene,
                                const ModelState& target, const PlanOptions& o) {
-  UMBRELLA_REQUIRE(o.same_tolerance > 0 && o.same_tolerance < 1, "plan: the tolerance must lie in (0, 1)");
+  o.validate();
   DeploymentPlan plan;
   plan.same_tolerance = o.same_tolerance;
   const double diagonal = TargetSurface(d.target).bbox_diagonal();

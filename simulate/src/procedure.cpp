@@ -92,12 +92,6 @@ void apply_bow(Model& m, const InitialBow& bow) {
   m.set_x(x);
 }
 
-std::vector<Vec3> joints_of(const core::Design& d, const ModelOptions& options, const ModelState& s) {
-  Model m(d, options);
-  m.set_state(s);
-  return joint_positions_mm(m);
-}
-
 }  // namespace
 
 std::vector<int> scene_umbrellas(const core::Design& d, const DeploymentOptions& scene) {
@@ -283,12 +277,6 @@ double shape_distance(const std::vector<Vec3>& a, const std::vector<Vec3>& b, do
   double sum = 0;
   for (std::size_t i = 0; i < a.size(); ++i) sum += (R * a[i] + t - b[i]).squaredNorm();
   return std::sqrt(sum / static_cast<double>(a.size())) / diagonal;
-}
-
-double shape_distance(const core::Design& d, const ModelOptions& options, const ModelState& a,
-                      const ModelState& b) {
-  const TargetSurface t(d.target);
-  return shape_distance(joints_of(d, options, a), joints_of(d, options, b), t.bbox_diagonal());
 }
 
 }  // namespace umbrella::simulate

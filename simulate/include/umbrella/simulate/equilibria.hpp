@@ -52,6 +52,7 @@ struct CensusOptions {
   double mirror_tolerance = 1e-2;
   int stages = 4;
   bool stiffness = true;  ///< compute each equilibrium's lowest eigenvalue (a stiffness solve each)
+  void validate() const;  ///< throws InvalidInput naming the field
 };
 
 /// `given`: a state of `design` that is an equilibrium of `scene` (e.g. `deploy`'s output or the
@@ -87,6 +88,7 @@ struct PlanOptions {
   bool try_orders = true;
   /// Numbers of supports tried, in order, when no insertion order reaches the target.
   std::vector<int> support_counts{3, 6, 12, 24};
+  void validate() const;  ///< throws InvalidInput naming the field
 };
 
 /// A procedure a person can follow from the flat rest state to `target` (a state of `design`

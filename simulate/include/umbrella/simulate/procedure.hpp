@@ -95,15 +95,11 @@ std::vector<DeploymentProcedure> standard_procedures(const core::Design& design,
 /// final check's placement, method-notes §3.6).
 void place_on_target(Model& m, const DeploymentOptions& scene);
 
-/// RMS distance of the joints of two states of one design after the best rigid alignment
-/// (Kabsch), divided by the target's bounding-box diagonal: the measure of "the same
-/// equilibrium" (issue 17's 0.5 % RMS of the joints).
-double shape_distance(const core::Design& design, const ModelOptions& options, const ModelState& a,
-                      const ModelState& b);
 /// The rigid motion (R, t) with R a_i + t closest to b_i in the least-squares sense (Kabsch; a
 /// rotation, never a mirror image).
 std::pair<Eigen::Matrix3d, Vec3> rigid_alignment(const std::vector<Vec3>& a, const std::vector<Vec3>& b);
-/// The same for joint positions given directly (any unit; relative to `diagonal`).
+/// RMS distance of two sets of joint positions (any unit) after the best rigid alignment, divided
+/// by `diagonal`: the measure of "the same equilibrium" (issue 17's 0.5 % RMS of the joints).
 double shape_distance(const std::vector<Vec3>& a, const std::vector<Vec3>& b, double diagonal);
 
 }  // namespace umbrella::simulate
