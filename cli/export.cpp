@@ -3,7 +3,9 @@
 
 #include "commands.hpp"
 #include "deployed_input.hpp"
+#include "plan_files.hpp"
 #include "umbrella/core/design_json.hpp"
+#include "umbrella/core/error.hpp"
 #include "umbrella/fab/cnc/gcode.hpp"
 #include "umbrella/fab/exporter.hpp"
 #include "umbrella/fab/parts/process_profile.hpp"
@@ -26,7 +28,7 @@ core::Design read_design_for_export(const std::string& path) {
 
 void register_export(CLI::App& app, Action& action) {
   struct Opts {
-    std::string design, process = "sls-pa12", report, dxf_version = "r12", gcode_dialect = "grbl";
+    std::string design, process = "sls-pa12", report, dxf_version = "r12", gcode_dialect = "grbl", plan;
     fab::ExportOptions ex;
     double linear_deflection = -1, angular_deflection = -1;
   };
@@ -86,6 +88,11 @@ void register_export(CLI::App& app, Action& action) {
       ->capture_default_str();
   sub->add_option("--bom", o->ex.bom_csv_path,
                   "bill of materials CSV (+ <stem>-assembly.csv and <stem>.json)");
+  sub->add_option(
+      "--plan", o->plan,
+      "a deployment plan of this design (plan/plan.json from `plan` or `run`): with --bom, the "
+      "support posts join the BOM and every spacer, in the BOM and the assembly map, gets the plan "
+      "step it goes in at");
   sub->add_option("--report", o->report, "JSON report: files, design-rule checks, timings");
   sub->add_option("--schema", o->ex.step.schema, "STEP schema: AP214, AP203 or AP242")->capture_default_str();
   sub->add_option("--linear-deflection", o->linear_deflection, "STL chord tolerance, mm (default: profile)");
@@ -101,6 +108,12 @@ void register_export(CLI::App& app, Action& action) {
       prof.validate();
       o->ex.dxf_version = io::parse_dxf_version(o->dxf_version);
       o->ex.gcode_dialect = fab::parse_gcode_dialect(o->gcode_dialect);
+      if (!o->plan.empty()) {
+        UMBRELLA_REQUIRE(!o->ex.bom_csv_path.empty(),
+                         "export: --plan goes with --bom (the plan's order and posts "
+                         "are written into the BOM and the assembly map)");
+        o->ex.deployment = deployment_order_from_plan(io::read_json(o->plan), o->plan, d.umbrellas.size());
+      }
       const fab::ExportReport rep = fab::export_design(d, prof, o->ex);
       for (const auto& f : rep.files) spdlog::info("wrote {}", f);
       if (!rep.rules.checks.empty()) {

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <string>
 
+#include "umbrella/fab/parts/bom.hpp"
 #include "umbrella/simulate/equilibria.hpp"
 
 namespace umbrella::cli {
@@ -16,5 +17,11 @@ namespace umbrella::cli {
 void write_plan_files(const simulate::DeploymentPlan& plan, nlohmann::json& document,
                       const core::Design& design, const simulate::DeploymentOptions& scene,
                       const std::string& dir);
+
+/// What the plan document `plan` (plan.json, cited as `source`) adds to the BOM and the assembly
+/// map of a design with `umbrellas` umbrellas: each spacer's step and the support posts. Throws
+/// InvalidInput when it is not a plan or names an umbrella the design does not have.
+fab::DeploymentOrder deployment_order_from_plan(const nlohmann::json& plan, const std::string& source,
+                                                std::size_t umbrellas);
 
 }  // namespace umbrella::cli

@@ -126,17 +126,28 @@ int run_pipeline(const RunOptions& o) {
              {"plan/plan.json", "plan/final.json", "plan/supports.csv"},
              {{"plan", c["plan"]}, {"deploy", c["deploy"]}, {"quick", o.quick}},
              [&] { return stage_plan(p, o, c); }});
-  run_stage({"validate", {optimized}, in_dir("validate", deploy_files), {{"deploy", c["deploy"]}}, done([&] {
-               stage_deploy(p, optimized, "validate", deployment_options(c["deploy"]));
-             })});
+  // The validation deploys by the plan (what a builder does) when there is one.
+  const bool planned = !records.empty() && records.back().name == "plan" && records.back().usable();
+  const std::string plan_file = planned ? "plan/plan.json" : "";
+  std::vector<std::string> validate_inputs{optimized};
+  if (planned) validate_inputs.push_back(p.path(plan_file));
+  run_stage({"validate",
+             validate_inputs,
+             in_dir("validate", deploy_files),
+             {{"deploy", c["deploy"]}, {"by_plan", planned}},
+             done([&] { stage_validate(p, optimized, plan_file, deployment_options(c["deploy"])); })});
   run_stage({"analyze",
              {p.path("validate/deployed.json")},
              {"validate/analysis.json", "validate/path.svg", "validate/motion.json", "validate/spacers.json"},
              {{"analysis", c["analysis"]}, {"quick", o.quick}, {"process", c["fabrication"]["process"]}},
              done([&] { stage_analyze(p, o, c); })});
-  run_stage({"export", {optimized}, export_outputs(prof), {{"fabrication", c["fabrication"]}}, done([&] {
-               stage_export(p, prof);
-             })});
+  std::vector<std::string> export_inputs{optimized};
+  if (planned) export_inputs.push_back(p.path(plan_file));
+  run_stage({"export",
+             export_inputs,
+             export_outputs(prof),
+             {{"fabrication", c["fabrication"]}, {"by_plan", planned}},
+             done([&] { stage_export(p, prof, plan_file); })});
   run_stage({"layout", {optimized}, {layout_output(prof)}, {{"fabrication", c["fabrication"]}}, done([&] {
                stage_layout(p, prof, c);
              })});
@@ -157,10 +168,9 @@ int run_pipeline(const RunOptions& o) {
       {"process", prof.name},
       {"deviation_initial", before},
       {"deviation_optimized", after},
-      // Which procedure the validated figure comes from (the plan's own is under "plan").
+      // Which procedure the validated figure comes from (validate/report.json "procedure").
       {"deviation_optimized_procedure",
-       "the simulator's default deployment from rest (attraction-guided, then released), placed by the "
-       "correspondences"},
+       usable("validate") ? validated_procedure(io::read_json(p.path("validate/report.json"))) : ""},
       {"objective", usable("optimize") ? io::read_json(p.path("optimize/report.json")).value("objective", "")
                                        : c["optimize"]["objective"].get<std::string>()},
       // The actuators replaced by the spacers that are built (validate/spacers.json).

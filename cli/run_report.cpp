@@ -8,9 +8,11 @@
 #include <filesystem>
 #include <map>
 #include <optional>
+#include <sstream>
 
 #include "motion_document.hpp"
 #include "run.hpp"
+#include "run_stages.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/core/file_util.hpp"
 #include "umbrella/fab/parts/parts.hpp"
@@ -472,7 +474,13 @@ void deviation_section(io::HtmlReport& html, const std::optional<DeployedPicture
   };
   html.table({"state", "max (%)", "mean (%)", "max (mm)", "Newton iterations", "converged"},
              {row("initial design (preview deployment)", before, preview),
-              row("optimised design (validation: pinned, no attraction)", after, validate)});
+              row(validate.contains("procedure")
+                      ? "optimised design (validation: " +
+                            validate["procedure"].value("name", std::string()) + ", from rest)"
+                      : "optimised design (validation: pinned, no attraction)",
+                  after, validate)});
+  if (validate.contains("procedure"))
+    html.paragraph("The optimised design's figures: " + validated_procedure(validate) + ".");
   std::vector<io::HtmlReport::Picture> pics;
   if (before)
     pics.push_back({"image/png", png_before,
@@ -574,7 +582,43 @@ std::string spacer_check_line(const json& sc) {
 }
 
 // plan/plan.json: how a builder brings the flat assembly to the optimised equilibrium, in order.
-void plan_section(io::HtmlReport& html, const json& plan) {
+// The plan's pictures (plan/step-NN.png) with their captions, and the colours' legend.
+void plan_pictures(io::HtmlReport& html, const RunPaths& p, const json& plan) {
+  if (!plan.contains("pictures")) return;
+  std::vector<io::HtmlReport::Picture> pics;
+  for (const auto& pic : plan["pictures"]["files"]) {
+    const std::string file = p.path("plan/" + pic.value("file", std::string()));
+    if (!fs::exists(file)) continue;
+    pics.push_back({"image/png", read_text(file), pic.value("caption", std::string())});
+  }
+  if (pics.empty()) return;
+  html.paragraph("The structure at the end of each step, placed on the target, one scale for all: " +
+                 plan["pictures"].value("legend", std::string()) + ".");
+  html.pictures(pics);
+}
+
+// plan/assembly-order.csv as a numbered table: the builder's checklist.
+void assembly_order_table(io::HtmlReport& html, const RunPaths& p) {
+  const std::string file = p.path("plan/assembly-order.csv");
+  if (!fs::exists(file)) return;
+  std::istringstream in(read_text(file));
+  std::string line;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#' || line.rfind("order,", 0) == 0) continue;
+    std::vector<std::string> cells;
+    std::istringstream cs(line);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    cells.resize(9);
+    // order, step, action, part, joint, position and height (the umbrella is in the part's name).
+    rows.push_back({cells[0], cells[1], cells[2], cells[3], cells[5],
+                    cells[6].empty() ? "" : cells[6] + ", " + cells[7], cells[8]});
+  }
+  html.table({"#", "step", "action", "part", "joint", "x, y (mm)", "height / bow (mm)"}, rows,
+             "the builder's checklist, in order (plan/assembly-order.csv)");
+}
+
+void plan_section(io::HtmlReport& html, const RunPaths& p, const json& plan) {
   html.heading("Deployment plan");
   const bool reaches = plan.value("reaches_target", false);
   html.paragraph(
@@ -618,6 +662,8 @@ void plan_section(io::HtmlReport& html, const json& plan) {
         "temporary supports: place them first, remove them when every spacer is in (plan/supports.step, "
         "supports.stl, supports-floor.dxf)");
   }
+  plan_pictures(html, p, plan);
+  assembly_order_table(html, p);
   std::vector<std::vector<std::string>> tried;
   for (const auto& t : plan["tried"])
     tried.push_back({t.value("name", std::string()), t.value("reason", std::string()),
@@ -699,6 +745,21 @@ void bom_section(io::HtmlReport& html, const json& bom, const json& exported) {
       lo = std::min(lo, s.value("height_mm", 0.0)), hi = std::max(hi, s.value("height_mm", 0.0));
     html.paragraph(std::to_string(sp.size()) + " spacers, " + num(lo) + " to " + num(hi) +
                    " mm tall (fab/bom.csv lists each).");
+  }
+  if (bom.contains("deployment")) {
+    const json& dep = bom["deployment"];
+    std::string text = "Deployment (" + dep.value("plan", std::string()) + ", " +
+                       dep.value("procedure", std::string()) + ", " + std::to_string(dep.value("steps", 0)) +
+                       " step(s)): fab/bom.csv gives each spacer its plan_step and fab/bom-assembly.csv the "
+                       "steps of both umbrellas every beam joins.";
+    const auto& posts = dep["support_posts"];
+    if (!posts.empty()) {
+      text += " " + std::to_string(posts.size()) + " temporary support post(s):";
+      for (const auto& post : posts)
+        text += " " + post.value("part", std::string()) + " " + num(post.value("height_mm", 0.0)) + " mm;";
+      text += " placed before the first step, removed at the end (plan/supports.step, supports.stl).";
+    }
+    html.paragraph(text);
   }
   if (exported.contains("design_rules")) {
     const auto& r = exported["design_rules"];
@@ -811,7 +872,7 @@ void write_report(const RunPaths& p, const json& run) {
   if (st.usable("design") && fs::exists(p.path("design/flat.svg")))
     flattening_section(html, p, design_summary);
   if (!opt.empty()) optimisation_section(html, opt);
-  if (st.usable("plan")) plan_section(html, io::read_json(p.path("plan/plan.json")));
+  if (st.usable("plan")) plan_section(html, p, io::read_json(p.path("plan/plan.json")));
   if (before || after) plate_forces_section(html, before, after, spacers);
   if (!analysis.empty()) analysis_sections(html, p, analysis);
   if (!bom.empty()) bom_section(html, bom, exported);

@@ -1,4 +1,5 @@
 // The export stage of `run` (run_stages.hpp).
+#include "plan_files.hpp"
 #include "progress.hpp"
 #include "run_stages.hpp"
 #include "umbrella/core/design_json.hpp"
@@ -18,7 +19,7 @@ std::vector<std::string> export_outputs(const fab::ProcessProfile& prof) {
   return out;
 }
 
-void stage_export(const RunPaths& p, const fab::ProcessProfile& prof) {
+void stage_export(const RunPaths& p, const fab::ProcessProfile& prof, const std::string& plan_file) {
   io::silence_occt_messages();
   const core::Design d = core::read_design(p.path("optimize/design.json"));
   fab::ExportOptions ex;
@@ -30,6 +31,9 @@ void stage_export(const RunPaths& p, const fab::ProcessProfile& prof) {
   } else {
     ex.dxf_dir = p.path("fab/dxf");
   }
+  if (!plan_file.empty())
+    ex.deployment =
+        deployment_order_from_plan(io::read_json(p.path(plan_file)), plan_file, d.umbrellas.size());
   Progress bar("export");
   bar.update(0.05, str_cat(d.umbrellas.size(), " umbrellas with ", prof.name));
   const fab::ExportReport rep = fab::export_design(d, prof, ex);

@@ -31,11 +31,22 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const nlohmann::json
 /// reaches the target, why (information: the later stages still run). --quick tries every spacer
 /// at once and then supports, not the insertion orders.
 std::string stage_plan(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
+/// validate/: the optimised design deployed from its flat rest state by the plan (`plan_file`,
+/// plan/plan.json: its procedure re-simulated step by step, nothing guiding the structure), the
+/// state a builder who follows the plan gets; report.json says which procedure ("procedure")
+/// and placement its figures use. With no plan (`plan_file` empty: its stage failed) the
+/// simulator's default deployment, labelled as such. Throws SolverError when it does not converge.
+void stage_validate(const RunPaths& p, const std::string& design_file, const std::string& plan_file,
+                    const simulate::DeploymentOptions& opt);
+/// What run.json and report.html say the validated figure comes from (validate/report.json).
+std::string validated_procedure(const nlohmann::json& validate_report);
 /// validate/analysis.json, path.svg and motion.json: the analysis of the validated state.
 void stage_analyze(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
 /// fab/: the export's files for the process.
 std::vector<std::string> export_outputs(const fab::ProcessProfile& prof);
-void stage_export(const RunPaths& p, const fab::ProcessProfile& prof);
+/// `plan_file` (plan/plan.json, or "" without a plan): its order and posts go into the BOM and
+/// the assembly map.
+void stage_export(const RunPaths& p, const fab::ProcessProfile& prof, const std::string& plan_file);
 /// layout/: CNC sheets or the SLS build volume; layout_output is the file it promises.
 void stage_layout(const RunPaths& p, const fab::ProcessProfile& prof, const nlohmann::json& c);
 std::string layout_output(const fab::ProcessProfile& prof);

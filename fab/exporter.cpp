@@ -161,7 +161,8 @@ ExportReport export_design(const core::Design& d, const ProcessProfile& prof, co
     rep.seconds_dxf = seconds_since(t0);
   }
   if (!o.bom_csv_path.empty())
-    for (const auto& f : write_bom(o.bom_csv_path, set, prof, rep.toolpaths.sheet_area_mm2))
+    for (const auto& f : write_bom(o.bom_csv_path, set, prof, rep.toolpaths.sheet_area_mm2,
+                                   o.deployment ? &*o.deployment : nullptr))
       rep.files.push_back(f);
   return rep;
 }

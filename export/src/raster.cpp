@@ -116,6 +116,12 @@ Image render_mesh(const core::TriangleMesh& mesh, const std::vector<Rgb>& vertex
     ymin = std::min(ymin, p[i].y());
     ymax = std::max(ymax, p[i].y());
   }
+  for (const core::Vec3& v : options.frame_points) {
+    UMBRELLA_REQUIRE(v.allFinite(), "render: a frame point is not finite");
+    const double x = v.dot(cam.right), y = v.dot(cam.up);
+    xmin = std::min(xmin, x), xmax = std::max(xmax, x);
+    ymin = std::min(ymin, y), ymax = std::max(ymax, y);
+  }
   const int ss = options.supersampling;
   const int W = options.width_px * ss, H = options.height_px * ss;
   const double margin = 0.04;

@@ -2,6 +2,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "umbrella/core/error.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
 #include "umbrella/simulate/equilibria.hpp"
 
@@ -17,11 +18,17 @@ json step_to_json(const DeploymentStep& s) {
   json umbrellas = json::array();
   for (const auto& [u, f] : s.umbrellas) umbrellas.push_back({{"umbrella", u}, {"fraction", f}});
   json supports = json::array();
-  for (const auto& p : s.supports) supports.push_back({{"joint", p.joint}});
+  // Where the simulation holds each joint: the flat assembly's frame (the plan's "supports"
+  // give the same posts in the target's frame, for the builder).
+  for (const auto& p : s.supports)
+    supports.push_back(
+        {{"joint", p.joint}, {"rest_frame_position_mm", {p.position.x(), p.position.y(), p.position.z()}}});
   return {{"label", s.label}, {"umbrellas", umbrellas}, {"supports", supports}, {"guided", s.guided}};
 }
 
-json outcome_to_json(const ProcedureOutcome& r) {
+}  // namespace
+
+json procedure_outcome_to_json(const ProcedureOutcome& r) {
   json steps = json::array();
   for (const auto& s : r.steps)
     steps.push_back({{"label", s.label},
@@ -39,7 +46,72 @@ json outcome_to_json(const ProcedureOutcome& r) {
           {"elastic_energy_nmm", r.elastic_energy_nmm},
           {"steps", steps}};
 }
+
+namespace {
+template <class T>
+T field(const json& j, const char* key, const std::string& where) {
+  if (!j.is_object() || !j.contains(key))
+    throw InvalidInput(str_cat("plan: ", where, ": missing \"", key, "\""));
+  try {
+    return j.at(key).get<T>();
+  } catch (const json::exception&) {
+    throw InvalidInput(str_cat("plan: ", where, ".", key, ": wrong type"));
+  }
+}
+
+Vec3 vec3_field(const json& j, const char* key, const std::string& where) {
+  const auto v = field<std::vector<double>>(j, key, where);
+  UMBRELLA_REQUIRE(v.size() == 3 && std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]),
+                   "plan: ", where, ".", key, ": expected three finite numbers");
+  return {v[0], v[1], v[2]};
+}
+
+DeploymentStep step_from_json(const json& j, const std::string& where) {
+  DeploymentStep s;
+  s.label = field<std::string>(j, "label", where);
+  s.guided = j.value("guided", false);
+  for (const json& u : field<json>(j, "umbrellas", where)) {
+    const int id = field<int>(u, "umbrella", where + ".umbrellas");
+    const double f = field<double>(u, "fraction", where + ".umbrellas");
+    UMBRELLA_REQUIRE(id >= 0, "plan: ", where, ": umbrella ", id, " is negative");
+    UMBRELLA_REQUIRE(std::isfinite(f) && f > 0 && f <= 1, "plan: ", where, ": umbrella ", id, ": fraction ",
+                     f, " is not in (0, 1]");
+    s.umbrellas.emplace_back(id, f);
+  }
+  for (const json& p : field<json>(j, "supports", where)) {
+    const int joint = field<int>(p, "joint", where + ".supports");
+    UMBRELLA_REQUIRE(joint >= 0, "plan: ", where, ": support joint ", joint, " is negative");
+    s.supports.push_back({joint, vec3_field(p, "rest_frame_position_mm", where + ".supports")});
+  }
+  return s;
+}
+
 }  // namespace
+
+DeploymentProcedure procedure_from_plan_json(const json& plan) {
+  UMBRELLA_REQUIRE(plan.is_object() && plan.value("format", "") == "umbrella-fab/plan",
+                   "plan: not a plan document (expected \"format\": \"umbrella-fab/plan\")");
+  DeploymentProcedure p;
+  const json proc = field<json>(plan, "procedure", "document");
+  p.name = field<std::string>(proc, "name", "procedure");
+  p.description = proc.value("description", "");
+  const json steps = field<json>(plan, "steps", "document");
+  UMBRELLA_REQUIRE(steps.is_array() && !steps.empty(), "plan: steps: expected a non-empty array");
+  for (std::size_t k = 0; k < steps.size(); ++k)
+    p.steps.push_back(step_from_json(steps[k], str_cat("steps[", k, "]")));
+  if (plan.contains("initial_bow")) {
+    const json& b = plan["initial_bow"];
+    p.bow.centre = vec3_field(b, "centre_mm", "initial_bow");
+    p.bow.a_xx = field<double>(b, "a_xx_per_mm", "initial_bow");
+    p.bow.a_xy = field<double>(b, "a_xy_per_mm", "initial_bow");
+    p.bow.a_yy = field<double>(b, "a_yy_per_mm", "initial_bow");
+    p.bow.amplitude_mm = field<double>(b, "amplitude_mm", "initial_bow");
+    UMBRELLA_REQUIRE(std::isfinite(p.bow.a_xx) && std::isfinite(p.bow.a_xy) && std::isfinite(p.bow.a_yy) &&
+                         std::isfinite(p.bow.amplitude_mm) && p.bow.amplitude_mm >= 0,
+                     "plan: initial_bow: coefficients must be finite and the amplitude >= 0");
+  }
+  return p;
+}
 
 json census_to_json(const EquilibriumCensus& c) {
   json eq = json::array();
@@ -54,7 +126,7 @@ json census_to_json(const EquilibriumCensus& c) {
          {"distance_to_given", e.distance_to_given >= 0 ? json(e.distance_to_given) : json(nullptr)}});
   json procs = json::array();
   for (const auto& r : c.outcomes) {
-    json j = outcome_to_json(r);
+    json j = procedure_outcome_to_json(r);
     j["equilibrium"] = nullptr;
     for (std::size_t k = 0; k < c.equilibria.size(); ++k)
       for (const auto& who : c.equilibria[k].procedures)
@@ -101,7 +173,7 @@ json plan_to_json(const DeploymentPlan& p) {
                         {"post_height_mm", s.post_height_mm}});
   json tried = json::array();
   for (std::size_t k = 0; k < p.tried.size(); ++k) {
-    json t = outcome_to_json(p.tried[k]);
+    json t = procedure_outcome_to_json(p.tried[k]);
     t["distance_to_target"] = number_or_null(p.tried_distance[k]);
     tried.push_back(std::move(t));
   }

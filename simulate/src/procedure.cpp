@@ -74,6 +74,7 @@ StepOutcome measure_placed(Model& m, const DeploymentOptions& scene, const Targe
   place_on_target(m, scene);
   s.deviation = measure_deviation(m, target_mm);
   s.elastic_energy_nmm = m.elastic_energy() * std::pow(m.length_scale(), 3);
+  s.state = m.state();
   m.set_state(kept);
   return s;
 }

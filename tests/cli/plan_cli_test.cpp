@@ -10,9 +10,11 @@
 #include <nlohmann/json.hpp>
 
 #include "umbrella/core/file_util.hpp"
+#include "umbrella/io/csv.hpp"
 #include "umbrella/io/dxf.hpp"
 #include "umbrella/io/step_writer.hpp"
 #include "umbrella/io/stl_io.hpp"
+#include "umbrella_test/png.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::cli {
@@ -133,6 +135,59 @@ TEST_F(PlanCli, OptimisedSaddleNeedsSupportsWhichAreWrittenAsParts) {
   for (const auto& pl : dxf.polylines)
     if (pl.layer == "SUPPORTS") footprints += pl.closed ? 1 : 0;
   EXPECT_EQ(footprints, n);
+
+  // A picture per step, one frame for both: the posts (dark grey) stand in the first only.
+  ASSERT_EQ(p["pictures"]["files"].size(), 2u);
+  auto dark_grey = [](const test::PngImage& img) {
+    int k = 0;
+    for (const auto& q : img.pixels)
+      k += q.r < 90 && q.g < 90 && q.b < 90 && std::abs(q.r - q.b) < 12 && std::abs(q.r - q.g) < 12;
+    return k;
+  };
+  const test::PngImage first = test::decode_png(core::read_file_maybe_gzip(out + "/step-01.png"));
+  const test::PngImage second = test::decode_png(core::read_file_maybe_gzip(out + "/step-02.png"));
+  EXPECT_EQ(first.width, second.width);
+  EXPECT_GT(dark_grey(first), 200);
+  EXPECT_LT(dark_grey(second), 20);
+
+  // The posts join the BOM and every spacer gets its step, in the BOM and the assembly map.
+  const std::string bom = tmp.file("fab/bom.csv");
+  fs::create_directories(tmp.file("fab"));
+  ASSERT_EQ(run("export '" + kReleasedSaddle + "' --bom '" + bom + "' --plan '" + out + "/plan.json'",
+                tmp.file("log")),
+            0)
+      << core::read_file_maybe_gzip(tmp.file("log"));
+  const io::CsvTable parts = io::read_csv(bom);
+  ASSERT_EQ(parts.header.back(), "plan_step");
+  int posts = 0, spacers_in_step_1 = 0;
+  for (const auto& row : parts.rows) {
+    if (row[1] == "support-post") {
+      ++posts;
+      EXPECT_EQ(row.back(), "0");
+    }
+    if (row[1] == "spacer") spacers_in_step_1 += row.back() == "1";
+  }
+  EXPECT_EQ(posts, static_cast<int>(n));
+  EXPECT_EQ(spacers_in_step_1, 32);
+  const io::CsvTable beams = io::read_csv(tmp.file("fab/bom-assembly.csv"));
+  ASSERT_EQ(beams.header.back(), "bottom_spacer_step");
+  for (const auto& row : beams.rows) EXPECT_EQ(row.back(), "1");
+  const auto bj = read(tmp.file("fab/bom.json"));
+  EXPECT_EQ(bj["deployment"]["support_posts"].size(), n);
+  EXPECT_EQ(bj["part_counts"]["support-post"], n);
+  // A plan of another design is refused; --plan without --bom too.
+  const std::string dome = tmp.file("dome.json");
+  ASSERT_EQ(run("import-reference '" UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz' -o '" + dome + "'",
+                tmp.file("log")),
+            0);
+  EXPECT_EQ(run("export '" + dome + "' --bom '" + bom + "' --plan '" + out + "/plan.json'", tmp.file("log")),
+            2);
+  EXPECT_NE(core::read_file_maybe_gzip(tmp.file("log")).find("umbrellas, not of this one"),
+            std::string::npos);
+  EXPECT_EQ(run("export '" + kReleasedSaddle + "' --step '" + tmp.file("x.step") + "' --plan '" + out +
+                    "/plan.json'",
+                tmp.file("log")),
+            2);
 }
 
 // analyze --equilibria writes the census into the analysis report (stdout here: data only there,

@@ -370,10 +370,27 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_EQ(read_json(f("plan/final.json"))["format"], "umbrella-fab/deployed");
   EXPECT_NE(slurp(f("plan/supports.csv")).find("# units: mm"), std::string::npos);
   EXPECT_NE(slurp(f("report.html")).find("Deployment plan"), std::string::npos);
-  // The validated figure says which procedure it comes from (issue 18 item 5).
-  EXPECT_NE(run["deviation_optimized_procedure"].get<std::string>().find("default deployment from rest"),
+  // The validation deploys by the plan and says so (issue 18 item 5): the same procedure,
+  // re-simulated from plan.json alone, ends where the plan's own simulation did.
+  const json vrep = read_json(f("validate/report.json"));
+  EXPECT_EQ(vrep["procedure"]["name"], plan["procedure"]["name"]);
+  EXPECT_EQ(vrep["procedure"]["source"], "plan/plan.json");
+  EXPECT_NEAR(vrep["deviation"]["max_rel"].get<double>(), plan["final"]["deviation"]["max_rel"].get<double>(),
+              1e-6);
+  EXPECT_NE(run["deviation_optimized_procedure"].get<std::string>().find(
+                "deployed from rest by the plan: " + plan["procedure"]["name"].get<std::string>()),
             std::string::npos);
   EXPECT_NE(slurp(f("report.html")).find("optimised design validated by"), std::string::npos);
+  // A picture per step in plan/ and in the report; the plan's order in the BOM and the assembly map.
+  ASSERT_GE(plan["pictures"]["files"].size(), 1u);
+  for (const auto& pic : plan["pictures"]["files"])
+    EXPECT_EQ(slurp(f("plan/" + pic["file"].get<std::string>())).substr(1, 3), "PNG");
+  EXPECT_NE(slurp(f("report.html")).find("The structure at the end of each step"), std::string::npos);
+  EXPECT_NE(slurp(f("report.html")).find("the builder&#39;s checklist, in order"), std::string::npos);
+  EXPECT_EQ(read_json(f("fab/bom.json"))["deployment"]["procedure"], plan["procedure"]["name"]);
+  EXPECT_NE(slurp(f("fab/bom.csv")).find(",plan_step\n"), std::string::npos);
+  EXPECT_NE(slurp(f("fab/bom-assembly.csv")).find(",top_spacer_step,bottom_spacer_step\n"),
+            std::string::npos);
 
   // Fabrication: STEP in mm with every part, watertight STLs, BOM, export report, layout.
   const std::string step = slurp(f("fab/umbrella.step"));

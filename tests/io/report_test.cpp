@@ -3,7 +3,6 @@
 // page escapes text and embeds pictures, charts refuse non-finite values; the 3D view carries
 // three.js and its data inside the page and refuses an inconsistent scene.
 #include <gtest/gtest.h>
-#include <zlib.h>
 
 #include <cmath>
 #include <cstdint>
@@ -14,53 +13,12 @@
 #include "umbrella/io/html_report.hpp"
 #include "umbrella/io/raster.hpp"
 #include "umbrella/io/view3d.hpp"
+#include "umbrella_test/png.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::io {
 namespace {
-
-std::uint32_t be32(const std::string& s, std::size_t at) {
-  return (std::uint32_t(std::uint8_t(s[at])) << 24) | (std::uint32_t(std::uint8_t(s[at + 1])) << 16) |
-         (std::uint32_t(std::uint8_t(s[at + 2])) << 8) | std::uint32_t(std::uint8_t(s[at + 3]));
-}
-
-// Minimal PNG reader for what encode_png writes (one IDAT, filter 0): checks every CRC.
-Image decode_png(const std::string& png) {
-  EXPECT_EQ(png.substr(0, 8), std::string("\x89PNG\r\n\x1a\n", 8));
-  std::size_t at = 8;
-  Image img;
-  std::string idat;
-  while (at < png.size()) {
-    const std::uint32_t len = be32(png, at);
-    const std::string type = png.substr(at + 4, 4), data = png.substr(at + 8, len);
-    uLong crc = crc32(0L, Z_NULL, 0);
-    crc = crc32(crc, reinterpret_cast<const Bytef*>(png.data() + at + 4), 4 + len);
-    EXPECT_EQ(static_cast<std::uint32_t>(crc), be32(png, at + 8 + len)) << type;
-    if (type == "IHDR") {
-      img.width = static_cast<int>(be32(data, 0));
-      img.height = static_cast<int>(be32(data, 4));
-      EXPECT_EQ(data[8], 8);
-      EXPECT_EQ(data[9], 2);
-    } else if (type == "IDAT") {
-      idat += data;
-    }
-    at += 12 + len;
-  }
-  std::string raw(static_cast<std::size_t>(img.height) * (1 + 3 * img.width), '\0');
-  uLongf n = raw.size();
-  EXPECT_EQ(uncompress(reinterpret_cast<Bytef*>(raw.data()), &n, reinterpret_cast<const Bytef*>(idat.data()),
-                       idat.size()),
-            Z_OK);
-  img.pixels.resize(static_cast<std::size_t>(img.width) * img.height);
-  for (int y = 0; y < img.height; ++y) {
-    EXPECT_EQ(raw[y * (1 + 3 * img.width)], 0);
-    for (int x = 0; x < img.width; ++x) {
-      const std::size_t k = y * (1 + 3 * img.width) + 1 + 3 * x;
-      img.at(x, y) = {std::uint8_t(raw[k]), std::uint8_t(raw[k + 1]), std::uint8_t(raw[k + 2])};
-    }
-  }
-  return img;
-}
+using test::decode_png;
 
 core::TriangleMesh quad(double z, double half) {
   core::TriangleMesh m;
@@ -95,6 +53,28 @@ TEST(Raster, TheNearerSurfaceHidesTheFartherOneAndTheBackgroundStaysWhite) {
   EXPECT_LT(below.at(50, 50).b, 10);
 }
 
+TEST(Raster, FramePointsKeepOneScaleAcrossASequenceOfPictures) {
+  // The square alone fills the picture; fitted to a frame twice its size it covers about a
+  // quarter of it, centred on the frame's centre.
+  const core::TriangleMesh m = quad(0, 1);
+  const std::vector<Rgb> c(4, Rgb{255, 0, 0});
+  RenderOptions o;
+  o.width_px = o.height_px = 100;
+  o.elevation_deg = 90;
+  auto red_pixels = [](const Image& img) {
+    int n = 0;
+    for (const Rgb& q : img.pixels) n += q.r > 150 && q.g < 100;
+    return n;
+  };
+  const int alone = red_pixels(render_mesh(m, c, o));
+  o.frame_points = {core::Vec3(-2, -2, 0), core::Vec3(2, 2, 0)};
+  const Image framed = render_mesh(m, c, o);
+  EXPECT_GT(alone, 8000);
+  EXPECT_NEAR(red_pixels(framed), alone / 4.0, alone * 0.03);
+  o.frame_points.push_back(core::Vec3(std::nan(""), 0, 0));
+  EXPECT_THROW(render_mesh(m, c, o), InvalidInput);
+}
+
 TEST(Raster, PngRoundTripsEveryPixel) {
   Image img;
   img.width = 37;
@@ -102,7 +82,7 @@ TEST(Raster, PngRoundTripsEveryPixel) {
   for (int y = 0; y < img.height; ++y)
     for (int x = 0; x < img.width; ++x)
       img.pixels.push_back({std::uint8_t(7 * x), std::uint8_t(23 * y), std::uint8_t(x * y)});
-  const Image back = decode_png(encode_png(img));
+  const auto back = decode_png(encode_png(img));
   ASSERT_EQ(back.width, img.width);
   ASSERT_EQ(back.height, img.height);
   for (std::size_t i = 0; i < img.pixels.size(); ++i) {

@@ -6,6 +6,7 @@
 #include <algorithm>
 
 #include "shared_states.hpp"
+#include "umbrella/core/error.hpp"
 #include "umbrella/simulate/deployed_input.hpp"
 #include "umbrella/simulate/equilibria.hpp"
 
@@ -107,6 +108,69 @@ TEST(Equilibria, PlanOfTheOptimisedSaddleNeedsSupportsAndReachesTheTarget) {
   // Lands on the released optimised state's deviation (the issue: within 0.5 %).
   EXPECT_NEAR(p.outcome.deviation.max_rel, p.target_deviation.max_rel, 5e-3);
   for (const auto& sp : p.supports) EXPECT_GE(sp.post_height_mm, 0);
+}
+
+}  // namespace
+}  // namespace umbrella::simulate
+
+namespace umbrella::simulate {
+namespace {
+
+// The plan document carries the whole procedure: `run`'s validation re-simulates what it reads.
+TEST(Equilibria, PlanDocumentGivesBackItsProcedure) {
+  DeploymentPlan plan;
+  plan.procedure.name = "3 supports";
+  plan.procedure.description = "posts, then none";
+  plan.procedure.bow = {Vec3(1, 2, 3), 1e-4, -2e-4, 3e-4, 18.5};
+  DeploymentStep held{"held", {{0, 1.0}, {3, 0.5}}, {{7, Vec3(10, -20, 30)}, {9, Vec3(-1, 0, 4)}}, false};
+  DeploymentStep released{"released", {{0, 1.0}, {3, 1.0}}, {}, false};
+  plan.procedure.steps = {held, released};
+  plan.outcome.steps.resize(2);
+  const DeploymentProcedure back = procedure_from_plan_json(plan_to_json(plan));
+  EXPECT_EQ(back.name, plan.procedure.name);
+  EXPECT_EQ(back.description, plan.procedure.description);
+  ASSERT_EQ(back.steps.size(), 2u);
+  for (std::size_t k = 0; k < 2; ++k) {
+    const auto &a = back.steps[k], &b = plan.procedure.steps[k];
+    EXPECT_EQ(a.label, b.label);
+    EXPECT_EQ(a.umbrellas, b.umbrellas);
+    ASSERT_EQ(a.supports.size(), b.supports.size());
+    for (std::size_t i = 0; i < a.supports.size(); ++i) {
+      EXPECT_EQ(a.supports[i].joint, b.supports[i].joint);
+      EXPECT_EQ((a.supports[i].position - b.supports[i].position).norm(), 0.0);
+    }
+  }
+  EXPECT_EQ((back.bow.centre - plan.procedure.bow.centre).norm(), 0.0);
+  EXPECT_EQ(back.bow.a_xx, plan.procedure.bow.a_xx);
+  EXPECT_EQ(back.bow.a_xy, plan.procedure.bow.a_xy);
+  EXPECT_EQ(back.bow.a_yy, plan.procedure.bow.a_yy);
+  EXPECT_EQ(back.bow.amplitude_mm, plan.procedure.bow.amplitude_mm);
+
+  // Not a plan, or a field wrong: a clear error naming it.
+  nlohmann::json j = plan_to_json(plan);
+  auto fails_naming = [](nlohmann::json doc, const std::string& what) {
+    try {
+      procedure_from_plan_json(doc);
+      ADD_FAILURE() << "accepted: " << what;
+    } catch (const InvalidInput& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  nlohmann::json bad = j;
+  bad["format"] = "umbrella-fab/deployed";
+  fails_naming(bad, "not a plan document");
+  bad = j;
+  bad["steps"] = nlohmann::json::array();
+  fails_naming(bad, "steps");
+  bad = j;
+  bad["steps"][0]["umbrellas"][1]["fraction"] = 1.5;
+  fails_naming(bad, "fraction");
+  bad = j;
+  bad["steps"][0]["supports"][0].erase("rest_frame_position_mm");
+  fails_naming(bad, "rest_frame_position_mm");
+  bad = j;
+  bad["initial_bow"]["a_xx_per_mm"] = "x";
+  fails_naming(bad, "a_xx_per_mm");
 }
 
 }  // namespace

@@ -37,6 +37,9 @@ struct RenderOptions {
   double elevation_deg = 35;  ///< angle of the view direction above the xy plane
   int supersampling = 2;      ///< n×n samples per pixel, box-filtered (anti-aliasing)
   Rgb background{255, 255, 255};
+  /// Points the view is fitted to besides the mesh's own vertices: a sequence of pictures of one
+  /// scene (the steps of a deployment) given the same points keeps one scale and centre.
+  std::vector<core::Vec3> frame_points;
   /// Validates sizes (1..8192 px), supersampling (1..4) and finite angles.
   void validate() const;
 };

@@ -1,12 +1,14 @@
 #pragma once
 // The whole fabrication export of one design: parts -> solids -> STEP / STL / 3MF / DXF / G-code /
 // BOM, with a report of what was written, the design-rule checks and timings.
+#include <optional>
 #include <string>
 #include <vector>
 
 #include <nlohmann/json_fwd.hpp>
 
 #include "umbrella/fab/cnc/toolpaths.hpp"
+#include "umbrella/fab/parts/bom.hpp"
 #include "umbrella/fab/parts/design_rules.hpp"
 #include "umbrella/fab/parts/one_piece.hpp"
 #include "umbrella/fab/parts/parts.hpp"
@@ -25,6 +27,8 @@ struct ExportOptions {
   std::string gcode_dir;  ///< one G-code program per CNC sheet (cnc profiles only)
   GcodeDialect gcode_dialect = GcodeDialect::Grbl;
   std::string bom_csv_path;  ///< BOM (+ -assembly.csv and .json beside it)
+  /// The deployment plan's order and support posts, for the BOM and the assembly map (bom.hpp).
+  std::optional<DeploymentOrder> deployment;
   io::StepOptions step;
   /// SLS only: the printed piece as one Boolean union (fuse_one_piece) instead of the parts' shells.
   /// STL and 3MF then hold the fused solid, STEP one product "one-piece" (spacers: --spacers).

@@ -106,4 +106,15 @@ nlohmann::json census_to_json(const EquilibriumCensus& c);
 /// energy, the supports (mm), the final deviation and every attempt.
 nlohmann::json plan_to_json(const DeploymentPlan& p);
 
+/// One simulated procedure: {name, converged, reason, newton_iterations, wall_time_s, deviation,
+/// elastic_energy_nmm, steps: [{label, converged, reason, newton_iterations, deviation,
+/// elastic_energy_nmm}]}.
+nlohmann::json procedure_outcome_to_json(const ProcedureOutcome& r);
+
+/// The procedure a plan document (plan_to_json's output, e.g. plan/plan.json) describes: its
+/// steps (umbrellas with their fractions, supports at their simulated positions), the initial
+/// bow. What `run`'s validation follows to deploy by the plan. Throws InvalidInput naming the
+/// field when the document is not a plan or a field is missing or out of range.
+DeploymentProcedure procedure_from_plan_json(const nlohmann::json& plan);
+
 }  // namespace umbrella::simulate

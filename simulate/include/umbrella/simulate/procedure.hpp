@@ -60,6 +60,7 @@ struct StepOutcome {
   int newton_iterations = 0;
   Deviation deviation;  ///< of the step's state placed on the target (shape only)
   double elastic_energy_nmm = 0;
+  ModelState state;  ///< the step's end state, placed on the target (for pictures of the steps)
 };
 
 struct ProcedureOutcome {
