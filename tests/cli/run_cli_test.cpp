@@ -125,17 +125,23 @@ BrowserResult open_in_browser(const std::string& url, const test::TempDir& tmp,
   BrowserResult r;
   const std::string dom = tmp.file("dom.html"), log = tmp.file("chromium.log");
   const std::string target = url.rfind("file://", 0) == 0 ? url : "file://" + url;
-  const int rc = sh("timeout 120 /usr/bin/chromium " + std::string(kBrowserFlags) + " --user-data-dir='" +
-                    tmp.file("chromium-profile") +
-                    "' --enable-logging=stderr --v=0 --virtual-time-budget=15000 --dump-dom '" + target +
-                    "' >'" + dom + "' 2>'" + log + "'");
-  r.log = slurp(log);
-  EXPECT_EQ(rc, 0) << r.log;
-  const std::string d = slurp(dom);
-  if (dom_out) *dom_out = d;
-  const std::string images = attribute(d, "data-images"), broken = attribute(d, "data-broken-images");
-  if (!images.empty()) r.images = std::stoi(images);
-  if (!broken.empty()) r.broken = std::stoi(broken);
+  // The self-check marks the page once every picture's decode promise has settled; on a loaded
+  // machine that can take longer than the virtual-time budget, and the DOM is dumped unmarked.
+  // An unmarked dump is retried with a longer budget (a marked one is the answer either way).
+  for (int budget_ms : {15000, 60000, 120000}) {
+    const int rc = sh("timeout 240 /usr/bin/chromium " + std::string(kBrowserFlags) + " --user-data-dir='" +
+                      tmp.file("chromium-profile") +
+                      "' --enable-logging=stderr --v=0 --virtual-time-budget=" + std::to_string(budget_ms) +
+                      " --dump-dom '" + target + "' >'" + dom + "' 2>'" + log + "'");
+    r.log = slurp(log);
+    EXPECT_EQ(rc, 0) << r.log;
+    const std::string d = slurp(dom);
+    if (dom_out) *dom_out = d;
+    const std::string images = attribute(d, "data-images"), broken = attribute(d, "data-broken-images");
+    if (!images.empty()) r.images = std::stoi(images);
+    if (!broken.empty()) r.broken = std::stoi(broken);
+    if (!images.empty()) break;
+  }
   return r;
 }
 

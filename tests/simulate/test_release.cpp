@@ -82,7 +82,10 @@ TEST(Release, AFreeStructureUnderGravityIsReportedAsAMechanism) {
   EXPECT_FALSE(r.converged);
   ASSERT_TRUE(r.mechanism.detected) << r.reason;
   EXPECT_NE(r.reason.find("mechanism"), std::string::npos) << r.reason;
-  EXPECT_LE(r.iterations, 3 * o.stall_window);  // checked from the second window on
+  // Checked from the second window on, where |g| fell less than tenfold over a window; with two
+  // assembly threads the sums' order varies and a window may still show a tenfold fall, so a
+  // later window may be the one (measured: 40 to 80 iterations), long before the 300 limit.
+  EXPECT_LE(r.iterations, 5 * o.stall_window);
   EXPECT_LT(r.mechanism.relative_eigenvalue, o.mechanism_threshold) << r.mechanism.eigenvalue;
   EXPECT_GT(r.mechanism.slope, 0);  // the energy decreases along the reported mode
   ASSERT_FALSE(r.mechanism.joints.empty());
