@@ -177,7 +177,10 @@ fab::DeploymentOrder deployment_order_from_plan(const nlohmann::json& plan, cons
     row.x_mm = s.at("position_mm").at(0).get<double>();
     row.y_mm = s.at("position_mm").at(1).get<double>();
     row.height_mm = s.value("post_height_mm", 0.0);
-    if (k < parts.size()) row.volume_mm3 = parts[k].value("volume_mm3", 0.0);
+    if (k < parts.size()) {  // the part as built: a joint at the floor gets a pad of the minimum height
+      row.height_mm = parts[k].value("height_mm", row.height_mm);
+      row.volume_mm3 = parts[k].value("volume_mm3", 0.0);
+    }
     order.posts.push_back(row);
   }
   return order;

@@ -162,6 +162,8 @@ TEST_F(PlanCli, OptimisedSaddleNeedsSupportsWhichAreWrittenAsParts) {
   int posts = 0, spacers_in_step_1 = 0;
   for (const auto& row : parts.rows) {
     if (row[1] == "support-post") {
+      // The BOM's height is the part's (at least the minimum pad), as in plan.json's bom.
+      EXPECT_NEAR(std::stod(row[8]), p["bom"]["parts"][posts]["height_mm"].get<double>(), 1e-3);
       ++posts;
       EXPECT_EQ(row.back(), "0");
     }
