@@ -9,6 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "umbrella/core/file_util.hpp"
+#include "umbrella_test/cli_outcome.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::cli {
@@ -16,9 +17,7 @@ namespace {
 namespace fs = std::filesystem;
 
 int run(const std::string& args, const std::string& log) {
-  const std::string cmd = "'" + std::string(UMBRELLA_CLI) + "' " + args + " >'" + log + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return test::run_umbrella_fab_logged(args, log);
 }
 
 class DeployCli : public ::testing::Test {

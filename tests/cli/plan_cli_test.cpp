@@ -14,6 +14,7 @@
 #include "umbrella/io/dxf.hpp"
 #include "umbrella/io/step_writer.hpp"
 #include "umbrella/io/stl_io.hpp"
+#include "umbrella_test/cli_outcome.hpp"
 #include "umbrella_test/png.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
@@ -22,9 +23,7 @@ namespace {
 namespace fs = std::filesystem;
 
 int run(const std::string& args, const std::string& log) {
-  const std::string cmd = "'" + std::string(UMBRELLA_CLI) + "' " + args + " >'" + log + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return test::run_umbrella_fab_logged(args, log);
 }
 
 nlohmann::json read(const std::string& path) {

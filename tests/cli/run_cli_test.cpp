@@ -22,6 +22,7 @@
 #include "umbrella/core/file_util.hpp"
 #include "umbrella/io/html_report.hpp"
 #include "umbrella/io/mesh_io.hpp"
+#include "umbrella_test/cli_outcome.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::cli {
@@ -35,7 +36,7 @@ int sh(const std::string& cmd) {
 }
 
 int run_cli(const std::string& args, const std::string& log) {
-  return sh("'" + std::string(UMBRELLA_CLI) + "' " + args + " >'" + log + "' 2>&1");
+  return test::run_umbrella_fab_logged(args, log);
 }
 
 std::string slurp(const std::string& path) {

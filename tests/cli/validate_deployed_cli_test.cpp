@@ -14,6 +14,7 @@
 #include "../fab/scan_test_support.hpp"
 #include "umbrella/core/file_util.hpp"
 #include "umbrella/io/mesh_io.hpp"
+#include "umbrella_test/cli_outcome.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::cli {
@@ -21,9 +22,7 @@ namespace {
 using json = nlohmann::json;
 
 int run_cli(const std::string& args, const std::string& log) {
-  const int status =
-      std::system(("'" + std::string(UMBRELLA_CLI) + "' " + args + " >'" + log + "' 2>&1").c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return test::run_umbrella_fab_logged(args, log);
 }
 
 void write_ascii_ply(const std::string& path, const std::vector<core::Vec3>& pts) {

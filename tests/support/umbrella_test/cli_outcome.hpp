@@ -36,4 +36,12 @@ inline CliOutcome run_umbrella_fab(const TempDir& tmp, const std::string& args, 
   return r;
 }
 
+/// `umbrella-fab args` through the shell with both streams written to the file `log` (what a
+/// failing test prints); returns the exit code (−1 when the program did not exit normally).
+inline int run_umbrella_fab_logged(const std::string& args, const std::string& log) {
+  const std::string cmd = shell_quoted(UMBRELLA_CLI) + " " + args + " >" + shell_quoted(log) + " 2>&1";
+  const int status = std::system(cmd.c_str());
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+
 }  // namespace umbrella::test
