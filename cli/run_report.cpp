@@ -547,10 +547,15 @@ void optimisation_section(io::HtmlReport& html, const json& opt) {
 std::string friction_note(const json& sc) {
   const int above = sc.value("above_friction", 0);
   if (above == 0) return "";
-  std::string s = "; " + std::to_string(above) + " of " + std::to_string(sc.value("spacer_count", 0)) +
-                  " must take a lateral force above μ = " + num(sc.value("friction_coefficient", 0.0), 2) +
-                  " × their compression (up to " + num(sc.value("max_friction_ratio", 0.0), 3) +
-                  "×), so friction alone will not locate them: seat them (socket, pin or glue)";
+  const double socket = sc.value("socket_depth_mm", 0.0);
+  std::string s =
+      "; " + std::to_string(above) + " of " + std::to_string(sc.value("spacer_count", 0)) +
+      " must take a lateral force above μ = " + num(sc.value("friction_coefficient", 0.0), 2) +
+      " × their compression (up to " + num(sc.value("max_friction_ratio", 0.0), 3) +
+      "×), so friction alone will not locate them: " +
+      (socket > 0 ? "the plates' sockets (" + num(socket, 3) +
+                        " mm deep, fab's spacer_socket_depth_mm) locate both ends"
+                  : std::string("seat them (socket, pin or glue; the process profile has no sockets)"));
   const json f = sc.value("frictionless", json::object());
   if (!f.empty() && f.value("converged", false) && !f.value("holds", false))
     s += ", since frictionless spacers let " + std::to_string(f.value("lost_contact", 0)) +

@@ -19,15 +19,16 @@ using json = nlohmann::json;
 namespace {
 
 // validate/spacers.json: the spacer check (simulate/spacer_check.hpp) of the validated state, per
-// spacer and overall; the post length is fab's (s − plate thickness).
+// spacer and overall; the post length is fab's (s − plate thickness + both sockets' depths).
 json spacer_check_json(const simulate::SpacerCheck& c, const simulate::SpacerCheckOptions& o,
-                       double plate_thickness_mm) {
+                       const fab::ProcessProfile& prof) {
+  const double socket = prof.spacer_socket_depth_mm;
   json spacers = json::array(), lost = json::array();
   for (const auto& s : c.spacers) {
     spacers.push_back({{"umbrella", s.umbrella},
                        {"id", fab::umbrella_label(s.umbrella)},
                        {"spacing_mm", s.spacing_mm},
-                       {"post_length_mm", s.spacing_mm - plate_thickness_mm},
+                       {"post_length_mm", s.spacing_mm - prof.plate_thickness_mm + 2 * socket},
                        {"actuator_force_n", s.actuator_force_n},
                        {"compression_n", s.compression_n},
                        {"opening_mm", s.opening_mm},
@@ -54,6 +55,8 @@ json spacer_check_json(const simulate::SpacerCheck& c, const simulate::SpacerChe
           {"friction_coefficient", o.friction_coefficient},
           {"above_friction", c.above_friction},
           {"max_friction_ratio", c.max_friction_ratio},
+          // The fab module's sockets locate both ends of every spacer (0: none, see the profile).
+          {"socket_depth_mm", socket},
           // Checked only when the located spacers hold (empty otherwise).
           {"frictionless", c.frictionless_checked
                                ? json{{"converged", c.frictionless_converged},
@@ -92,7 +95,7 @@ void stage_analyze(const RunPaths& p, const RunOptions& o, const json& c) {
   simulate::SpacerCheckOptions so;
   so.spacer.width_mm = prof.spacer_width_mm;
   const simulate::SpacerCheck spacers = simulate::spacer_check(d.model, d.scene.options, so);
-  io::write_json(p.path("validate/spacers.json"), spacer_check_json(spacers, so, prof.plate_thickness_mm));
+  io::write_json(p.path("validate/spacers.json"), spacer_check_json(spacers, so, prof));
   const AnalysisDocument a = analyse_deployment(
       d, eq, modes, intervals, [&bar](double f, const std::string& what) { bar.update(f, what); });
   const std::string svg = simulate::deployment_path_svg(a.path);

@@ -107,6 +107,13 @@ DesignRuleReport check_design_rules(const PartSet& set, const ProcessProfile& pr
     if (p.kind == PartKind::Spacer) wall = std::min(wall, prof.spacer_width_mm);
     rep.checks.push_back({p.name, "min_wall", wall, r.min_wall_mm, 0, "", wall >= r.min_wall_mm - 1e-9});
     for (const auto& pk : p.pockets) {
+      if (pk.kind == "spacer-socket") {
+        // The socket's floor is a wall of the plate.
+        const double h = p.thickness() - pk.depth_mm;
+        rep.checks.push_back(
+            {p.name, "socket_floor", h, r.min_wall_mm, 0, pk.kind, h >= r.min_wall_mm - 1e-9});
+        continue;
+      }
       const double h = p.thickness() - pk.depth_mm;
       rep.checks.push_back({p.name, "living_hinge", h, r.hinge_min_mm, r.hinge_max_mm, pk.kind,
                             h >= r.hinge_min_mm - 1e-9 && h <= r.hinge_max_mm + 1e-9});

@@ -466,7 +466,32 @@ class Builder {
     UMBRELLA_REQUIRE_AS(GeometryError, regions.size() == 1 && regions[0].holes.empty(), part.name,
                         ": outline is not one simple piece (", regions.size(), " regions)");
     part.outline = regions[0];
+    if (p_.spacer_socket_depth_mm > 0) part.pockets.push_back(spacer_socket(part, pb.top, r));
     return part;
+  }
+
+  // The round socket that locates the spacer's end, in the plate's inner face (the bottom face of
+  // a top plate), centred on the plate centre where the spacer stands. Round, not hexagonal: a
+  // milling tool leaves round inside corners anyway, and the spacer may turn in it.
+  Pocket spacer_socket(const Part& plate, bool top, double inradius) const {
+    const double R = socket_radius();
+    UMBRELLA_REQUIRE_AS(GeometryError, R + p_.slot_wall_mm <= inradius, plate.name,
+                        ": no room for the spacer ", "socket (radius ", R, " mm, ", p_.slot_wall_mm,
+                        " mm wall) in a plate of inradius ", inradius, " mm");
+    Pocket pk;
+    pk.kind = "spacer-socket";
+    pk.region.outer = poly::regular_polygon(Vec2::Zero(), R, 48);
+    pk.machining_region = pk.region;
+    pk.depth_mm = p_.spacer_socket_depth_mm;
+    pk.from_positive_face = !top;
+    pk.removed_area_mm2 = io::area(pk.region);
+    return pk;
+  }
+  // Circumscribes the hexagonal spacer (corner radius = across-flats / √3) with the clearance,
+  // the 48-gon's flats included.
+  double socket_radius() const {
+    return (p_.spacer_width_mm / std::sqrt(3.0) + p_.spacer_socket_clearance_mm) /
+           std::cos(std::acos(-1.0) / 48);
   }
 
   void build_spacers() {
@@ -475,20 +500,23 @@ class Builder {
     const double L = s - Tp;
     UMBRELLA_REQUIRE(L > 0, "target spacing s = ", s, " mm leaves no room for a spacer between plates ", Tp,
                      " mm thick (plate_thickness_mm)");
-    out_.spacer_length_mm = L;
+    // Its ends sit in the plates' sockets, when there are any.
+    const double d = p_.spacer_socket_depth_mm;
+    out_.spacer_length_mm = L + 2 * d;
     for (int u = 0; u < static_cast<int>(d_.umbrellas.size()); ++u) {
       const double H = plate_z(u, true) - plate_z(u, false);
-      UMBRELLA_REQUIRE_AS(GeometryError, L < H - Tp, umbrella_label(u), "/spacer: longer (", L,
-                          " mm) than the rest-state gap between the plates (", H - Tp, " mm)");
+      UMBRELLA_REQUIRE_AS(GeometryError, L + d < H - Tp, umbrella_label(u), "/spacer: longer (", L + d,
+                          " mm above the bottom plate) than the rest-state gap between the plates (", H - Tp,
+                          " mm)");
       Part part;
       part.name = umbrella_label(u) + "/spacer";
       part.kind = PartKind::Spacer;
       part.material = MaterialRole::Spacer;
       part.umbrella = u;
       const Vec3 c = d_.joints[d_.umbrellas[u].bottom_joint].position;
-      part.placement.origin = c + Vec3(0, 0, 0.5 * Tp);
+      part.placement.origin = c + Vec3(0, 0, 0.5 * Tp - d);
       part.z0 = 0;
-      part.z1 = L;
+      part.z1 = L + 2 * d;
       part.outline.outer = poly::regular_polygon(Vec2::Zero(), p_.spacer_width_mm / std::sqrt(3.0), 6);
       out_.parts.push_back(std::move(part));
     }

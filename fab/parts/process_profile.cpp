@@ -172,6 +172,8 @@ ProcessProfile profile_from_json(const json& j, const std::string& source) {
   f.number("slot_wall_mm", p.slot_wall_mm);
   f.number("slot_fit_mm", p.slot_fit_mm);
   f.number("spacer_width_mm", p.spacer_width_mm);
+  f.number("spacer_socket_depth_mm", p.spacer_socket_depth_mm);
+  f.number("spacer_socket_clearance_mm", p.spacer_socket_clearance_mm);
   f.number("sheet_width_mm", p.sheet_width_mm);
   f.number("sheet_height_mm", p.sheet_height_mm);
   f.number("part_spacing_mm", p.part_spacing_mm);
@@ -242,6 +244,14 @@ void ProcessProfile::validate() const {
   UMBRELLA_REQUIRE(std::isfinite(slot_fit_mm) && std::abs(slot_fit_mm) < 1.0, field(*this, "slot_fit_mm"),
                    ": must be within (-1, 1) mm (got ", slot_fit_mm, ")");
   require_positive(*this, "spacer_width_mm", spacer_width_mm);
+  UMBRELLA_REQUIRE(std::isfinite(spacer_socket_depth_mm) && spacer_socket_depth_mm >= 0 &&
+                       spacer_socket_depth_mm <= 0.5 * plate_thickness_mm,
+                   field(*this, "spacer_socket_depth_mm"), ": must lie in [0, plate_thickness_mm / 2] (got ",
+                   spacer_socket_depth_mm, ")");
+  UMBRELLA_REQUIRE(std::isfinite(spacer_socket_clearance_mm) && spacer_socket_clearance_mm >= 0 &&
+                       spacer_socket_clearance_mm < 1.0,
+                   field(*this, "spacer_socket_clearance_mm"), ": must lie in [0, 1) mm (got ",
+                   spacer_socket_clearance_mm, ")");
   require_positive(*this, "sheet_width_mm", sheet_width_mm);
   require_positive(*this, "sheet_height_mm", sheet_height_mm);
   UMBRELLA_REQUIRE(std::isfinite(part_spacing_mm) && part_spacing_mm >= 0, field(*this, "part_spacing_mm"),
@@ -368,6 +378,8 @@ json profile_to_json(const ProcessProfile& p) {
       {"slot_wall_mm", p.slot_wall_mm},
       {"slot_fit_mm", p.slot_fit_mm},
       {"spacer_width_mm", p.spacer_width_mm},
+      {"spacer_socket_depth_mm", p.spacer_socket_depth_mm},
+      {"spacer_socket_clearance_mm", p.spacer_socket_clearance_mm},
       {"sheet_width_mm", p.sheet_width_mm},
       {"sheet_height_mm", p.sheet_height_mm},
       {"part_spacing_mm", p.part_spacing_mm},

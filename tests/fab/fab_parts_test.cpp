@@ -6,6 +6,7 @@
 
 #include "fab_test_designs.hpp"
 #include "umbrella/core/error.hpp"
+#include "umbrella/fab/parts/design_rules.hpp"
 #include "umbrella/io/step_solid.hpp"
 
 namespace umbrella {
@@ -62,6 +63,65 @@ TEST(FabParts, SpacerHoldsTargetSeparationBetweenPlateMidPlanes) {
   const fab::Part* sp = s.find("U000/spacer");
   ASSERT_NE(sp, nullptr);
   EXPECT_NEAR(sp->thickness(), 9.0, 1e-12);
+}
+
+// The spacers are located (issue 18's spacer check: the arms push the plates sideways by up to
+// about 7x the compression, beyond friction): each plate of the SLS profile has a round socket in its
+// inner face around the spacer's hexagon, and the spacer is longer by both sockets' depths.
+TEST(FabParts, SlsPlatesHaveSocketsThatLocateBothEndsOfTheSpacer) {
+  const auto& d = fab_dome();
+  const fab::ProcessProfile prof = sls_profile();
+  const double depth = prof.spacer_socket_depth_mm, Tp = prof.plate_thickness_mm;
+  ASSERT_GT(depth, 0);
+  const fab::PartSet s = fab::build_parts(d, prof);
+  EXPECT_NEAR(s.spacer_length_mm, d.params.target_spacing() - Tp + 2 * depth, 1e-12);
+  const double corner = prof.spacer_width_mm / std::sqrt(3.0);
+  int plates = 0;
+  for (const auto& p : s.parts) {
+    if (p.kind == fab::PartKind::Spacer) {
+      // Its foot sits at the bottom of the bottom plate's socket.
+      const fab::Part* bottom = s.find(fab::umbrella_label(p.umbrella) + "/plate-bottom");
+      ASSERT_NE(bottom, nullptr);
+      EXPECT_NEAR(p.placement.origin.z() + p.z0, bottom->placement.origin.z() + bottom->z1 - depth, 1e-9);
+      EXPECT_NEAR(p.thickness(), s.spacer_length_mm, 1e-12);
+      continue;
+    }
+    if (p.kind != fab::PartKind::PlateTop && p.kind != fab::PartKind::PlateBottom) continue;
+    ++plates;
+    ASSERT_EQ(p.pockets.size(), 1u) << p.name;
+    const fab::Pocket& pk = p.pockets.front();
+    EXPECT_EQ(pk.kind, "spacer-socket");
+    EXPECT_EQ(pk.from_positive_face, p.kind == fab::PartKind::PlateBottom) << p.name << ": the inner face";
+    EXPECT_NEAR(pk.depth_mm, depth, 1e-12);
+    // Round, centred on the plate centre, around the hexagon's corners with the clearance.
+    double rmin = 1e300, rmax = 0;
+    for (const auto& q : pk.region.outer.points)
+      rmin = std::min(rmin, q.norm()), rmax = std::max(rmax, q.norm());
+    EXPECT_GE(rmin, corner + prof.spacer_socket_clearance_mm - 1e-9) << p.name;
+    EXPECT_LT(rmax, corner + prof.spacer_socket_clearance_mm + 0.05) << p.name;
+    EXPECT_NEAR(pk.removed_area_mm2, io::area(pk.region), 1e-9);
+  }
+  EXPECT_EQ(plates, 2 * static_cast<int>(d.umbrellas.size()));
+  // The socket's floor is checked as a wall; a socket deeper than half the plate is refused.
+  const fab::DesignRuleReport rules = fab::check_design_rules(s, prof);
+  int floors = 0;
+  for (const auto& c : rules.checks)
+    if (c.rule == "socket_floor") {
+      ++floors;
+      EXPECT_TRUE(c.pass) << c.part;
+      EXPECT_NEAR(c.measured_mm, Tp - depth, 1e-12);
+    }
+  EXPECT_EQ(floors, plates);
+  fab::ProcessProfile deep = prof;
+  deep.spacer_socket_depth_mm = 0.6 * Tp;
+  EXPECT_THROW(deep.validate(), InvalidInput);
+  fab::ProcessProfile none = prof;
+  none.spacer_socket_depth_mm = 0;
+  for (const auto& p : fab::build_parts(d, none).parts) {
+    if (p.kind == fab::PartKind::PlateTop || p.kind == fab::PartKind::PlateBottom) {
+      EXPECT_TRUE(p.pockets.empty());
+    }
+  }
 }
 
 TEST(FabParts, ArmPairsHaveOneClipWindowPerBeamEndAndPlatesOneTonguePerArm) {

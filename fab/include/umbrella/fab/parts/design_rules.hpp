@@ -12,7 +12,7 @@ namespace umbrella::fab {
 
 struct RuleCheck {
   std::string part;
-  std::string rule;  ///< "min_wall", "living_hinge", "clearance"
+  std::string rule;  ///< "min_wall", "living_hinge", "socket_floor", "clearance"
   double measured_mm = 0;
   double limit_lo_mm = 0;  ///< required minimum
   double limit_hi_mm = 0;  ///< allowed maximum (0 = none)

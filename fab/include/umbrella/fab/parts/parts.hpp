@@ -49,7 +49,7 @@ const char* to_string(MaterialRole m);
 
 /// A pocket milled (or printed) from one face of a part, leaving a flexure.
 struct Pocket {
-  std::string kind;              ///< "x-hinge" or "t-hinge"
+  std::string kind;              ///< "x-hinge", "t-hinge" (flexures) or "spacer-socket"
   io::Region2 region;            ///< pocket area inside the part outline (local coordinates)
   io::Region2 machining_region;  ///< region extended past its open sides: what the tool clears
   double depth_mm = 0;

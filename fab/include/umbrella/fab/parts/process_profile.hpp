@@ -94,6 +94,12 @@ struct ProcessProfile {
   double slot_wall_mm = 2.0;        ///< plate material around an arm slot
   double slot_fit_mm = 0.0;         ///< slot size − arm size (< 0: interference/friction fit)
   double spacer_width_mm = 8.0;     ///< across-flats of the hexagonal spacer
+  /// Depth of the round socket in each plate's inner face that locates the spacer's end (0: none,
+  /// the spacer held by friction or glue alone). The arms push the plates sideways with up to
+  /// about 7 times the spacer's compression, beyond what friction holds (issue 18, the spacer
+  /// check), so a built structure needs its spacers located; the spacer is longer by both depths.
+  double spacer_socket_depth_mm = 0;
+  double spacer_socket_clearance_mm = 0.2;             ///< socket radius − the spacer's corner radius
   double sheet_width_mm = 600, sheet_height_mm = 400;  ///< CNC stock sheet
   double part_spacing_mm = 3.0;  ///< gap between toolpaths of neighbouring parts on a sheet
   /// SLS build volume (x, y, z) for `layout`, and the smallest gap between printed bodies in it.
