@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <optional>
 #include <sstream>
 
 #include "commands.hpp"
@@ -12,6 +13,7 @@
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
+#include "umbrella/design/reachable.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
 #include "umbrella/simulate/target_surface.hpp"
@@ -101,6 +103,25 @@ Start optimisation_start(const std::string& input, int subdivisions, bool subdiv
   return {d, m, dep, before.deviation, before.converged};
 }
 
+// --reachable-supports: "none" or numbers of temporary supports (plan --supports).
+std::vector<int> reachable_support_counts(const std::vector<std::string>& items) {
+  if (items.size() == 1 && items[0] == "none") return {};
+  std::vector<int> counts;
+  for (const auto& item : items) {
+    std::size_t used = 0;
+    int n = 0;
+    try {
+      n = std::stoi(item, &used);
+    } catch (const std::exception&) {
+      used = 0;
+    }
+    UMBRELLA_REQUIRE(used == item.size() && !item.empty(), "--reachable-supports: \"", item,
+                     "\" is not a number of supports (or none)");
+    counts.push_back(n);
+  }
+  return counts;
+}
+
 void register_optimize(CLI::App& app, Action& action) {
   struct Opts {
     std::string input, output, report, released, objective = "fit,energy", weights, algorithm = "lbfgs";
@@ -111,6 +132,10 @@ void register_optimize(CLI::App& app, Action& action) {
     double ftol = 1e-7, xtol = 1e-7;
     design::ConvergenceRule convergence;
     std::string force_threshold = "auto";
+    bool reachable = false;
+    int reachable_every = 20, reachable_rounds = 10;
+    std::vector<std::string> reachable_supports{"none"};
+    std::string reachable_algorithm = "newton-cg";
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
@@ -190,6 +215,28 @@ void register_optimize(CLI::App& app, Action& action) {
                   "further simulation attraction weights after 1e-3, one stage each from the previous best "
                   "heights (authors: 1e-4,1e-5,1e-6,1e-7)")
       ->delimiter(',');
+  sub->add_flag(
+      "--reachable", o->reachable,
+      "optimise the state reached from rest (issue 18): after the optimisation, rounds of "
+      "--reachable-every iterations, each followed by a plan from rest of the design (insertion orders, "
+      "--reachable-supports); when the plan ends in another equilibrium than the tracked one the "
+      "optimiser goes on from the state reached. The design written is the round that deploys "
+      "closest to the target from rest; the report's \"reachable\" section gives every round and the "
+      "cost");
+  sub->add_option("--reachable-every", o->reachable_every, "accepted iterations per --reachable round")
+      ->capture_default_str();
+  sub->add_option("--reachable-rounds", o->reachable_rounds, "cap on the --reachable rounds")
+      ->capture_default_str();
+  sub->add_option(
+         "--reachable-algorithm", o->reachable_algorithm,
+         "the optimiser of the --reachable rounds (as --algorithm; newton-cg: its trust region wastes "
+         "fewer equilibrium solves on soft designs)")
+      ->capture_default_str();
+  sub->add_option("--reachable-supports", o->reachable_supports,
+                  "temporary supports the --reachable plans may use (numbers tried in order, as plan "
+                  "--supports; none: the builder uses no posts)")
+      ->delimiter(',')
+      ->capture_default_str();
   sub->add_option("--subdivisions", o->subdivisions, "edges per rod segment")
       ->check(CLI::Range(5, 200))
       ->capture_default_str();
@@ -231,6 +278,15 @@ void register_optimize(CLI::App& app, Action& action) {
             r.terms.tensile_plates, r.gradient_norm, 100 * r.deviation_max_rel);
       };
       opt.validate();
+      design::ReachableOptions ro;
+      for (const char* flag :
+           {"--reachable-every", "--reachable-rounds", "--reachable-supports", "--reachable-algorithm"})
+        UMBRELLA_REQUIRE(o->reachable || sub->count(flag) == 0, flag, " needs --reachable");
+      ro.every = o->reachable_every;
+      ro.max_rounds = o->reachable_rounds;
+      ro.algorithm = design::optimization_algorithm_from_string(o->reachable_algorithm);
+      ro.plan.support_counts = reachable_support_counts(o->reachable_supports);
+      ro.validate();  // bad input fails before any solve
 
       const Start start = optimisation_start(o->input, o->subdivisions, sub->count("--subdivisions") > 0);
       if (!start.converged) return static_cast<int>(kNotConverged);
@@ -249,6 +305,10 @@ void register_optimize(CLI::App& app, Action& action) {
                    rep.status, rep.iterations, rep.evaluations, rep.rejected_evaluations, rep.wall_time_s,
                    rep.stop_reason);
 
+      std::optional<design::ReachableReport> reach;
+      if (o->reachable)
+        reach = design::optimize_reachable(hopt, opt, dep, ro, rep.status, rep.iterations, rep.wall_time_s);
+
       // Two validations: the authors' (release the attraction from the optimised equilibrium,
       // pinned: method-notes §3.6) and a deployment of the optimised design from rest, which a
       // fabricated model goes through and which may settle in another equilibrium (soft saddles).
@@ -256,7 +316,8 @@ void register_optimize(CLI::App& app, Action& action) {
       simulate::Model released = hopt.model();
       const simulate::DeploymentReport rel = design::release_validation(hopt, dep, &released);
       const auto plates_released = simulate::plate_forces(released);
-      const core::Design out = design::design_with_heights(d, rep.top_mm, rep.bottom_mm);
+      const core::Design out =
+          reach ? reach->design : design::design_with_heights(d, rep.top_mm, rep.bottom_mm);
       simulate::Model check(out, dep.model);
       spdlog::info("validating: deploying the optimised design with the defaults");
       const simulate::DeploymentReport val = simulate::deploy(check, dep);
@@ -300,6 +361,14 @@ void register_optimize(CLI::App& app, Action& action) {
              plates_json(design::summarize_plate_forces(plates_before), plates_before.size())},
             {"plates", plates_json(design::summarize_plate_forces(plates_after), plates_after.size())}};
         j.update(design::optimization_report_to_json(rep));
+        if (reach) {
+          // The plain optimisation's fields above describe the optimisation before the rounds; the
+          // design written is the selected round's.
+          j["reachable"] = design::reachable_report_to_json(*reach, rep.wall_time_s);
+          j["reachable"]["note"] =
+              "top_mm/bottom_mm/deviation_after above are the plain optimisation's; the design written is "
+              "the selected round's (reachable.rounds[selected_round])";
+        }
         io::write_json(o->report, j);
       }
       spdlog::info(
@@ -312,6 +381,16 @@ void register_optimize(CLI::App& app, Action& action) {
                    design::summarize_plate_forces(plates_before).tensile_count,
                    design::summarize_plate_forces(plates_released).tensile_count,
                    design::summarize_plate_forces(plates_after).tensile_count);
+      if (reach) {
+        const design::ReachableRound& s = reach->rounds[reach->selected];
+        spdlog::info(
+            "reachable: from rest the design lands at {:.4f} % ({}, {} supports; tracked equilibrium {:.4f} "
+            "%, "
+            "{}), round {} of {}; cost {:.1f} s = {:.1f} deployments from rest",
+            100 * s.reachable.max_rel, s.procedure, s.supports, 100 * s.tracked.max_rel,
+            s.same ? "the same equilibrium" : "another equilibrium", reach->selected,
+            reach->rounds.size() - 1, reach->wall_time_s, reach->wall_time_s / reach->deployment_s);
+      }
       if (!val.converged) {
         spdlog::error("validation deployment did not converge: {}", val.reason);
         return static_cast<int>(kNotConverged);

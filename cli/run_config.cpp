@@ -53,7 +53,17 @@ nlohmann::json default_config() {
         {"force_weight", 1e10},
         // Attraction continuation (optimize --attraction-schedule): one more optimisation stage
         // per weight, each from the previous stage's best heights; empty: one stage at 0.1.
-        {"attraction_schedule", json::array()}}},
+        {"attraction_schedule", json::array()},
+        // Optimise the state reached from rest (optimize --reachable, issue 18): rounds of
+        // reachable_every iterations (reachable_algorithm), each followed by a plan from rest
+        // with insertion orders and reachable_supports posts (empty: none); the optimiser goes
+        // on from the state reached when it is another equilibrium. Off by default: each round
+        // costs a plan (one to four deployments from rest).
+        {"reachable", false},
+        {"reachable_every", 20},
+        {"reachable_rounds", 10},
+        {"reachable_algorithm", "newton-cg"},
+        {"reachable_supports", json::array()}}},
       // The deployment plan (umbrella-fab plan) from the optimiser's released equilibrium: the
       // procedure that brings the flat assembly to it; supports: the numbers of temporary posts
       // to try when no insertion order does (empty: none).
@@ -173,6 +183,24 @@ simulate::PlanOptions plan_options(const json& c) {
   }
   o.validate();  // the ranges, as `plan` checks them
   return o;
+}
+
+design::ReachableOptions reachable_options(const json& oc) {
+  design::ReachableOptions ro;
+  ro.every = oc["reachable_every"].get<int>();
+  ro.max_rounds = oc["reachable_rounds"].get<int>();
+  ro.algorithm = design::optimization_algorithm_from_string(oc["reachable_algorithm"].get<std::string>());
+  for (const auto& n : oc["reachable_supports"]) {
+    UMBRELLA_REQUIRE(n.is_number_integer(),
+                     "optimize.reachable_supports: expected whole numbers of supports, got ", n.dump());
+    ro.plan.support_counts.push_back(n.get<int>());
+  }
+  try {
+    ro.validate();
+  } catch (const InvalidInput& e) {
+    throw InvalidInput(str_cat("optimize.reachable_every/_rounds/_supports: ", e.what()));
+  }
+  return ro;
 }
 
 bool is_design_file(const std::string& path) {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "umbrella/design/from_target.hpp"
+#include "umbrella/design/reachable.hpp"
 #include "umbrella/simulate/deployment.hpp"
 #include "umbrella/simulate/equilibria.hpp"
 
@@ -18,6 +19,9 @@ simulate::DeploymentOptions deployment_options(const nlohmann::json& c);
 simulate::DeploymentOptions preview_options(const nlohmann::json& c);
 /// The `plan` section as plan options (checked; throws InvalidInput naming the key).
 simulate::PlanOptions plan_options(const nlohmann::json& c);
+/// The `optimize` section's reachable_* settings (optimize --reachable) as round options
+/// (checked; throws InvalidInput naming the key).
+design::ReachableOptions reachable_options(const nlohmann::json& optimize_section);
 /// A design file (.json, .json.gz) rather than a target surface: the design stage only copies it.
 bool is_design_file(const std::string& path);
 

@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
+#include <optional>
 
 #include "deployed_input.hpp"
 #include "progress.hpp"
@@ -11,6 +12,7 @@
 #include "umbrella/core/design_json.hpp"
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
+#include "umbrella/design/reachable.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/simulate/deployed_state.hpp"
 
@@ -69,6 +71,8 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
     bar.update(static_cast<double>(r.iteration) / opt.max_iterations, detail);
   };
   opt.validate();
+  const bool reachable = oc["reachable"].get<bool>();
+  const design::ReachableOptions ro = reachable ? reachable_options(oc) : design::ReachableOptions{};
   design::HeightOptimizer hopt(model, opt);
   const design::OptimizationReport rep = design::run_height_optimization(hopt, opt);
   bar.finish(
@@ -77,7 +81,25 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
     spdlog::warn("[optimize] {} equilibrium solve(s) failed and were rejected (first: {})",
                  rep.rejected_evaluations,
                  rep.rejection_reasons.empty() ? "?" : rep.rejection_reasons.front());
-  const core::Design out = design::design_with_heights(d, rep.top_mm, rep.bottom_mm);
+  const simulate::DeploymentOptions dep = deployment_options(c["deploy"]);
+  std::optional<design::ReachableReport> reach;
+  if (reachable) {
+    Progress rounds("optimize (reachable)");
+    design::OptimizationOptions round_opt = opt;
+    round_opt.on_iteration = [&rounds, &ro](const design::IterationRecord& r) {
+      char detail[120];
+      std::snprintf(detail, sizeof detail, "round iteration %d/%d, deviation max %.3f %%", r.iteration,
+                    ro.every, 100 * r.deviation_max_rel);
+      rounds.update(static_cast<double>(r.iteration) / ro.every, detail);
+    };
+    reach = design::optimize_reachable(hopt, round_opt, dep, ro, rep.status, rep.iterations, rep.wall_time_s);
+    const design::ReachableRound& s = reach->rounds[reach->selected];
+    char detail[160];
+    std::snprintf(detail, sizeof detail, "from rest %.3f %% (%s), round %d of %zu", 100 * s.reachable.max_rel,
+                  s.procedure.c_str(), reach->selected, reach->rounds.size() - 1);
+    rounds.finish(detail);
+  }
+  const core::Design out = reach ? reach->design : design::design_with_heights(d, rep.top_mm, rep.bottom_mm);
   json j = {
       {"format", "umbrella-fab/optimize-report"},
       {"version", 1},
@@ -91,9 +113,14 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"max_iterations", opt.max_iterations},
       {"start", start}};
   j.update(design::optimization_report_to_json(rep));
+  if (reach) {
+    j["reachable"] = design::reachable_report_to_json(*reach, rep.wall_time_s);
+    j["reachable"]["note"] =
+        "top_mm/bottom_mm/deviation_after above are the plain optimisation's; optimize/design.json is the "
+        "selected round's (reachable.rounds[selected_round])";
+  }
   // The equilibrium the optimiser tracked, released (the authors' validation): the plan stage's
   // target, which a deployment from rest may not reach (a multistable design).
-  const simulate::DeploymentOptions dep = deployment_options(c["deploy"]);
   simulate::Model released = hopt.model();
   const simulate::DeploymentReport rel = design::release_validation(hopt, dep, &released);
   if (!rel.converged)

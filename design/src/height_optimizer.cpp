@@ -528,6 +528,36 @@ double HeightOptimizer::simulation_attraction() const {
   return attraction ? attraction->weight() : 0.0;
 }
 
+VectorXd HeightOptimizer::parameters() const {
+  return impl_->accepted_p.size() ? impl_->accepted_p : impl_->p0;
+}
+
+void HeightOptimizer::set_tracked_state(const VectorXd& p, const simulate::ModelState& state) {
+  Impl& I = *impl_;
+  const VectorXd L = segment_rest_lengths(p);
+  UMBRELLA_REQUIRE(p.allFinite() && L.minCoeff() > 0,
+                   "optimize: the heights of the tracked state are invalid");
+  I.model.set_state(state);  // throws InvalidInput when the state is not of this model
+  I.apply_rest_lengths(L);
+  I.model.reset_parametrization();
+  simulate::NewtonOptions newton = I.opt.equilibrium;
+  newton.max_iterations = std::max(newton.max_iterations, 600);
+  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, newton, I.newton_workspace.get());
+  ++I.solves;
+  I.newton_iterations += r.iterations;
+  if (!r.converged) {
+    I.model.set_state(I.accepted);
+    I.apply_rest_lengths(I.accepted_rest);
+    throw SolverError(str_cat("optimize: the new tracked equilibrium did not settle: ", r.reason));
+  }
+  I.model.reset_parametrization();
+  I.accepted = I.model.state();
+  I.accepted_rest = L;
+  I.accepted_p = p;
+  ++I.accepted_version;
+  remember_best();
+}
+
 void HeightOptimizer::restore_best() {
   Impl& I = *impl_;
   if (I.best_rest.size() == 0) return;

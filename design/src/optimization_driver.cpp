@@ -81,12 +81,18 @@ std::string stop_reason_of_status(const std::string& status, const OptimizationO
 }  // namespace
 
 OptimizationReport run_height_optimization(HeightOptimizer& hopt, const OptimizationOptions& options) {
+  return run_height_optimization(hopt, options, hopt.initial_parameters());
+}
+
+OptimizationReport run_height_optimization(HeightOptimizer& hopt, const OptimizationOptions& options,
+                                           const VectorXd& start) {
   options.validate();
   const auto t0 = std::chrono::steady_clock::now();
   OptimizationReport rep;
   const int nv = hopt.num_variables();
+  UMBRELLA_REQUIRE(start.size() == nv, "optimize: expected ", nv, " starting heights, got ", start.size());
   const VectorXd lower = hopt.lower_bounds();
-  VectorXd p = hopt.initial_parameters();
+  VectorXd p = start;
   const int newton0 = hopt.newton_iterations();
 
   std::string why;

@@ -185,6 +185,15 @@ class HeightOptimizer {
   /// it (throws SolverError when that fails); the result becomes the accepted and best state.
   void set_simulation_attraction(double weight);
   double simulation_attraction() const;
+  /// Heights of the accepted equilibrium (model units; the initial parameters before the first
+  /// evaluate()).
+  Eigen::VectorXd parameters() const;
+  /// Makes `state` (a state of this optimizer's model, e.g. another equilibrium of the same
+  /// heights that a deployment from rest reaches, converted with Model::set_state_from) the tracked
+  /// equilibrium at heights p: re-solved in the optimisation scene from it, it becomes the accepted
+  /// and best state, so that the optimisation goes on from that branch (issue 18, optimising the
+  /// reachable state). Throws SolverError when the re-solve fails; the previous state is kept.
+  void set_tracked_state(const Eigen::VectorXd& p, const simulate::ModelState& state);
   /// dJ/dp by the adjoint method at the equilibrium of the last successful evaluate().
   Eigen::VectorXd gradient();
   /// H_J·δp, the design Hessian of J(p) = J(x*(p), p) times a direction, at the equilibrium of the
@@ -241,6 +250,11 @@ struct OptimizationReport {
 /// Runs NLopt on an optimizer from p0 (defaults to initial_parameters()). The optimizer is left
 /// at the best equilibrium found.
 OptimizationReport run_height_optimization(HeightOptimizer& opt, const OptimizationOptions& options);
+/// The same from heights `start` (model units) and the optimizer's accepted equilibrium there
+/// (e.g. after set_tracked_state): the first stage at the optimizer's current attraction, then
+/// options.attraction_schedule.
+OptimizationReport run_height_optimization(HeightOptimizer& opt, const OptimizationOptions& options,
+                                           const Eigen::VectorXd& start);
 
 /// The authors' validation of an optimised design (method-notes §3.6): from the optimiser's
 /// current (final) equilibrium, actuators at w = 1, the attraction released with the central
