@@ -3,10 +3,15 @@
 
 #include <spdlog/spdlog.h>
 
+#include <algorithm>
 #include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
 #include <tuple>
 
 #include "umbrella/core/error.hpp"
+#include "umbrella/simulate/analysis.hpp"
 #include "umbrella/simulate/target_surface.hpp"
 
 namespace umbrella::design {
@@ -24,8 +29,31 @@ bool stopped_by_cap(const std::string& status) {
   return status == "MAX_ITERATIONS" || status == "MAXEVAL_REACHED";
 }
 
+// Lowest non-rigid stiffness eigenvalue of a state of design d (NaN when the analysis fails, e.g.
+// "H − σM is not positive definite": the state is then not a stable equilibrium).
+double lowest_eigenvalue(const core::Design& d, const simulate::DeploymentOptions& scene,
+                         const simulate::ModelState& state) {
+  simulate::Model m(d, scene.model);
+  m.set_state(state);
+  try {
+    return simulate::stiffness_modes(m, scene, 1).lowest_nontrivial;
+  } catch (const std::exception& e) {
+    spdlog::info("reachable: stiffness of a state reached from rest: {}", e.what());
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+}
+
+// The number of posts of a plan attempt, from its name ("3 supports"; 0 for an insertion order).
+int supports_of(const std::string& procedure) {
+  int n = 0;
+  return std::sscanf(procedure.c_str(), "%d supports", &n) == 1 ? n : 0;
+}
+
 // Releases the optimiser's equilibrium and plans the design from rest towards it: the round's
-// tracked and reachable states.
+// tracked and reachable states. The reachable state is the plan's closest attempt when it is a
+// stable equilibrium; a builder cannot keep an unstable one (measured on the saddle: centre out
+// once ended 1.1 % of the diagonal from the tracked state at a point where H is indefinite), so
+// the next closest stable attempt is taken instead.
 void plan_round(const HeightOptimizer& opt, const simulate::DeploymentOptions& scene,
                 const ReachableOptions& ro, ReachableRound& r) {
   const auto t0 = std::chrono::steady_clock::now();
@@ -45,12 +73,32 @@ void plan_round(const HeightOptimizer& opt, const simulate::DeploymentOptions& s
   if (!plan.outcome.converged)
     throw SolverError(str_cat("reachable round ", r.round, ": no deployment from rest converged (",
                               plan.outcome.reason, ")"));
-  r.reachable = plan.outcome.deviation;
-  r.reachable_state = plan.outcome.state;
-  r.procedure = plan.procedure.name;
-  r.supports = static_cast<int>(plan.supports.size());
-  r.distance = plan.distance_to_target;
-  r.same = plan.reaches_target;
+  r.plan_procedure = plan.procedure.name;
+  std::vector<std::size_t> order;
+  for (std::size_t k = 0; k < plan.tried.size(); ++k)
+    if (plan.tried[k].converged) order.push_back(k);
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
+    return plan.tried_distance[a] < plan.tried_distance[b];
+  });
+  std::size_t chosen = order.front();
+  for (std::size_t k : order) {
+    r.reachable_eigenvalue = lowest_eigenvalue(d, scene, plan.tried[k].state);
+    r.stable = std::isfinite(r.reachable_eigenvalue) && r.reachable_eigenvalue > 0;
+    if (r.stable) {
+      chosen = k;
+      break;
+    }
+    spdlog::warn("reachable: round {}: {} ends in a state that is not a stable equilibrium", r.round,
+                 plan.tried[k].procedure);
+  }
+  if (!r.stable) r.reachable_eigenvalue = lowest_eigenvalue(d, scene, plan.tried[chosen].state);
+  const simulate::ProcedureOutcome& reached = plan.tried[chosen];
+  r.reachable = reached.deviation;
+  r.reachable_state = reached.state;
+  r.procedure = reached.procedure;
+  r.supports = supports_of(reached.procedure);
+  r.distance = plan.tried_distance[chosen];
+  r.same = r.distance < ro.plan.same_tolerance;
   r.deployment_s = plan.tried.front().wall_time_s;
   r.plan_s = seconds_since(t0);
 }
@@ -146,11 +194,14 @@ ReachableReport optimize_reachable(HeightOptimizer& opt, const OptimizationOptio
   // The result: the design a builder deploys closest to the target. The optimiser is left at the
   // state reached from rest of that design (its tracked equilibrium when the plan reached it), so
   // that the release, `--released` and a later plan describe what the builder gets.
-  rep.selected = 0;
+  // Only stable states count; when no round reached one, the last round is the result.
+  rep.selected = static_cast<int>(rep.rounds.size()) - 1;
   double sum = 0;
   for (std::size_t k = 0; k < rep.rounds.size(); ++k) {
     sum += rep.rounds[k].deployment_s;
-    if (rep.rounds[k].reachable.max_rel < rep.rounds[rep.selected].reachable.max_rel)
+    const ReachableRound& c = rep.rounds[k];
+    const ReachableRound& best = rep.rounds[rep.selected];
+    if (c.stable && (!best.stable || c.reachable.max_rel < best.reachable.max_rel))
       rep.selected = static_cast<int>(k);
   }
   rep.deployment_s = sum / static_cast<double>(rep.rounds.size());
@@ -182,7 +233,12 @@ nlohmann::json reachable_report_to_json(const ReachableReport& r, double plain_o
          {"reachable",
           {{"deviation", deviation_to_json(k.reachable)},
            {"procedure", k.procedure},
-           {"supports", k.supports}}},
+           {"supports", k.supports},
+           {"stable", k.stable},
+           {"lowest_eigenvalue", std::isfinite(k.reachable_eigenvalue)
+                                     ? nlohmann::json(k.reachable_eigenvalue)
+                                     : nlohmann::json()}}},
+         {"plan_procedure", k.plan_procedure},
          {"distance", k.distance},
          {"same_equilibrium", k.same},
          {"restarted", k.restarted},
@@ -204,6 +260,7 @@ nlohmann::json reachable_report_to_json(const ReachableReport& r, double plain_o
        {{"deviation", deviation_to_json(s.reachable)},
         {"procedure", s.procedure},
         {"supports", s.supports},
+        {"stable", s.stable},
         {"same_as_tracked", s.same},
         {"tracked_deviation", deviation_to_json(s.tracked)}}},
       {"cost",

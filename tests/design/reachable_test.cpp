@@ -47,6 +47,8 @@ TEST(Reachable, SaddleRoundsMakeTheStateFromRestLandCloser) {
   EXPECT_TRUE(r0.restarted);
   EXPECT_LT(r0.restart_distance, ro.plan.same_tolerance);  // the weak attraction keeps that branch
   EXPECT_EQ(r0.procedure, "all at once");
+  EXPECT_TRUE(r0.stable);  // a state a builder can keep
+  EXPECT_GT(r0.reachable_eigenvalue, 0);
   EXPECT_EQ(r0.supports, 0);
 
   // Round 1: twenty Newton-CG iterations on that branch (measured: 4.21 %, one thread, 2026-12-22);
@@ -56,6 +58,7 @@ TEST(Reachable, SaddleRoundsMakeTheStateFromRestLandCloser) {
   EXPECT_EQ(r.selected, 1);
   EXPECT_LT(r1.reachable.max_rel, 0.044) << r1.reachable.max_rel;
   EXPECT_TRUE(r1.same) << r1.distance;
+  EXPECT_TRUE(r1.stable);
   EXPECT_NEAR(r1.reachable.max_rel, r1.tracked.max_rel, 1e-4);
   EXPECT_EQ(r1.supports, 0);
   EXPECT_GT(r.deployment_s, 0);

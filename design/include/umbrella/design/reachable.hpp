@@ -10,6 +10,7 @@
 // The result is the round whose design lands closest to the target from rest, with the state it
 // lands in as the optimiser's equilibrium.
 #include <Eigen/Core>
+#include <limits>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -40,10 +41,14 @@ struct ReachableRound {
   std::vector<double> top_mm, bottom_mm;  ///< this round's heights
   simulate::Deviation tracked;            ///< the optimiser's equilibrium, released (the plan's target)
   simulate::Deviation reachable;          ///< where the plan from rest ends
-  std::string procedure;                  ///< the plan's procedure
-  int supports = 0;                       ///< temporary supports of the plan
-  double distance = 0;                    ///< shape_distance reachable ↔ tracked (fraction of the diagonal)
-  bool same = false;                      ///< distance < plan.same_tolerance
+  std::string procedure;                  ///< the procedure that reaches it (no supports unless allowed)
+  /// The plan's closest attempt; `procedure` differs when that one ended in an unstable state.
+  std::string plan_procedure;
+  bool stable = false;  ///< the reachable state is a stable equilibrium (lowest eigenvalue > 0)
+  double reachable_eigenvalue = std::numeric_limits<double>::quiet_NaN();
+  int supports = 0;     ///< temporary supports of the plan
+  double distance = 0;  ///< shape_distance reachable ↔ tracked (fraction of the diagonal)
+  bool same = false;    ///< distance < plan.same_tolerance
   /// The tracked equilibrium was replaced by the reachable one after this round; the re-solve in
   /// the optimisation scene moved it by restart_distance (-1: no restart).
   bool restarted = false;
@@ -59,7 +64,9 @@ struct ReachableRound {
 struct ReachableReport {
   ReachableOptions options;
   std::vector<ReachableRound> rounds;
-  int selected = -1;       ///< the round whose design is the result (smallest reachable max deviation)
+  /// The round whose design is the result: the smallest max deviation of a stable state reached
+  /// from rest (the last round when none is stable).
+  int selected = -1;
   bool converged = false;  ///< the last plan reached the tracked state and the optimiser had converged
   std::string stop_reason;
   core::Design design;  ///< the selected round's design
