@@ -136,6 +136,7 @@ void register_optimize(CLI::App& app, Action& action) {
     int reachable_every = 20, reachable_rounds = 10;
     std::vector<std::string> reachable_supports{"none"};
     std::string reachable_algorithm = "newton-cg";
+    double reachable_min_stiffness = 0.1;
   };
   auto o = std::make_shared<Opts>();
   CLI::App* sub = add_command(
@@ -232,6 +233,10 @@ void register_optimize(CLI::App& app, Action& action) {
          "the optimiser of the --reachable rounds (as --algorithm; newton-cg: its trust region wastes "
          "fewer equilibrium solves on soft designs)")
       ->capture_default_str();
+  sub->add_option("--reachable-min-stiffness", o->reachable_min_stiffness,
+                  "a round's design counts only when the state it reaches from rest has a lowest stiffness "
+                  "eigenvalue of at least this fraction of the first round's (0: any stable state)")
+      ->capture_default_str();
   sub->add_option("--reachable-supports", o->reachable_supports,
                   "temporary supports the --reachable plans may use (numbers tried in order, as plan "
                   "--supports; none: the builder uses no posts)")
@@ -279,11 +284,12 @@ void register_optimize(CLI::App& app, Action& action) {
       };
       opt.validate();
       design::ReachableOptions ro;
-      for (const char* flag :
-           {"--reachable-every", "--reachable-rounds", "--reachable-supports", "--reachable-algorithm"})
+      for (const char* flag : {"--reachable-every", "--reachable-rounds", "--reachable-supports",
+                               "--reachable-algorithm", "--reachable-min-stiffness"})
         UMBRELLA_REQUIRE(o->reachable || sub->count(flag) == 0, flag, " needs --reachable");
       ro.every = o->reachable_every;
       ro.max_rounds = o->reachable_rounds;
+      ro.min_stiffness_ratio = o->reachable_min_stiffness;
       ro.algorithm = design::optimization_algorithm_from_string(o->reachable_algorithm);
       ro.plan.support_counts = reachable_support_counts(o->reachable_supports);
       ro.validate();  // bad input fails before any solve

@@ -63,6 +63,7 @@ nlohmann::json default_config() {
         {"reachable_every", 20},
         {"reachable_rounds", 10},
         {"reachable_algorithm", "newton-cg"},
+        {"reachable_min_stiffness", 0.1},
         {"reachable_supports", json::array()}}},
       // The deployment plan (umbrella-fab plan) from the optimiser's released equilibrium: the
       // procedure that brings the flat assembly to it; supports: the numbers of temporary posts
@@ -189,6 +190,7 @@ design::ReachableOptions reachable_options(const json& oc) {
   design::ReachableOptions ro;
   ro.every = oc["reachable_every"].get<int>();
   ro.max_rounds = oc["reachable_rounds"].get<int>();
+  ro.min_stiffness_ratio = oc["reachable_min_stiffness"].get<double>();
   ro.algorithm = design::optimization_algorithm_from_string(oc["reachable_algorithm"].get<std::string>());
   for (const auto& n : oc["reachable_supports"]) {
     UMBRELLA_REQUIRE(n.is_number_integer(),
@@ -198,7 +200,7 @@ design::ReachableOptions reachable_options(const json& oc) {
   try {
     ro.validate();
   } catch (const InvalidInput& e) {
-    throw InvalidInput(str_cat("optimize.reachable_every/_rounds/_supports: ", e.what()));
+    throw InvalidInput(str_cat("optimize.reachable_every/_rounds/_min_stiffness/_supports: ", e.what()));
   }
   return ro;
 }

@@ -133,6 +133,8 @@ void ReachableOptions::validate() const {
   UMBRELLA_REQUIRE(every >= 1 && every <= 100000, "reachable: every ", every, " is not in 1..100000");
   UMBRELLA_REQUIRE(max_rounds >= 1 && max_rounds <= 1000, "reachable: max_rounds ", max_rounds,
                    " is not in 1..1000");
+  UMBRELLA_REQUIRE(std::isfinite(min_stiffness_ratio) && min_stiffness_ratio >= 0 && min_stiffness_ratio <= 1,
+                   "reachable: min_stiffness_ratio ", min_stiffness_ratio, " is not in [0, 1]");
   plan.validate();
 }
 
@@ -191,27 +193,30 @@ ReachableReport optimize_reachable(HeightOptimizer& opt, const OptimizationOptio
     rep.rounds.push_back(std::move(r));
     if (!rep.stop_reason.empty()) break;
   }
-  // The result: the design a builder deploys closest to the target. The optimiser is left at the
-  // state reached from rest of that design (its tracked equilibrium when the plan reached it), so
-  // that the release, `--released` and a later plan describe what the builder gets.
-  // Only stable states count; when no round reached one, the last round is the result.
+  // The result: the design a builder deploys closest to the target, among the rounds whose state
+  // reached from rest is stable with a margin (stiff_enough); then among the stable ones; else the
+  // last round. The optimiser is left at the state reached from rest of that design, so that the
+  // release, `--released` and a later plan describe what the builder gets.
+  const ReachableRound& first = rep.rounds.front();
+  rep.reference_eigenvalue = first.stable ? first.reachable_eigenvalue : 0.0;
+  for (ReachableRound& k : rep.rounds)
+    k.stiff_enough = k.stable && k.reachable_eigenvalue >= ro.min_stiffness_ratio * rep.reference_eigenvalue;
+  auto rank = [](const ReachableRound& k) { return k.stiff_enough ? 2 : k.stable ? 1 : 0; };
   rep.selected = static_cast<int>(rep.rounds.size()) - 1;
   double sum = 0;
   for (std::size_t k = 0; k < rep.rounds.size(); ++k) {
     sum += rep.rounds[k].deployment_s;
     const ReachableRound& c = rep.rounds[k];
     const ReachableRound& best = rep.rounds[rep.selected];
-    if (c.stable && (!best.stable || c.reachable.max_rel < best.reachable.max_rel))
+    if (rank(c) > rank(best) ||
+        (rank(c) == rank(best) && rank(c) > 0 && c.reachable.max_rel < best.reachable.max_rel))
       rep.selected = static_cast<int>(k);
   }
   rep.deployment_s = sum / static_cast<double>(rep.rounds.size());
   const ReachableRound& s = rep.rounds[rep.selected];
   const core::Design& input = opt.model().design();
   rep.design = design_with_heights(input, s.top_mm, s.bottom_mm);
-  if (!s.same)
-    track_reachable(opt, scene, s);
-  else if (rep.selected + 1 != static_cast<int>(rep.rounds.size()) || s.restarted)
-    opt.set_tracked_state(s.parameters, s.tracked_state);
+  track_reachable(opt, scene, s);
   rep.wall_time_s = seconds_since(t0);
   spdlog::info(
       "reachable: round {} selected: from rest ({}) {:.3f} % (tracked {:.3f} %); {} rounds, {:.1f} s = "
@@ -235,6 +240,7 @@ nlohmann::json reachable_report_to_json(const ReachableReport& r, double plain_o
            {"procedure", k.procedure},
            {"supports", k.supports},
            {"stable", k.stable},
+           {"stiff_enough", k.stiff_enough},
            {"lowest_eigenvalue", std::isfinite(k.reachable_eigenvalue)
                                      ? nlohmann::json(k.reachable_eigenvalue)
                                      : nlohmann::json()}}},
@@ -252,6 +258,15 @@ nlohmann::json reachable_report_to_json(const ReachableReport& r, double plain_o
          {"bottom_mm", k.bottom_mm}});
   const ReachableRound& s = r.rounds.at(r.selected);
   return {
+      {"every", r.options.every},
+      {"max_rounds", r.options.max_rounds},
+      {"algorithm", to_string(r.options.algorithm)},
+      {"plan",
+       {{"orders", r.options.plan.try_orders},
+        {"supports", r.options.plan.support_counts},
+        {"same_tolerance", r.options.plan.same_tolerance}}},
+      {"min_stiffness_ratio", r.options.min_stiffness_ratio},
+      {"reference_eigenvalue", r.reference_eigenvalue},
       {"rounds", rounds},
       {"selected_round", r.selected},
       {"converged", r.converged},
@@ -261,6 +276,9 @@ nlohmann::json reachable_report_to_json(const ReachableReport& r, double plain_o
         {"procedure", s.procedure},
         {"supports", s.supports},
         {"stable", s.stable},
+        {"stiff_enough", s.stiff_enough},
+        {"lowest_eigenvalue",
+         std::isfinite(s.reachable_eigenvalue) ? nlohmann::json(s.reachable_eigenvalue) : nlohmann::json()},
         {"same_as_tracked", s.same},
         {"tracked_deviation", deviation_to_json(s.tracked)}}},
       {"cost",

@@ -46,6 +46,7 @@ TEST_F(ReachableCli, BadRoundSettingsExitTwoBeforeAnySolve) {
       {"--reachable --reachable-supports 2", "2 is not a number of supports in 3..1000"},
       {"--reachable --reachable-supports three", "\"three\" is not a number of supports (or none)"},
       {"--reachable --reachable-algorithm bfgs", "bfgs"},
+      {"--reachable --reachable-min-stiffness 2", "min_stiffness_ratio 2 is not in [0, 1]"},
   };
   for (const Case& c : cases) {
     std::string log;

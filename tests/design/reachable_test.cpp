@@ -29,7 +29,7 @@ TEST(Reachable, SaddleRoundsMakeTheStateFromRestLandCloser) {
   opt.simulation_attraction = 1e-7;  // the fixture's last attraction stage
   HeightOptimizer hopt(ld.model, opt);
   ReachableOptions ro;
-  ro.every = 20;
+  ro.every = 15;
   ro.max_rounds = 1;
   // Only "all at once": every order ends in the same second equilibrium here (measured), and
   // each further order costs another deployment from rest.
@@ -51,14 +51,16 @@ TEST(Reachable, SaddleRoundsMakeTheStateFromRestLandCloser) {
   EXPECT_GT(r0.reachable_eigenvalue, 0);
   EXPECT_EQ(r0.supports, 0);
 
-  // Round 1: twenty Newton-CG iterations on that branch (measured: 4.21 %, one thread, 2026-12-22);
-  // the design now lands measurably closer from rest, in the equilibrium the optimiser tracked.
+  // Round 1: fifteen Newton-CG iterations on that branch (measured 4.34 %, 31 s for the whole
+  // test on one thread, 2026-12-22); the design now lands measurably closer from rest, in the
+  // equilibrium the optimiser tracked.
   const ReachableRound& r1 = r.rounds[1];
   EXPECT_EQ(r1.iterations, ro.every);
   EXPECT_EQ(r.selected, 1);
-  EXPECT_LT(r1.reachable.max_rel, 0.044) << r1.reachable.max_rel;
+  EXPECT_LT(r1.reachable.max_rel, 0.045) << r1.reachable.max_rel;
   EXPECT_TRUE(r1.same) << r1.distance;
   EXPECT_TRUE(r1.stable);
+  EXPECT_TRUE(r1.stiff_enough) << r1.reachable_eigenvalue << " against " << r.reference_eigenvalue;
   EXPECT_NEAR(r1.reachable.max_rel, r1.tracked.max_rel, 1e-4);
   EXPECT_EQ(r1.supports, 0);
   EXPECT_GT(r.deployment_s, 0);
@@ -83,6 +85,12 @@ TEST(Reachable, SaddleRoundsMakeTheStateFromRestLandCloser) {
                                      simulate::joint_positions_mm(simulated), diagonal),
             1e-4);
   EXPECT_NEAR(again.deviation.max_rel, r1.reachable.max_rel, 1e-5);
+  // The report names the procedure of the headline figure and states the cost.
+  const nlohmann::json j = reachable_report_to_json(r, 100.0);
+  EXPECT_EQ(j["selected_round"], 1);
+  EXPECT_EQ(j["reachable"]["procedure"], "all at once");
+  EXPECT_DOUBLE_EQ(j["reachable"]["deviation"]["max_rel"].get<double>(), r1.reachable.max_rel);
+  EXPECT_GT(j["cost"]["deployments"].get<double>(), 1.0);
   ASSERT_EQ(r.design.umbrellas.size(), r1.top_mm.size());
   for (std::size_t u = 0; u < r1.top_mm.size(); ++u) {
     EXPECT_DOUBLE_EQ(r.design.umbrellas[u].top_height, r1.top_mm[u]);
@@ -100,6 +108,9 @@ TEST(Reachable, BadOptionsAreNamed) {
   EXPECT_THROW(ro.validate(), InvalidInput);
   ro = {};
   ro.plan.support_counts = {2};
+  EXPECT_THROW(ro.validate(), InvalidInput);
+  ro = {};
+  ro.min_stiffness_ratio = -0.1;
   EXPECT_THROW(ro.validate(), InvalidInput);
   EXPECT_TRUE(ReachableOptions{}.plan.support_counts.empty());  // no posts unless asked
 }

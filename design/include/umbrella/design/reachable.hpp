@@ -23,6 +23,12 @@ namespace umbrella::design {
 struct ReachableOptions {
   int every = 20;       ///< accepted optimiser iterations per round
   int max_rounds = 10;  ///< optimisation rounds after the first plan
+  /// A round's design counts as a result only when the state it reaches from rest is stable with
+  /// a margin: its lowest stiffness eigenvalue at least this fraction of round 0's. Measured on
+  /// the reference saddle: the rounds bring the state reached from rest from 4.71 % to 2.05 %, and
+  /// its lowest eigenvalue from 8.3e-3 to 1.4e-4, a structure nearly a mechanism (the released
+  /// tracked state next to it is already unstable). 0: any stable state counts.
+  double min_stiffness_ratio = 0.1;
   /// The rounds' optimiser. Newton-CG by default: on the optimised reference saddle at attraction
   /// 1e-7 most L-BFGS trials lie where the equilibrium solve fails (a line search's first trial
   /// is ~10× too long there), 6 accepted iterations in 61 evaluations and 25 s; the trust region
@@ -46,6 +52,8 @@ struct ReachableRound {
   std::string plan_procedure;
   bool stable = false;  ///< the reachable state is a stable equilibrium (lowest eigenvalue > 0)
   double reachable_eigenvalue = std::numeric_limits<double>::quiet_NaN();
+  /// Stable, with a lowest eigenvalue >= min_stiffness_ratio × round 0's.
+  bool stiff_enough = false;
   int supports = 0;     ///< temporary supports of the plan
   double distance = 0;  ///< shape_distance reachable ↔ tracked (fraction of the diagonal)
   bool same = false;    ///< distance < plan.same_tolerance
@@ -64,12 +72,13 @@ struct ReachableRound {
 struct ReachableReport {
   ReachableOptions options;
   std::vector<ReachableRound> rounds;
-  /// The round whose design is the result: the smallest max deviation of a stable state reached
-  /// from rest (the last round when none is stable).
+  /// The round whose design is the result: the smallest max deviation of a state reached from rest
+  /// that is stiff_enough (then: stable; else the last round).
   int selected = -1;
   bool converged = false;  ///< the last plan reached the tracked state and the optimiser had converged
   std::string stop_reason;
-  core::Design design;  ///< the selected round's design
+  core::Design design;              ///< the selected round's design
+  double reference_eigenvalue = 0;  ///< round 0's lowest eigenvalue (0 when it was not stable)
   double wall_time_s = 0;
   /// The cost unit: the mean wall time of one deployment from rest of the rounds' designs.
   double deployment_s = 0;
