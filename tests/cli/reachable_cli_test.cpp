@@ -1,23 +1,17 @@
 // optimize --reachable (issue 18, item 3) as a user meets it: bad round settings are clear errors
 // (exit 2) before any solve, for `optimize` and for `run`'s optimize.reachable_* settings.
 #include <gtest/gtest.h>
-#include <sys/wait.h>
-
-#include <cstdlib>
 #include <fstream>
 #include <string>
 
 #include "umbrella/core/file_util.hpp"
+#include "umbrella_test/cli_outcome.hpp"
 #include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::cli {
 namespace {
 
-int run(const std::string& args, const std::string& log) {
-  const std::string cmd = "'" + std::string(UMBRELLA_CLI) + "' " + args + " >'" + log + "' 2>&1";
-  const int status = std::system(cmd.c_str());
-  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-}
+using test::run_umbrella_fab_logged;
 
 const std::string kReleasedSaddle =
     UMBRELLA_SOURCE_DIR "/tests/simulate/data/saddle_optimized_released.json.gz";
@@ -28,7 +22,8 @@ class ReachableCli : public ::testing::Test {
   // Exit code and log of `optimize` on the saddle fixture with `flags`.
   int optimize(const std::string& flags, std::string& log) {
     const std::string out = tmp.file("opt.json"), log_file = tmp.file("log");
-    const int rc = run("optimize '" + kReleasedSaddle + "' -o '" + out + "' " + flags, log_file);
+    const int rc =
+        run_umbrella_fab_logged("optimize '" + kReleasedSaddle + "' -o '" + out + "' " + flags, log_file);
     log = core::read_file_maybe_gzip(log_file);
     return rc;
   }
@@ -59,7 +54,8 @@ TEST_F(ReachableCli, BadRoundSettingsExitTwoBeforeAnySolve) {
 TEST_F(ReachableCli, RunConfigTypesAreChecked) {
   const std::string config = tmp.file("config.json");
   std::ofstream(config) << R"({"optimize": {"reachable": "yes"}})";
-  EXPECT_EQ(run("run '" + kReleasedSaddle + "' -o '" + tmp.file("out") + "' --config '" + config + "'",
+  EXPECT_EQ(run_umbrella_fab_logged(
+                "run '" + kReleasedSaddle + "' -o '" + tmp.file("out") + "' --config '" + config + "'",
                 tmp.file("log")),
             2);
   const std::string log = core::read_file_maybe_gzip(tmp.file("log"));
