@@ -98,6 +98,25 @@ TEST(Reachable, SaddleRoundsMakeTheStateFromRestLandCloser) {
   }
 }
 
+// set_tracked_state keeps the optimiser's equilibrium when the new state does not fit its model,
+// and re-solving the tracked state itself changes nothing.
+TEST(Reachable, SetTrackedStateRejectsAForeignStateAndKeepsTheOldOne) {
+  simulate::LoadedDeployment ld = released_saddle();
+  OptimizationOptions opt;
+  opt.force_weight = 0;
+  opt.simulation_attraction = 1e-7;
+  HeightOptimizer hopt(ld.model, opt);
+  const Eigen::VectorXd p = hopt.parameters();
+  const double J = hopt.evaluate(p).total;
+  simulate::ModelState foreign = hopt.model().state();
+  foreign.x.conservativeResize(foreign.x.size() - 3);
+  EXPECT_THROW(hopt.set_tracked_state(p, foreign), InvalidInput);
+  EXPECT_NEAR(hopt.evaluate(p).total, J, 1e-9 * J);
+  hopt.set_tracked_state(p, hopt.model().state());
+  EXPECT_NEAR(hopt.evaluate(p).total, J, 1e-9 * J);
+  EXPECT_EQ(hopt.parameters(), p);
+}
+
 TEST(Reachable, BadOptionsAreNamed) {
   ReachableOptions ro;
   EXPECT_NO_THROW(ro.validate());
