@@ -40,6 +40,19 @@ json plan_summary(const json& plan) {
           {"file", "plan/plan.json"}};
 }
 
+json reachable_summary(const json& opt) {
+  if (!opt.contains("reachable")) return json::object();
+  const json& r = opt["reachable"];
+  return {{"selected_round", r["selected_round"]},
+          {"rounds", r["rounds"].size()},
+          {"procedure", r["reachable"]["procedure"]},
+          {"deviation", r["reachable"]["deviation"]},
+          {"same_as_tracked", r["reachable"].value("same_as_tracked", false)},
+          {"stop_reason", r["stop_reason"]},
+          {"cost_deployments", r["cost"]["deployments"]},
+          {"file", "optimize/report.json"}};
+}
+
 json deviation_figures(const std::string& report_json) {
   const json r = io::read_json(report_json);
   return r.value("deviation", json::object());
@@ -67,6 +80,7 @@ int run_pipeline(const RunOptions& o) {
                    "optimize.max_iterations and optimize.quick_max_iterations must be >= 1");
   design::optimization_algorithm_from_string(c["optimize"]["algorithm"]);
   parse_objective(c["optimize"]["objective"].get<std::string>());
+  if (c["optimize"]["reachable"].get<bool>()) reachable_options(c["optimize"]);
 
   const std::string in = fs::absolute(o.input).string();
   StageRunner runner(p, o.force);
@@ -177,6 +191,9 @@ int run_pipeline(const RunOptions& o) {
       {"spacer_check", usable("analyze") ? io::read_json(p.path("validate/spacers.json")) : json::object()},
       // How a builder reaches the optimised equilibrium from the flat assembly (plan/plan.json).
       {"plan", usable("plan") ? plan_summary(io::read_json(p.path("plan/plan.json"))) : json::object()},
+      // optimize.reachable: the state a builder reaches from rest, optimised (optimize/report.json).
+      {"reachable", usable("optimize") ? reachable_summary(io::read_json(p.path("optimize/report.json")))
+                                       : json::object()},
       {"settings", c},
       {"stages", json::array()}};
   for (const auto& r : records) summary["stages"].push_back(stage_json(r));

@@ -510,6 +510,36 @@ void flattening_section(io::HtmlReport& html, const RunPaths& p, const json& des
            "Flattened target, grid overlay and scale factors");
 }
 
+// optimize --reachable (issue 18 item 3): per round, the optimiser's (tracked) equilibrium and the
+// state a builder reaches from rest by the plan, and which round's design was kept.
+void reachable_rounds(io::HtmlReport& html, const json& r) {
+  const json& sel = r["reachable"];
+  const json& cost = r["cost"];
+  html.paragraph(
+      "Optimised for the state reached from rest (optimize.reachable): every " +
+      std::to_string(r.value("every", 0)) + " iterations the design is planned from its flat rest state (" +
+      (r["plan"]["supports"].empty() ? std::string("no supports") : std::string("supports allowed")) +
+      ") and the optimiser goes on from the equilibrium a builder reaches. Kept: round " +
+      std::to_string(r.value("selected_round", -1)) + ", " + pct(sel["deviation"].value("max_rel", 0.0)) +
+      " % from rest by \"" + sel.value("procedure", std::string()) + "\"" +
+      (sel.value("same_as_tracked", false) ? ", the optimiser's own equilibrium" : "") + ". " +
+      r.value("stop_reason", std::string()) + ". Cost: " + num(cost.value("wall_time_s", 0.0), 3) + " s, " +
+      num(cost.value("deployments", 0.0), 3) + " deployments from rest (" +
+      num(cost.value("relative_to_plain_optimisation", 0.0), 3) + "× the plain optimisation).");
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& rd : r["rounds"]) {
+    const json& reach = rd["reachable"];
+    rows.push_back({std::to_string(rd.value("round", 0)), std::to_string(rd.value("iterations", 0)),
+                    pct(rd["tracked"]["deviation"].value("max_rel", 0.0)),
+                    pct(reach["deviation"].value("max_rel", 0.0)), reach.value("procedure", std::string()),
+                    pct(rd.value("distance", 0.0)), reach.value("stable", false) ? "yes" : "no",
+                    num(reach.value("lowest_eigenvalue", 0.0), 3), num(rd.value("wall_time_s", 0.0), 3)});
+  }
+  html.table({"round", "iterations", "optimiser's equilibrium, released (% max)", "from rest (% max)",
+              "procedure", "apart (% of the diagonal)", "stable", "lowest eigenvalue", "seconds"},
+             rows, "optimize/report.json reachable.rounds");
+}
+
 void optimisation_section(io::HtmlReport& html, const json& opt) {
   html.heading("Height optimisation");
   html.paragraph("NLopt " + opt.value("algorithm", std::string()) + ": " +
@@ -531,8 +561,17 @@ void optimisation_section(io::HtmlReport& html, const json& opt) {
   html.table({"iteration", "J", "energy term", "fit term", "force term", "plates in tension", "|dJ/dp|",
               "deviation max (%), with attraction"},
              hist);
-  const auto& top = opt["top_heights_mm"];
-  const auto& bottom = opt["bottom_heights_mm"];
+  json top = opt["top_heights_mm"], bottom = opt["bottom_heights_mm"];
+  if (opt.contains("reachable")) {
+    reachable_rounds(html, opt["reachable"]);
+    // The design written is the selected round's, not the plain optimisation's.
+    const json& r = opt["reachable"];
+    const int k = r.value("selected_round", -1);
+    if (k >= 0 && k < static_cast<int>(r["rounds"].size())) {
+      top = r["rounds"][k]["top_mm"];
+      bottom = r["rounds"][k]["bottom_mm"];
+    }
+  }
   if (top.is_array() && !top.empty()) {
     std::vector<double> t = top.get<std::vector<double>>(), b = bottom.get<std::vector<double>>();
     html.pictures({{"image/svg+xml", io::bar_chart_svg(t, "optimised top heights per umbrella", "mm", 0),

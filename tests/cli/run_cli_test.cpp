@@ -497,6 +497,40 @@ std::map<std::string, json> stages_by_name(const std::string& run_json) {
 // Issue 21: the preview is information. One that does not converge is recorded (its figures
 // marked, the reason in report.html) and the run goes on: the optimisation deploys the design
 // itself, and the run succeeds. Messages on stderr only.
+// optimize.reachable (issue 18 item 3): the rounds reach run.json and report.html, the design
+// written is the selected round's, and the plan stage starts from its equilibrium.
+TEST(RunCli, ReachableRoundsAreSummarisedAndTheirDesignIsTheOneWritten) {
+  test::TempDir tmp;
+  const std::string cfg = tmp.file("reach.json"), out = tmp.file("out");
+  std::ofstream(cfg) << R"({"format": "umbrella-fab/run-config", "version": 1,
+    "design": {"cells": 2, "anchor": "cell", "clip": "centroid"},
+    "optimize": {"quick_max_iterations": 6, "reachable": true, "reachable_every": 4, "reachable_rounds": 2},
+    "analysis": {"quick_modes": 4, "quick_path_intervals": 4}})";
+  ASSERT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "' --quick", tmp.file("log")),
+            0)
+      << slurp(tmp.file("log"));
+  const json run = read_json(out + "/run.json");
+  const json opt = read_json(out + "/optimize/report.json");
+  ASSERT_TRUE(opt.contains("reachable"));
+  const json& r = opt["reachable"];
+  const int k = r["selected_round"].get<int>();
+  ASSERT_GE(k, 0);
+  EXPECT_EQ(run["reachable"]["selected_round"], k);
+  EXPECT_EQ(run["reachable"]["rounds"], r["rounds"].size());
+  EXPECT_EQ(run["reachable"]["procedure"], r["reachable"]["procedure"]);
+  // The design written carries the selected round's heights.
+  const core::Design d = core::read_design(out + "/optimize/design.json");
+  const auto top = r["rounds"][k]["top_mm"].get<std::vector<double>>();
+  ASSERT_EQ(top.size(), d.umbrellas.size());
+  for (std::size_t u = 0; u < top.size(); ++u) EXPECT_NEAR(d.umbrellas[u].top_height, top[u], 1e-6) << u;
+  // Built from rest by the plan, it lands where the rounds said.
+  EXPECT_NEAR(read_json(out + "/validate/report.json")["deviation"]["max_rel"].get<double>(),
+              r["reachable"]["deviation"]["max_rel"].get<double>(), 1e-4);
+  const std::string html = slurp(out + "/report.html");
+  EXPECT_NE(html.find("Optimised for the state reached from rest"), std::string::npos);
+  EXPECT_NE(html.find("reachable.rounds"), std::string::npos);
+}
+
 TEST(RunCli, APreviewThatDoesNotConvergeIsReportedAndTheRunGoesOn) {
   test::TempDir tmp;
   const std::string cfg = small_config_with(tmp, R"("preview": {"max_iterations": 1})");
