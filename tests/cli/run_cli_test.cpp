@@ -497,6 +497,27 @@ std::map<std::string, json> stages_by_name(const std::string& run_json) {
 // Issue 21: the preview is information. One that does not converge is recorded (its figures
 // marked, the reason in report.html) and the run goes on: the optimisation deploys the design
 // itself, and the run succeeds. Messages on stderr only.
+// The README's main job on the bundled sample (issue 18's "Done when"): the dome's plan is every
+// spacer at once, and the design a builder gets by it has no plate in tension, spacers that hold
+// and a deviation of at most 1.3 % (measured 1.24 %).
+TEST(RunCli, BundledSampleIsBuiltFromRestByATrivialPlanWithNoPlateInTension) {
+  test::TempDir tmp;
+  const std::string out = tmp.file("dome");
+  ASSERT_EQ(run_cli("run '" UMBRELLA_SOURCE_DIR "/samples/targets/hemisphere.obj' -o '" + out +
+                        "' --config '" UMBRELLA_SOURCE_DIR "/samples/run/dome.json' --quick",
+                    tmp.file("log")),
+            0)
+      << slurp(tmp.file("log"));
+  const json run = read_json(out + "/run.json");
+  EXPECT_EQ(run["plan"]["procedure"], "all at once");
+  EXPECT_TRUE(run["plan"]["reaches_target"].get<bool>());
+  EXPECT_EQ(run["plan"]["supports"], 0);
+  EXPECT_LE(run["deviation_optimized"]["max_rel"].get<double>(), 0.013);
+  EXPECT_EQ(read_json(out + "/validate/report.json")["procedure"]["name"], "all at once");
+  EXPECT_EQ(read_json(out + "/validate/analysis.json")["plates"]["tensile_count"], 0);
+  EXPECT_TRUE(run["spacer_check"]["holds"].get<bool>());
+}
+
 // optimize.reachable (issue 18 item 3): the rounds reach run.json and report.html, the design
 // written is the selected round's, and the plan stage starts from its equilibrium.
 TEST(RunCli, ReachableRoundsAreSummarisedAndTheirDesignIsTheOneWritten) {
