@@ -87,6 +87,29 @@ DeploymentProcedure supported_procedure(const core::Design& d, const DeploymentO
           {}};
 }
 
+// When no attempt reaches the target, the closest one is what the builder is told to expect, so it
+// must be a state that stays: a Newton descent can end where the Hessian is indefinite (measured:
+// "centre out" ended 1.1 % of the diagonal from an optimised saddle at such a state). Attempts are
+// examined by increasing distance, their lowest eigenvalues recorded, and the first stable one is
+// returned (the closest one when none is).
+int closest_stable_attempt(const core::Design& d, const DeploymentOptions& scene, DeploymentPlan& plan,
+                           int closest) {
+  std::vector<int> order;
+  for (int k = 0; k < static_cast<int>(plan.tried.size()); ++k)
+    if (std::isfinite(plan.tried_distance[k])) order.push_back(k);
+  std::stable_sort(order.begin(), order.end(),
+                   [&](int a, int b) { return plan.tried_distance[a] < plan.tried_distance[b]; });
+  for (int k : order) {
+    plan.tried_lowest_eigenvalue[k] = lowest_eigenvalue(d, scene, plan.tried[k].state);
+    if (plan.tried_lowest_eigenvalue[k] > 0) return k;
+    spdlog::warn(
+        "plan: {} ends {:.3g} % of the diagonal from the target at a state that is not stable "
+        "(lowest eigenvalue {:.3g}): not a state to build",
+        plan.tried[k].procedure, 100 * plan.tried_distance[k], plan.tried_lowest_eigenvalue[k]);
+  }
+  return closest;
+}
+
 }  // namespace
 
 void CensusOptions::validate() const {
@@ -205,6 +228,7 @@ DeploymentPlan plan_deployment(const core::Design& d, const DeploymentOptions& s
   double best = std::numeric_limits<double>::infinity();
   int best_index = -1;
   std::vector<DeploymentProcedure> procedures;
+  std::vector<std::vector<PlannedSupport>> tried_supports;
   auto attempt = [&](DeploymentProcedure p, std::vector<PlannedSupport> supports) {
     spdlog::info("plan: trying {}", p.name);
     if (supports.empty()) p.bow = bow;  // posts, where there are any, decide the side
@@ -216,10 +240,10 @@ DeploymentPlan plan_deployment(const core::Design& d, const DeploymentOptions& s
     plan.tried.push_back(r);
     plan.tried_distance.push_back(dist);
     procedures.push_back(p);
+    tried_supports.push_back(supports);
     if (dist < best) {
       best = dist;
       best_index = static_cast<int>(plan.tried.size()) - 1;
-      plan.supports = std::move(supports);
     }
     return dist < o.same_tolerance;
   };
@@ -240,7 +264,11 @@ DeploymentPlan plan_deployment(const core::Design& d, const DeploymentOptions& s
       if ((reached = attempt(supported_procedure(d, scene, supports, rest_joints, goal), supports))) break;
     }
   }
+  plan.tried_lowest_eigenvalue.assign(plan.tried.size(), std::numeric_limits<double>::quiet_NaN());
+  if (!reached) best_index = closest_stable_attempt(d, scene, plan, best_index);
   plan.reaches_target = reached;
+  plan.supports = tried_supports[best_index];
+  best = plan.tried_distance[best_index];
   plan.procedure = procedures[best_index];
   plan.outcome = plan.tried[best_index];
   plan.distance_to_target = best;

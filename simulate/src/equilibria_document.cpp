@@ -175,6 +175,10 @@ json plan_to_json(const DeploymentPlan& p) {
   for (std::size_t k = 0; k < p.tried.size(); ++k) {
     json t = procedure_outcome_to_json(p.tried[k]);
     t["distance_to_target"] = number_or_null(p.tried_distance[k]);
+    if (k < p.tried_lowest_eigenvalue.size() && std::isfinite(p.tried_lowest_eigenvalue[k])) {
+      t["lowest_eigenvalue"] = p.tried_lowest_eigenvalue[k];
+      t["stable"] = p.tried_lowest_eigenvalue[k] > 0;
+    }
     tried.push_back(std::move(t));
   }
   return {

@@ -81,8 +81,11 @@ TEST_F(PlanCli, UnreachableTargetExitsThreeWithTheClosestAttempt) {
   EXPECT_FALSE(p["reaches_target"].get<bool>());
   ASSERT_EQ(p["tried"].size(), 1u);
   EXPECT_EQ(p["tried"][0]["name"], "all at once");
-  // The closest attempt ends in the other equilibrium, far from the target.
+  // The closest attempt ends in the other equilibrium, far from the target, and it is a state that
+  // stays (checked, since a descent can end where the Hessian is indefinite).
   EXPECT_GT(p["final"]["distance_to_target"].get<double>(), 0.05);
+  EXPECT_TRUE(p["tried"][0]["stable"].get<bool>());
+  EXPECT_GT(p["tried"][0]["lowest_eigenvalue"].get<double>(), 0);
   EXPECT_GT(p["final"]["deviation"]["max_rel"].get<double>(),
             p["target"]["deviation"]["max_rel"].get<double>());
   EXPECT_NE(core::read_file_maybe_gzip(tmp.file("log")).find("no procedure tried reaches the target"),

@@ -77,6 +77,10 @@ struct DeploymentPlan {
   Deviation target_deviation;            ///< of the target state itself
   std::vector<ProcedureOutcome> tried;   ///< every attempt, in order, with its distance below
   std::vector<double> tried_distance;
+  /// Lowest non-rigid eigenvalue of each attempt's final state, computed (when the target is not
+  /// reached) for the closest attempts until a stable one is found; NaN where not computed. The
+  /// plan is then the closest *stable* attempt.
+  std::vector<double> tried_lowest_eigenvalue;
   double same_tolerance = 0;
 };
 
