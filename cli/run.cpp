@@ -200,8 +200,8 @@ int run_pipeline(const RunOptions& o) {
   if (optimized_worse_than_initial(summary))
     spdlog::warn(
         "the optimised design, deployed from rest, deviates more than the initial one ({:.3f} % against "
-        "{:.3f} %): the deployment reached another equilibrium than the one the optimisation tracked "
-        "(a multistable design; report.html says so)",
+        "{:.3f} %): the state reached from rest is not the one the optimisation tracked (report.html says "
+        "why; optimize.reachable optimises the state reached from rest)",
         100 * after["max_rel"].get<double>(), 100 * before["max_rel"].get<double>());
   // The report is written whatever happened before it; it is redone whenever a stage's status
   // changes (a failure, a preview that did not converge), not only when an input file does.

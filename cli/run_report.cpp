@@ -369,13 +369,20 @@ void worse_than_initial_note(io::HtmlReport& html, const json& run, const json& 
   if (opt.contains("deviation_after") && opt["deviation_after"].contains("max_rel"))
     tracked = " (at the equilibrium the optimiser tracked: " +
               num(100 * opt["deviation_after"]["max_rel"].get<double>(), 4) + " %)";
-  html.note("The optimised design, deployed from rest, deviates more than the initial design: " +
-                num(100 * a, 4) + " % against " + num(100 * b, 4) + " %" + tracked +
-                ". The deployment from rest reached another equilibrium than the one the optimisation "
-                "tracked: this design is multistable, and the figures below are those of the state a "
-                "builder reaches by deploying all umbrellas at once. Do not build it for the optimised "
-                "figure.",
-            true);
+  html.note(
+      "The optimised design, deployed from rest, deviates more than the initial design: " + num(100 * a, 4) +
+          " % against " + num(100 * b, 4) + " %" + tracked +
+          ". The state a builder reaches is not the one the optimisation tracked: either the "
+          "optimiser's attraction held a shape the structure does not keep on its own, or the design "
+          "is multistable and the deployment from rest ends in another equilibrium. The figures below "
+          "are those of the state reached by the plan (validate). Do not build it for the optimised "
+          "figure; optimise the state reached from rest instead (\"reachable\": true in the run "
+          "config's optimize section, or optimize --reachable)" +
+          (opt.contains("reachable") ? std::string(" — done here: the rounds did not bring it below the "
+                                                   "initial design")
+                                     : std::string()) +
+          ".",
+      true);
 }
 
 void summary_section(io::HtmlReport& html, const json& run, const json& design_summary, const json& validate,

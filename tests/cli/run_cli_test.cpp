@@ -655,7 +655,8 @@ TEST(RunCli, AnOptimisedDesignWorseThanTheInitialOneIsFlagged) {
   EXPECT_EQ(slurp(tmp.file("stdout")), "");
   const std::string html = slurp(f("report.html"));
   EXPECT_NE(html.find(kNote), std::string::npos);
-  EXPECT_NE(html.find("this design is multistable"), std::string::npos);
+  EXPECT_NE(html.find("the design is multistable"), std::string::npos);
+  EXPECT_NE(html.find("optimize --reachable"), std::string::npos);  // what to do about it
 }
 
 // A stage whose own result would be wrong stops the run with its exit code, and report.html is
