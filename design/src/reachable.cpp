@@ -68,6 +68,12 @@ void plan_round(const HeightOptimizer& opt, const simulate::DeploymentOptions& s
     throw SolverError(
         str_cat("reachable round ", r.round, ": releasing the tracked equilibrium failed: ", rel.reason));
   r.tracked = rel.deviation;
+  // Measured on the saddle target's 42-umbrella design: tracked at attraction 0.1 at 0.69 %, it
+  // springs to 13 % when released; the plan then "reaches" the released state, which the optimiser
+  // never optimised.
+  r.release_distance = simulate::shape_distance(simulate::joint_positions_mm(opt.model()),
+                                                simulate::joint_positions_mm(released),
+                                                simulate::TargetSurface(input.target).bbox_diagonal());
   const simulate::Model target = released_on_optimised_design(released, d, scene);
   const simulate::DeploymentPlan plan = simulate::plan_deployment(d, scene, target.state(), ro.plan);
   if (!plan.outcome.converged)
@@ -98,7 +104,7 @@ void plan_round(const HeightOptimizer& opt, const simulate::DeploymentOptions& s
   r.procedure = reached.procedure;
   r.supports = supports_of(reached.procedure);
   r.distance = plan.tried_distance[chosen];
-  r.same = r.distance < ro.plan.same_tolerance;
+  r.same = r.distance < ro.plan.same_tolerance && r.release_distance < ro.plan.same_tolerance;
   r.deployment_s = plan.tried.front().wall_time_s;
   r.plan_s = seconds_since(t0);
 }
@@ -247,6 +253,7 @@ nlohmann::json reachable_report_to_json(const ReachableReport& r, double plain_o
          {"plan_procedure", k.plan_procedure},
          {"distance", k.distance},
          {"same_equilibrium", k.same},
+         {"release_distance", k.release_distance},
          {"restarted", k.restarted},
          {"restart_distance", k.restarted ? nlohmann::json(k.restart_distance) : nlohmann::json()},
          {"optimise_s", k.optimise_s},

@@ -20,6 +20,33 @@ simulate::LoadedDeployment released_saddle() {
                                    "/tests/simulate/data/saddle_optimized_released.json.gz");
 }
 
+// A strong attraction holds a shape the structure does not keep on its own: released, the tracked
+// state moves, and a plan from rest that reaches the released state must not count as reaching
+// the optimised one (the saddle target's 42-umbrella design: 0.69 % tracked at 0.1, 13 % released).
+TEST(Reachable, AShapeHeldByTheAttractionIsNotTakenForTheStructuresOwn) {
+  simulate::LoadedDeployment ld = released_saddle();
+  simulate::DeploymentOptions scene = ld.scene.options;
+  scene.from_current_state = false;
+  OptimizationOptions opt;
+  opt.force_weight = 0;
+  opt.simulation_attraction = 0.1;
+  HeightOptimizer hopt(ld.model, opt);
+  ReachableOptions ro;
+  ro.every = 1;
+  ro.max_rounds = 1;
+  // Three posts bring the flat assembly to the released state (PlanCli): the plan then reaches
+  // its target, and only the release distance tells that this is not the optimised shape.
+  ro.plan.try_orders = false;
+  ro.plan.support_counts = {3};
+  const ReachableReport r = optimize_reachable(hopt, opt, scene, ro, "CONVERGED");
+  ASSERT_GE(r.rounds.size(), 1u);
+  const ReachableRound& r0 = r.rounds[0];
+  EXPECT_LT(r0.distance, ro.plan.same_tolerance) << "the plan reaches the released state";
+  EXPECT_GT(r0.release_distance, ro.plan.same_tolerance);
+  EXPECT_FALSE(r0.same);
+  EXPECT_TRUE(r0.restarted);
+}
+
 TEST(Reachable, SaddleRoundsMakeTheStateFromRestLandCloser) {
   simulate::LoadedDeployment ld = released_saddle();
   simulate::DeploymentOptions scene = ld.scene.options;
@@ -46,6 +73,7 @@ TEST(Reachable, SaddleRoundsMakeTheStateFromRestLandCloser) {
   EXPECT_GT(r0.distance, 0.05);
   EXPECT_TRUE(r0.restarted);
   EXPECT_LT(r0.restart_distance, ro.plan.same_tolerance);  // the weak attraction keeps that branch
+  EXPECT_LT(r0.release_distance, ro.plan.same_tolerance);  // and releasing it moves nothing
   EXPECT_EQ(r0.procedure, "all at once");
   EXPECT_TRUE(r0.stable);  // a state a builder can keep
   EXPECT_GT(r0.reachable_eigenvalue, 0);

@@ -56,7 +56,12 @@ struct ReachableRound {
   bool stiff_enough = false;
   int supports = 0;     ///< temporary supports of the plan
   double distance = 0;  ///< shape_distance reachable ↔ tracked (fraction of the diagonal)
-  bool same = false;    ///< distance < plan.same_tolerance
+  /// shape_distance between the optimiser's equilibrium as it tracks it (attraction on) and
+  /// released: large when the attraction holds a shape the structure does not keep on its own.
+  double release_distance = 0;
+  /// The design is done: the state reached from rest is the tracked one, released, and the
+  /// release does not move it (distance and release_distance < plan.same_tolerance).
+  bool same = false;
   /// The tracked equilibrium was replaced by the reachable one after this round; the re-solve in
   /// the optimisation scene moved it by restart_distance (-1: no restart).
   bool restarted = false;
