@@ -131,10 +131,34 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;
   };
+  // Next attraction weight (method-notes §3.6): the best equilibrium re-solved in the new scene;
+  // each stage converges on its own.
+  auto enter_stage = [&](std::size_t stage) {
+    hopt.restore_best();
+    hopt.set_simulation_attraction(options.attraction_schedule[stage - 1]);
+    const ObjectiveTerms t = hopt.evaluate(best_p, &why);
+    if (!std::isfinite(t.total)) throw SolverError("optimize: the next attraction stage failed: " + why);
+    hopt.remember_best();
+    best_J = t.total;
+    g = hopt.gradient();
+    spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %", hopt.simulation_attraction(),
+                 t.total, 100 * hopt.deviation().max_rel);
+    monitor.reset();
+    monitor.add(t.total, hopt.deviation().max_rel, std::numeric_limits<double>::quiet_NaN());
+  };
   if (options.algorithm == OptimizationAlgorithm::NewtonCg) {
-    double J = best_J;
-    run_newton_cg(hopt, options, rep, best_p, J, g, monitor);
-    best_J = J;
+    // The schedule applies to Newton-CG as to NLopt's methods (it was silently ignored before:
+    // measured on the reference saddle, the result stayed at the first attraction, 1e-3, and its
+    // released state was 4.76 % where the tracked one read 2.28 %).
+    for (std::size_t stage = 0; stage <= options.attraction_schedule.size(); ++stage) {
+      if (stage > 0) enter_stage(stage);
+      rep.stop_reason.clear();
+      OptimizationOptions staged = options;
+      staged.max_iterations = rep.iterations + options.max_iterations;  // budgets apply per stage
+      double J = best_J;
+      run_newton_cg(hopt, staged, rep, best_p, J, g, monitor);
+      best_J = J;
+    }
     return finish();
   }
   const int max_evaluations =
@@ -201,19 +225,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     rep.stop_reason.clear();
     ctx.stage_iterations0 = rep.iterations;
     const int stage_evaluations0 = ctx.evaluations;
-    if (stage > 0) {
-      // Next attraction weight (method-notes §3.6): the best equilibrium re-solved in the new scene.
-      hopt.restore_best();
-      hopt.set_simulation_attraction(options.attraction_schedule[stage - 1]);
-      const ObjectiveTerms t = hopt.evaluate(best_p, &why);
-      if (!std::isfinite(t.total)) throw SolverError("optimize: the next attraction stage failed: " + why);
-      hopt.remember_best();
-      best_J = t.total;
-      spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %",
-                   hopt.simulation_attraction(), t.total, 100 * hopt.deviation().max_rel);
-      monitor.reset();  // each stage converges on its own
-      monitor.add(t.total, hopt.deviation().max_rel, std::numeric_limits<double>::quiet_NaN());
-    }
+    if (stage > 0) enter_stage(stage);
     for (int run = 0;; ++run) {
       const int iterations_before = rep.iterations;
       const double best_before = best_J;

@@ -422,6 +422,19 @@ TEST(HeightOptimizer, AttractionScheduleRunsOneStagePerWeight) {
   EXPECT_THROW(bad.validate(), InvalidInput);
 }
 
+// Newton-CG follows the schedule too (it used to ignore it silently and end at the first weight).
+TEST(HeightOptimizer, NewtonCgRunsOneStagePerAttractionWeight) {
+  OptimizationOptions o;
+  o.algorithm = OptimizationAlgorithm::NewtonCg;
+  o.max_iterations = 2;
+  o.attraction_schedule = {1e-5};
+  HeightOptimizer opt(deployed_dome(), o);
+  const OptimizationReport r = run_height_optimization(opt, o);
+  EXPECT_EQ(r.iterations, 4) << r.status;  // two per stage
+  EXPECT_DOUBLE_EQ(opt.simulation_attraction(), 1e-5);
+  EXPECT_LT(r.after.total, r.before.total);
+}
+
 TEST(HeightOptimizer, SingleHeightKeepsTopEqualToBottom) {
   OptimizationOptions o;
   o.single_height = true;
