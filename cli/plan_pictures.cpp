@@ -140,6 +140,22 @@ std::vector<StepPicture> write_step_pictures(const simulate::DeploymentPlan& pla
       ro.frame_points.emplace_back(c & 1 ? box.hi.x() : box.lo.x(), c & 2 ? box.hi.y() : box.lo.y(),
                                    c & 4 ? box.hi.z() : box.lo.z());
   std::vector<StepPicture> out;
+  // Step 0: the flat assembly the builder starts from, bowed by hand when the plan says so; its
+  // own frame (it lies in the rest state's, far from the target's).
+  if (plan.outcome.start.x.size() > 0) {
+    m.set_state(plan.outcome.start);
+    const StepScene flat = step_scene(m, segment_umbrella, {}, {}, nullptr);
+    io::RenderOptions r0 = ro;
+    r0.frame_points.clear();
+    const double bow =
+        plan.procedure.bow.any() && plan.supports.empty() ? plan.procedure.bow.amplitude_mm : 0;
+    StepPicture pic{0, "step-00.png",
+                    bow > 0 ? str_cat("step 0: the flat assembly, bowed by hand the target's way (at most ",
+                                      std::round(10 * bow) / 10, " mm at a joint)")
+                            : std::string("step 0: the flat assembly")};
+    io::write_png((fs::path(dir) / pic.file).string(), io::render_mesh(flat.mesh, flat.colors, r0));
+    out.push_back(std::move(pic));
+  }
   for (const auto& [k, s] : scenes) {
     StepPicture pic{k, str_cat("step-", k < 10 ? "0" : "", k, ".png"),
                     caption_of(steps[k - 1], plan.outcome.steps[k - 1], k)};

@@ -161,6 +161,7 @@ ProcedureOutcome simulate_procedure(const core::Design& d, const DeploymentOptio
     m.set_hinge_angles(scene.symmetry_break_angle);
     apply_bow(m, p.bow);
   }
+  out.start = m.state();
   out.converged = true;
   for (std::size_t k = 0; k < p.steps.size(); ++k) {
     const DeploymentStep& step = p.steps[k];

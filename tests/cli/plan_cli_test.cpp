@@ -138,8 +138,12 @@ TEST_F(PlanCli, OptimisedSaddleNeedsSupportsWhichAreWrittenAsParts) {
     if (pl.layer == "SUPPORTS") footprints += pl.closed ? 1 : 0;
   EXPECT_EQ(footprints, n);
 
-  // A picture per step, one frame for both: the posts (dark grey) stand in the first only.
-  ASSERT_EQ(p["pictures"]["files"].size(), 2u);
+  // The flat assembly (step 0), then a picture per step, one frame for both: the posts (dark grey)
+  // stand in the first only.
+  ASSERT_EQ(p["pictures"]["files"].size(), 3u);
+  EXPECT_EQ(p["pictures"]["files"][0]["file"], "step-00.png");
+  const test::PngImage flat = test::decode_png(core::read_file_maybe_gzip(out + "/step-00.png"));
+  EXPECT_GT(flat.width, 0);
   auto dark_grey = [](const test::PngImage& img) {
     int k = 0;
     for (const auto& q : img.pixels)

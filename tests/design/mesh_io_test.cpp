@@ -10,15 +10,16 @@
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/sample_surfaces.hpp"
 #include "umbrella/io/mesh_io.hpp"
+#include "umbrella_test/temp_dir.hpp"
 
 namespace umbrella::io {
 namespace {
 namespace fs = std::filesystem;
 
+// One folder for the whole test program, removed when it exits (it used to be left behind).
 std::string tmp(const std::string& name) {
-  const fs::path dir = fs::temp_directory_path() / ("umbrella_mesh_io_" + std::to_string(::getpid()));
-  fs::create_directories(dir);
-  return (dir / name).string();
+  static const test::TempDir dir;
+  return dir.file(name);
 }
 
 double max_vertex_error(const core::TriangleMesh& a, const core::TriangleMesh& b) {

@@ -69,6 +69,7 @@ struct ProcedureOutcome {
   std::string reason;  ///< "converged" or the failing step and why
   std::vector<StepOutcome> steps;
   ModelState state;     ///< the final state, placed on the target
+  ModelState start;     ///< the flat assembly as the first step starts from it (bowed, if it is)
   Deviation deviation;  ///< of the final state
   double elastic_energy_nmm = 0;
   int newton_iterations = 0;
