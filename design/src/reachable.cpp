@@ -183,8 +183,18 @@ ReachableReport optimize_reachable(HeightOptimizer& opt, const OptimizationOptio
     } else if (round >= ro.max_rounds) {
       rep.stop_reason = str_cat("reached the cap of ", ro.max_rounds, " rounds (max_rounds)");
     } else if (!r.same) {
-      r.restarted = true;
-      r.restart_distance = track_reachable(opt, scene, r);
+      try {
+        r.restart_distance = track_reachable(opt, scene, r);
+        r.restarted = true;
+      } catch (const SolverError& e) {
+        // The optimiser keeps its old equilibrium (set_tracked_state restores it); the rounds end
+        // here with what they found, and the reason (measured on the saddle target's 42-umbrella
+        // design at attraction 1e-7: a zero-stiffness mode, the structure not held).
+        rep.stop_reason = str_cat("the state reached from rest cannot be tracked: ", e.what());
+        r.wall_time_s = seconds_since(round_t0);
+        rep.rounds.push_back(std::move(r));
+        break;
+      }
       spdlog::info(
           "reachable: tracking the state reached from rest ({:.3g} % of the diagonal from it after "
           "the re-solve with attraction {:g})",
@@ -222,7 +232,17 @@ ReachableReport optimize_reachable(HeightOptimizer& opt, const OptimizationOptio
   const ReachableRound& s = rep.rounds[rep.selected];
   const core::Design& input = opt.model().design();
   rep.design = design_with_heights(input, s.top_mm, s.bottom_mm);
-  track_reachable(opt, scene, s);
+  try {
+    track_reachable(opt, scene, s);
+  } catch (const SolverError& e) {
+    // Not trackable in the optimisation scene (a mode only the reached state's freedom has):
+    // the optimiser is left at that round's own equilibrium, whose release the report gives.
+    spdlog::warn(
+        "reachable: round {}'s state reached from rest cannot be tracked ({}); the optimiser is left "
+        "at that round's own equilibrium",
+        rep.selected, e.what());
+    opt.set_tracked_state(s.parameters, s.tracked_state);
+  }
   rep.wall_time_s = seconds_since(t0);
   spdlog::info(
       "reachable: round {} selected: from rest ({}) {:.3f} % (tracked {:.3f} %); {} rounds, {:.1f} s = "
