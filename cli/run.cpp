@@ -40,6 +40,13 @@ json plan_summary(const json& plan) {
           {"file", "plan/plan.json"}};
 }
 
+json census_summary(const json& c) {
+  return {{"multistable", c["multistable"]},
+          {"equilibria", c["equilibria"].size()},
+          {"target", c["target"]},
+          {"file", "validate/equilibria.json"}};
+}
+
 json reachable_summary(const json& opt) {
   if (!opt.contains("reachable")) return json::object();
   const json& r = opt["reachable"];
@@ -194,6 +201,10 @@ int run_pipeline(const RunOptions& o) {
       // optimize.reachable: the state a builder reaches from rest, optimised (optimize/report.json).
       {"reachable", usable("optimize") ? reachable_summary(io::read_json(p.path("optimize/report.json")))
                                        : json::object()},
+      // The census of the built design's equilibria from rest (validate/equilibria.json).
+      {"equilibria", usable("analyze") && fs::exists(p.path("validate/equilibria.json"))
+                         ? census_summary(io::read_json(p.path("validate/equilibria.json")))
+                         : json::object()},
       {"settings", c},
       {"stages", json::array()}};
   for (const auto& r : records) summary["stages"].push_back(stage_json(r));

@@ -11,75 +11,81 @@ namespace umbrella::cli::run {
 using json = nlohmann::json;
 
 nlohmann::json default_config() {
-  return {
-      {"format", "umbrella-fab/run-config"},
-      {"version", 1},
-      {"design",
-       {{"units", "mm"},
-        {"cells", 6},
-        {"cell_size_mm", 0.0},
-        {"rotation_deg", 0.0},
-        {"anchor", "vertex"},
-        {"clip", "corners"},
-        {"boundary_arms", "drop"},
-        {"flatten", "bff"},
-        {"scale_policy", "fit-min-height"},
-        {"plate_edge_mm", 30.0},
-        {"thickness_mm", 3.0},
-        {"width_mm", 5.0},
-        {"spacing_factor", 5.0},
-        {"min_height_mm", 32.0}}},
-      // Tolerance 1e-6: on the measured front (docs/study) for the dome, the saddle and a
-      // 348-umbrella hemisphere: the same joints as 1e-8; 1e-5 was enough on the small designs
-      // but left joints 3e-3 of the diagonal off on the large one (a soft mode's small force).
-      {"deploy",
-       {{"subdivisions", 10}, {"tolerance", 1e-6}, {"max_iterations", 300}, {"continuation", "authors"}}},
-      // The preview is information: its own Newton budget (0: deploy.max_iterations); when it
-      // runs out the preview is reported as not converged and the optimisation deploys the
-      // design itself.
-      {"preview", {{"max_iterations", 0}}},
-      {"optimize",
-       {{"max_iterations", 100},
-        // The force term needs about 30 L-BFGS iterations to clear the dome's tensile plates
-        // (15 left 12 of 74 in tension), 50 to bring its deviation below 1.3 %.
-        {"quick_max_iterations", 50},
-        {"algorithm", "lbfgs"},
-        {"single_height", false},
-        // The plate-force term is on: a plate pair in tension cannot be held by the passive
-        // spacers that are built (paper §5.2.3); "fit,energy" turns it off for studies.
-        {"objective", "fit,energy,force"},
-        {"fit_weight", 1e6},
-        {"energy_weight", 1.0},
-        {"force_weight", 1e10},
-        // Attraction continuation (optimize --attraction-schedule): one more optimisation stage
-        // per weight, each from the previous stage's best heights; empty: one stage at 0.1.
-        {"attraction_schedule", json::array()},
-        // Optimise the state reached from rest (optimize --reachable, issue 18): rounds of
-        // reachable_every iterations (reachable_algorithm), each followed by a plan from rest
-        // with insertion orders and reachable_supports posts (empty: none); the optimiser goes
-        // on from the state reached when it is another equilibrium. Off by default: each round
-        // costs a plan (one to four deployments from rest).
-        {"reachable", false},
-        {"reachable_every", 20},
-        {"reachable_rounds", 10},
-        {"reachable_algorithm", "newton-cg"},
-        {"reachable_min_stiffness", 0.1},
-        {"reachable_supports", json::array()}}},
-      // The deployment plan (umbrella-fab plan) from the optimiser's released equilibrium: the
-      // procedure that brings the flat assembly to it; supports: the numbers of temporary posts
-      // to try when no insertion order does (empty: none).
-      {"plan",
-       {{"same_tolerance", 2e-3},
-        {"stages", 4},
-        {"orders", true},
-        {"supports", json::array({3, 6, 12, 24})}}},
-      {"analysis", {{"modes", 10}, {"path_intervals", 16}, {"quick_modes", 6}, {"quick_path_intervals", 8}}},
-      {"fabrication",
-       {{"process", "sls-pa12"},
-        {"sheet", "1000x600"},
-        {"rotations", "0,90,180,270"},
-        {"bed", ""},
-        {"copies", 1}}}};
+  return {{"format", "umbrella-fab/run-config"},
+          {"version", 1},
+          {"design",
+           {{"units", "mm"},
+            {"cells", 6},
+            {"cell_size_mm", 0.0},
+            {"rotation_deg", 0.0},
+            {"anchor", "vertex"},
+            {"clip", "corners"},
+            {"boundary_arms", "drop"},
+            {"flatten", "bff"},
+            {"scale_policy", "fit-min-height"},
+            {"plate_edge_mm", 30.0},
+            {"thickness_mm", 3.0},
+            {"width_mm", 5.0},
+            {"spacing_factor", 5.0},
+            {"min_height_mm", 32.0}}},
+          // Tolerance 1e-6: on the measured front (docs/study) for the dome, the saddle and a
+          // 348-umbrella hemisphere: the same joints as 1e-8; 1e-5 was enough on the small designs
+          // but left joints 3e-3 of the diagonal off on the large one (a soft mode's small force).
+          {"deploy",
+           {{"subdivisions", 10}, {"tolerance", 1e-6}, {"max_iterations", 300}, {"continuation", "authors"}}},
+          // The preview is information: its own Newton budget (0: deploy.max_iterations); when it
+          // runs out the preview is reported as not converged and the optimisation deploys the
+          // design itself.
+          {"preview", {{"max_iterations", 0}}},
+          {"optimize",
+           {{"max_iterations", 100},
+            // The force term needs about 30 L-BFGS iterations to clear the dome's tensile plates
+            // (15 left 12 of 74 in tension), 50 to bring its deviation below 1.3 %.
+            {"quick_max_iterations", 50},
+            {"algorithm", "lbfgs"},
+            {"single_height", false},
+            // The plate-force term is on: a plate pair in tension cannot be held by the passive
+            // spacers that are built (paper §5.2.3); "fit,energy" turns it off for studies.
+            {"objective", "fit,energy,force"},
+            {"fit_weight", 1e6},
+            {"energy_weight", 1.0},
+            {"force_weight", 1e10},
+            // Attraction continuation (optimize --attraction-schedule): one more optimisation stage
+            // per weight, each from the previous stage's best heights; empty: one stage at 0.1.
+            {"attraction_schedule", json::array()},
+            // Optimise the state reached from rest (optimize --reachable, issue 18): rounds of
+            // reachable_every iterations (reachable_algorithm), each followed by a plan from rest
+            // with insertion orders and reachable_supports posts (empty: none); the optimiser goes
+            // on from the state reached when it is another equilibrium. Off by default: each round
+            // costs a plan (one to four deployments from rest).
+            {"reachable", false},
+            {"reachable_every", 20},
+            {"reachable_rounds", 10},
+            {"reachable_algorithm", "newton-cg"},
+            {"reachable_min_stiffness", 0.1},
+            {"reachable_supports", json::array()}}},
+          // The deployment plan (umbrella-fab plan) from the optimiser's released equilibrium: the
+          // procedure that brings the flat assembly to it; supports: the numbers of temporary posts
+          // to try when no insertion order does (empty: none).
+          {"plan",
+           {{"same_tolerance", 2e-3},
+            {"stages", 4},
+            {"orders", true},
+            {"supports", json::array({3, 6, 12, 24})}}},
+          // equilibria: the census of the validated design's equilibria from rest (analyze --equilibria):
+          // which shapes a builder may end in, by which procedure.
+          {"analysis",
+           {{"modes", 10},
+            {"path_intervals", 16},
+            {"quick_modes", 6},
+            {"quick_path_intervals", 8},
+            {"equilibria", true}}},
+          {"fabrication",
+           {{"process", "sls-pa12"},
+            {"sheet", "1000x600"},
+            {"rotations", "0,90,180,270"},
+            {"bed", ""},
+            {"copies", 1}}}};
 }
 
 nlohmann::json merge_config(const json& base, const json& user, const std::string& where) {

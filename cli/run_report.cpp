@@ -632,6 +632,46 @@ std::string spacer_check_line(const json& sc) {
          " (validate/spacers.json: per spacer).";
 }
 
+// validate/equilibria.json (issue 18 item 1): the shapes a builder may end in from rest, said
+// plainly: multistable or not, and which one is the target.
+void equilibria_section(io::HtmlReport& html, const json& c) {
+  html.heading("Equilibria from rest");
+  const auto& eq = c["equilibria"];
+  const int target = c["target"].is_number() ? c["target"].get<int>() : -1;
+  bool mirrors = false;
+  for (const auto& e : eq) mirrors = mirrors || e["mirror_of"].is_number();
+  std::string text =
+      "The optimised design deployed from its flat rest state by every standard procedure "
+      "(all at once, staged, centre out, boundary in, and the simulator's guided default), "
+      "beside the state built by the plan (\"given state\"): " +
+      std::to_string(eq.size()) + " distinct equilibri" + (eq.size() == 1 ? "um" : "a") + ". ";
+  if (c.value("multistable", false))
+    text +=
+        "The design is MULTISTABLE: which shape a builder gets depends on the procedure; follow the plan.";
+  else
+    text +=
+        std::string("The design is monostable among the procedures tried") +
+        (mirrors ? ", up to its mirror image (the flat assembly buckling the other way: bow it the target's "
+                   "way first, as the plan says)."
+                 : ".");
+  if (target >= 0) text += " The target state is equilibrium " + std::to_string(target + 1) + ".";
+  html.paragraph(text);
+  std::vector<std::vector<std::string>> rows;
+  for (std::size_t k = 0; k < eq.size(); ++k) {
+    const auto& e = eq[k];
+    std::string who;
+    for (const auto& p : e["procedures"]) who += (who.empty() ? "" : ", ") + p.get<std::string>();
+    rows.push_back({std::to_string(k + 1) + (static_cast<int>(k) == target ? " (target)" : ""), who,
+                    pct(e["deviation"].value("max_rel", 0.0)), num(e.value("elastic_energy_nmm", 0.0)),
+                    e["lowest_eigenvalue"].is_number() ? num(e["lowest_eigenvalue"].get<double>(), 3) : "—",
+                    e.value("stable", false) ? "yes" : "no",
+                    e["mirror_of"].is_number() ? "of " + std::to_string(e["mirror_of"].get<int>() + 1) : ""});
+  }
+  html.table({"equilibrium", "reached by", "deviation max (%)", "elastic energy (N·mm)", "lowest eigenvalue",
+              "stable", "mirror image"},
+             rows, "validate/equilibria.json");
+}
+
 // plan/plan.json: how a builder brings the flat assembly to the optimised equilibrium, in order.
 // The plan's pictures (plan/step-NN.png) with their captions, and the colours' legend.
 void plan_pictures(io::HtmlReport& html, const RunPaths& p, const json& plan) {
@@ -924,6 +964,8 @@ void write_report(const RunPaths& p, const json& run) {
     flattening_section(html, p, design_summary);
   if (!opt.empty()) optimisation_section(html, opt);
   if (st.usable("plan")) plan_section(html, p, io::read_json(p.path("plan/plan.json")));
+  if (st.usable("analyze") && fs::exists(p.path("validate/equilibria.json")))
+    equilibria_section(html, io::read_json(p.path("validate/equilibria.json")));
   if (before || after) plate_forces_section(html, before, after, spacers);
   if (!analysis.empty()) analysis_sections(html, p, analysis);
   if (!bom.empty()) bom_section(html, bom, exported);

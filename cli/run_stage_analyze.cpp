@@ -11,6 +11,7 @@
 #include "umbrella/fab/parts/process_profile.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/simulate/analysis.hpp"
+#include "umbrella/simulate/equilibria.hpp"
 #include "umbrella/simulate/spacer_check.hpp"
 
 namespace umbrella::cli::run {
@@ -96,6 +97,19 @@ void stage_analyze(const RunPaths& p, const RunOptions& o, const json& c) {
   so.spacer.width_mm = prof.spacer_width_mm;
   const simulate::SpacerCheck spacers = simulate::spacer_check(d.model, d.scene.options, so);
   io::write_json(p.path("validate/spacers.json"), spacer_check_json(spacers, so, prof));
+  // The census (issue 18 item 1): the shapes a builder may end in from rest, the validated one
+  // among them. It deploys the design by every standard procedure: the analysis's longest part.
+  if (ac["equilibria"].get<bool>()) {
+    bar.update(0.05, "equilibria from rest");
+    simulate::CensusOptions co;
+    co.same_tolerance = c["plan"]["same_tolerance"].get<double>();
+    co.stages = c["plan"]["stages"].get<int>();
+    const simulate::EquilibriumCensus census =
+        simulate::equilibrium_census(d.model.design(), d.scene.options, d.model.state(), co);
+    json cj = simulate::census_to_json(census);
+    cj["given_state"] = "validate/deployed.json: the optimised design deployed from rest by the plan";
+    io::write_json(p.path("validate/equilibria.json"), cj);
+  }
   const AnalysisDocument a = analyse_deployment(
       d, eq, modes, intervals, [&bar](double f, const std::string& what) { bar.update(f, what); });
   const std::string svg = simulate::deployment_path_svg(a.path);

@@ -388,6 +388,21 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
                 "deployed from rest by the plan: " + plan["procedure"]["name"].get<std::string>()),
             std::string::npos);
   EXPECT_NE(slurp(f("report.html")).find("optimised design validated by"), std::string::npos);
+  // The census of the built design's equilibria from rest: the state built by the plan is one of
+  // them, the target one, and the report says whether the design is multistable.
+  const json census = read_json(f("validate/equilibria.json"));
+  ASSERT_GE(census["equilibria"].size(), 1u);
+  ASSERT_TRUE(census["target"].is_number());
+  const auto& tgt = census["equilibria"][census["target"].get<int>()];
+  EXPECT_NE(std::find(tgt["procedures"].begin(), tgt["procedures"].end(), json("given state")),
+            tgt["procedures"].end());
+  EXPECT_EQ(run["equilibria"]["multistable"], census["multistable"]);
+  EXPECT_EQ(run["equilibria"]["equilibria"], census["equilibria"].size());
+  EXPECT_NE(slurp(f("report.html")).find("Equilibria from rest"), std::string::npos);
+  EXPECT_NE(
+      slurp(f("report.html"))
+          .find(census["multistable"].get<bool>() ? "The design is MULTISTABLE" : "The design is monostable"),
+      std::string::npos);
   // A picture per step in plan/ and in the report; the plan's order in the BOM and the assembly map.
   ASSERT_GE(plan["pictures"]["files"].size(), 1u);
   for (const auto& pic : plan["pictures"]["files"])
