@@ -147,27 +147,23 @@ int run_pipeline(const RunOptions& o) {
              {"plan/plan.json", "plan/final.json", "plan/supports.csv"},
              {{"plan", c["plan"]}, {"deploy", c["deploy"]}, {"quick", o.quick}},
              [&] { return stage_plan(p, o, c); }});
-  // The validation deploys by the plan (what a builder does) when there is one.
-  const bool planned = !records.empty() && records.back().name == "plan" && records.back().usable();
-  const std::string plan_file = planned ? "plan/plan.json" : "";
-  std::vector<std::string> validate_inputs{optimized};
-  if (planned) validate_inputs.push_back(p.path(plan_file));
+  // The validation deploys by the plan (what a builder does). The stages after a failed one do
+  // not run, so a validation always has the plan.
+  const std::string plan_file = "plan/plan.json";
   run_stage({"validate",
-             validate_inputs,
+             {optimized, p.path(plan_file)},
              in_dir("validate", deploy_files),
-             {{"deploy", c["deploy"]}, {"by_plan", planned}},
+             {{"deploy", c["deploy"]}},
              done([&] { stage_validate(p, optimized, plan_file, deployment_options(c["deploy"])); })});
   run_stage({"analyze",
              {p.path("validate/deployed.json")},
              {"validate/analysis.json", "validate/path.svg", "validate/motion.json", "validate/spacers.json"},
              {{"analysis", c["analysis"]}, {"quick", o.quick}, {"process", c["fabrication"]["process"]}},
              done([&] { stage_analyze(p, o, c); })});
-  std::vector<std::string> export_inputs{optimized};
-  if (planned) export_inputs.push_back(p.path(plan_file));
   run_stage({"export",
-             export_inputs,
+             {optimized, p.path(plan_file)},
              export_outputs(prof),
-             {{"fabrication", c["fabrication"]}, {"by_plan", planned}},
+             {{"fabrication", c["fabrication"]}},
              done([&] { stage_export(p, prof, plan_file); })});
   run_stage({"layout", {optimized}, {layout_output(prof)}, {{"fabrication", c["fabrication"]}}, done([&] {
                stage_layout(p, prof, c);

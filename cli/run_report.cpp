@@ -484,7 +484,7 @@ void deviation_section(io::HtmlReport& html, const std::optional<DeployedPicture
               row(validate.contains("procedure")
                       ? "optimised design (validation: " +
                             validate["procedure"].value("name", std::string()) + ", from rest)"
-                      : "optimised design (validation: pinned, no attraction)",
+                      : "optimised design (validation by the plan, from rest)",  // not run
                   after, validate)});
   if (validate.contains("procedure"))
     html.paragraph("The optimised design's figures: " + validated_procedure(validate) + ".");

@@ -31,9 +31,7 @@ void stage_export(const RunPaths& p, const fab::ProcessProfile& prof, const std:
   } else {
     ex.dxf_dir = p.path("fab/dxf");
   }
-  if (!plan_file.empty())
-    ex.deployment =
-        deployment_order_from_plan(io::read_json(p.path(plan_file)), plan_file, d.umbrellas.size());
+  ex.deployment = deployment_order_from_plan(io::read_json(p.path(plan_file)), plan_file, d.umbrellas.size());
   Progress bar("export");
   bar.update(0.05, str_cat(d.umbrellas.size(), " umbrellas with ", prof.name));
   const fab::ExportReport rep = fab::export_design(d, prof, ex);

@@ -1,8 +1,6 @@
 // The validation stage of `run` (run_stages.hpp; issue 18 item 5): deploy the optimised design
 // the way the plan says a builder does, so that the figure `run` reports is the one a builder
 // gets, not the one of the simulator's attraction-guided default.
-#include <spdlog/spdlog.h>
-
 #include "progress.hpp"
 #include "run_stages.hpp"
 #include "umbrella/core/design_json.hpp"
@@ -17,26 +15,11 @@ using json = nlohmann::json;
 
 namespace {
 
-// The default deployment's placement (the correspondences) and the procedures' (the best fit of
-// the shape, correspondences first): the same shape can read differently (procedure.hpp).
-constexpr const char* kDefaultPlacement = "the correspondences (plate and boundary targets)";
+// The procedures' placement: the best fit of the shape, correspondences first (procedure.hpp); the
+// simulator's default deployment uses the correspondences alone, and the same shape can read
+// differently.
 constexpr const char* kPlanPlacement =
     "the best rigid fit of the shape: the correspondences, then the closest points of the target";
-
-void validate_by_default(const RunPaths& p, const std::string& design_file,
-                         const simulate::DeploymentOptions& opt) {
-  stage_deploy(p, design_file, "validate", opt);
-  const std::string report = p.path("validate/report.json");
-  json r = io::read_json(report);
-  r["procedure"] = {
-      {"name", "guided (simulation default)"},
-      {"description",
-       "the simulator's default deployment from rest: attraction-guided, then released (pinned, "
-       "no attraction); not something a builder can do"},
-      {"source", "default: the plan stage did not run"}};
-  r["placement"] = kDefaultPlacement;
-  io::write_json(report, r);
-}
 
 json validation_report(const simulate::ProcedureOutcome& r, const simulate::DeploymentProcedure& proc,
                        const std::string& plan_file) {
@@ -55,21 +38,13 @@ json validation_report(const simulate::ProcedureOutcome& r, const simulate::Depl
 }  // namespace
 
 std::string validated_procedure(const json& report) {
-  if (!report.contains("procedure"))
-    return "the simulator's default deployment (attraction-guided, released)";
-  const json& proc = report["procedure"];
-  const bool by_plan = proc.value("source", "") == "plan/plan.json";
-  return str_cat(by_plan ? "deployed from rest by the plan: " : "", proc.value("name", ""), " (",
+  const json& proc = report.at("procedure");
+  return str_cat("deployed from rest by the plan: ", proc.value("name", ""), " (",
                  proc.value("description", ""), "); placed by ", report.value("placement", ""));
 }
 
 void stage_validate(const RunPaths& p, const std::string& design_file, const std::string& plan_file,
                     const simulate::DeploymentOptions& opt) {
-  if (plan_file.empty()) {
-    spdlog::warn("[validate] no deployment plan: validating with the simulator's default deployment");
-    validate_by_default(p, design_file, opt);
-    return;
-  }
   const core::Design d = core::read_design(design_file);
   const simulate::DeploymentProcedure proc =
       simulate::procedure_from_plan_json(io::read_json(p.path(plan_file)));

@@ -34,8 +34,7 @@ std::string stage_plan(const RunPaths& p, const RunOptions& o, const nlohmann::j
 /// validate/: the optimised design deployed from its flat rest state by the plan (`plan_file`,
 /// plan/plan.json: its procedure re-simulated step by step, nothing guiding the structure), the
 /// state a builder who follows the plan gets; report.json says which procedure ("procedure")
-/// and placement its figures use. With no plan (`plan_file` empty: its stage failed) the
-/// simulator's default deployment, labelled as such. Throws SolverError when it does not converge.
+/// and placement its figures use. Throws SolverError when it does not converge.
 void stage_validate(const RunPaths& p, const std::string& design_file, const std::string& plan_file,
                     const simulate::DeploymentOptions& opt);
 /// What run.json and report.html say the validated figure comes from (validate/report.json).
@@ -44,8 +43,7 @@ std::string validated_procedure(const nlohmann::json& validate_report);
 void stage_analyze(const RunPaths& p, const RunOptions& o, const nlohmann::json& c);
 /// fab/: the export's files for the process.
 std::vector<std::string> export_outputs(const fab::ProcessProfile& prof);
-/// `plan_file` (plan/plan.json, or "" without a plan): its order and posts go into the BOM and
-/// the assembly map.
+/// `plan_file` (plan/plan.json): its order and posts go into the BOM and the assembly map.
 void stage_export(const RunPaths& p, const fab::ProcessProfile& prof, const std::string& plan_file);
 /// layout/: CNC sheets or the SLS build volume; layout_output is the file it promises.
 void stage_layout(const RunPaths& p, const fab::ProcessProfile& prof, const nlohmann::json& c);

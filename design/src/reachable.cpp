@@ -11,7 +11,6 @@
 #include <tuple>
 
 #include "umbrella/core/error.hpp"
-#include "umbrella/simulate/analysis.hpp"
 #include "umbrella/simulate/target_surface.hpp"
 
 namespace umbrella::design {
@@ -27,20 +26,6 @@ double seconds_since(std::chrono::steady_clock::time_point t0) {
 // The optimiser's own budget rule ended the round (not its convergence): more rounds may help.
 bool stopped_by_cap(const std::string& status) {
   return status == "MAX_ITERATIONS" || status == "MAXEVAL_REACHED";
-}
-
-// Lowest non-rigid stiffness eigenvalue of a state of design d (NaN when the analysis fails, e.g.
-// "H − σM is not positive definite": the state is then not a stable equilibrium).
-double lowest_eigenvalue(const core::Design& d, const simulate::DeploymentOptions& scene,
-                         const simulate::ModelState& state) {
-  simulate::Model m(d, scene.model);
-  m.set_state(state);
-  try {
-    return simulate::stiffness_modes(m, scene, 1).lowest_nontrivial;
-  } catch (const std::exception& e) {
-    spdlog::info("reachable: stiffness of a state reached from rest: {}", e.what());
-    return std::numeric_limits<double>::quiet_NaN();
-  }
 }
 
 // The number of posts of a plan attempt, from its name ("3 supports"; 0 for an insertion order).
@@ -75,29 +60,15 @@ void plan_round(const HeightOptimizer& opt, const simulate::DeploymentOptions& s
                                                 simulate::joint_positions_mm(released),
                                                 simulate::TargetSurface(input.target).bbox_diagonal());
   const simulate::Model target = released_on_optimised_design(released, d, scene);
-  const simulate::DeploymentPlan plan = simulate::plan_deployment(d, scene, target.state(), ro.plan);
+  simulate::DeploymentPlan plan = simulate::plan_deployment(d, scene, target.state(), ro.plan);
   if (!plan.outcome.converged)
     throw SolverError(str_cat("reachable round ", r.round, ": no deployment from rest converged (",
                               plan.outcome.reason, ")"));
   r.plan_procedure = plan.procedure.name;
-  std::vector<std::size_t> order;
-  for (std::size_t k = 0; k < plan.tried.size(); ++k)
-    if (plan.tried[k].converged) order.push_back(k);
-  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
-    return plan.tried_distance[a] < plan.tried_distance[b];
-  });
-  std::size_t chosen = order.front();
-  for (std::size_t k : order) {
-    r.reachable_eigenvalue = lowest_eigenvalue(d, scene, plan.tried[k].state);
-    r.stable = std::isfinite(r.reachable_eigenvalue) && r.reachable_eigenvalue > 0;
-    if (r.stable) {
-      chosen = k;
-      break;
-    }
-    spdlog::warn("reachable: round {}: {} ends in a state that is not a stable equilibrium", r.round,
-                 plan.tried[k].procedure);
-  }
-  if (!r.stable) r.reachable_eigenvalue = lowest_eigenvalue(d, scene, plan.tried[chosen].state);
+  // The plan's outcome converged, so some attempt did: chosen >= 0.
+  const int chosen = simulate::closest_stable_attempt(d, scene, plan);
+  r.reachable_eigenvalue = plan.tried_lowest_eigenvalue[chosen];
+  r.stable = std::isfinite(r.reachable_eigenvalue) && r.reachable_eigenvalue > 0;
   const simulate::ProcedureOutcome& reached = plan.tried[chosen];
   r.reachable = reached.deviation;
   r.reachable_state = reached.state;
@@ -116,12 +87,11 @@ void plan_round(const HeightOptimizer& opt, const simulate::DeploymentOptions& s
 double track_reachable(HeightOptimizer& opt, const simulate::DeploymentOptions& scene,
                        const ReachableRound& r) {
   const core::Design d = design_with_heights(opt.model().design(), r.top_mm, r.bottom_mm);
-  const simulate::Model reached(d, scene.model);
-  simulate::Model converted = opt.model();
-  converted.set_state_from(r.reachable_state, reached.length_scale());
-  opt.set_tracked_state(r.parameters, converted.state());
   simulate::Model placed(d, scene.model);
   placed.set_state(r.reachable_state);
+  simulate::Model converted = opt.model();
+  converted.set_state_from(r.reachable_state, placed.length_scale());
+  opt.set_tracked_state(r.parameters, converted.state());
   return simulate::shape_distance(simulate::joint_positions_mm(opt.model()),
                                   simulate::joint_positions_mm(placed),
                                   simulate::TargetSurface(d.target).bbox_diagonal());

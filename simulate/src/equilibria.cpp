@@ -87,30 +87,29 @@ DeploymentProcedure supported_procedure(const core::Design& d, const DeploymentO
           {}};
 }
 
+}  // namespace
+
 // When no attempt reaches the target, the closest one is what the builder is told to expect, so it
 // must be a state that stays: a Newton descent can end where the Hessian is indefinite (measured:
-// "centre out" ended 1.1 % of the diagonal from an optimised saddle at such a state). Attempts are
-// examined by increasing distance, their lowest eigenvalues recorded, and the first stable one is
-// returned (the closest one when none is).
-int closest_stable_attempt(const core::Design& d, const DeploymentOptions& scene, DeploymentPlan& plan,
-                           int closest) {
+// "centre out" ended 1.1 % of the diagonal from an optimised saddle at such a state).
+int closest_stable_attempt(const core::Design& d, const DeploymentOptions& scene, DeploymentPlan& plan) {
+  plan.tried_lowest_eigenvalue.resize(plan.tried.size(), std::numeric_limits<double>::quiet_NaN());
   std::vector<int> order;
   for (int k = 0; k < static_cast<int>(plan.tried.size()); ++k)
     if (std::isfinite(plan.tried_distance[k])) order.push_back(k);
   std::stable_sort(order.begin(), order.end(),
                    [&](int a, int b) { return plan.tried_distance[a] < plan.tried_distance[b]; });
   for (int k : order) {
-    plan.tried_lowest_eigenvalue[k] = lowest_eigenvalue(d, scene, plan.tried[k].state);
-    if (plan.tried_lowest_eigenvalue[k] > 0) return k;
+    double& lambda = plan.tried_lowest_eigenvalue[k];
+    if (!std::isfinite(lambda)) lambda = lowest_eigenvalue(d, scene, plan.tried[k].state);
+    if (lambda > 0) return k;
     spdlog::warn(
         "plan: {} ends {:.3g} % of the diagonal from the target at a state that is not stable "
         "(lowest eigenvalue {:.3g}): not a state to build",
-        plan.tried[k].procedure, 100 * plan.tried_distance[k], plan.tried_lowest_eigenvalue[k]);
+        plan.tried[k].procedure, 100 * plan.tried_distance[k], lambda);
   }
-  return closest;
+  return order.empty() ? -1 : order.front();
 }
-
-}  // namespace
 
 void CensusOptions::validate() const {
   UMBRELLA_REQUIRE(same_tolerance > 0 && same_tolerance < 0.5, "equilibria: same_tolerance ", same_tolerance,
@@ -265,7 +264,10 @@ DeploymentPlan plan_deployment(const core::Design& d, const DeploymentOptions& s
     }
   }
   plan.tried_lowest_eigenvalue.assign(plan.tried.size(), std::numeric_limits<double>::quiet_NaN());
-  if (!reached) best_index = closest_stable_attempt(d, scene, plan, best_index);
+  if (!reached) {
+    const int k = closest_stable_attempt(d, scene, plan);
+    best_index = k >= 0 ? k : 0;  // none converged: the first attempt, reported as such
+  }
   plan.reaches_target = reached;
   plan.supports = tried_supports[best_index];
   best = plan.tried_distance[best_index];

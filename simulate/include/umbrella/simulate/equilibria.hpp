@@ -101,6 +101,12 @@ struct PlanOptions {
 DeploymentPlan plan_deployment(const core::Design& design, const DeploymentOptions& scene,
                                const ModelState& target, const PlanOptions& options = {});
 
+/// The attempt of `plan` a builder can keep: the closest one (tried_distance) whose final state is
+/// stable, its lowest eigenvalue computed where plan.tried_lowest_eigenvalue does not hold it yet
+/// (and recorded there); the closest converged attempt when none is stable; -1 when none
+/// converged. plan_deployment takes it when no attempt reaches the target.
+int closest_stable_attempt(const core::Design& design, const DeploymentOptions& scene, DeploymentPlan& plan);
+
 /// The census as `analyze --equilibria` and `run` write it: {"multistable", "target",
 /// "same_tolerance", "equilibria": [{procedures, deviation, elastic_energy_nmm,
 /// lowest_eigenvalue, stable, distance_to_given}], "procedures": [{name, converged, reason,
