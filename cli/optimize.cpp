@@ -129,6 +129,7 @@ void register_optimize(CLI::App& app, Action& action) {
     int max_iterations = 100, subdivisions = 10, equilibrium_iterations = 50;
     double max_height_step = 0.25;
     std::vector<double> attraction_schedule;
+    double fit_power = 2, fit_power_weight = 1e8;
     double ftol = 1e-7, xtol = 1e-7;
     design::ConvergenceRule convergence;
     std::string force_threshold = "auto";
@@ -216,6 +217,16 @@ void register_optimize(CLI::App& app, Action& action) {
                   "further simulation attraction weights after 1e-3, one stage each from the previous best "
                   "heights (authors: 1e-4,1e-5,1e-6,1e-7)")
       ->delimiter(',');
+  sub->add_option("--fit-power", o->fit_power,
+                  "a last stage for the maximum deviation: the fit's distances to the power p (a smooth "
+                  "minimax, 4..32; 8 on the dome) from the least-squares stages' best heights; 2: no such "
+                  "stage (the authors' objective)")
+      ->check(CLI::Range(2.0, 32.0))
+      ->capture_default_str();
+  sub->add_option("--fit-power-weight", o->fit_power_weight,
+                  "the fit's weight β in the --fit-power stage (normalised by l0² as the fit's)")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   sub->add_flag(
       "--reachable", o->reachable,
       "optimise the state reached from rest (issue 18): after the optimisation, rounds of "
@@ -275,6 +286,12 @@ void register_optimize(CLI::App& app, Action& action) {
       opt.equilibrium.max_iterations = o->equilibrium_iterations;
       opt.max_height_step = o->max_height_step;
       opt.attraction_schedule = o->attraction_schedule;
+      UMBRELLA_REQUIRE(o->fit_power == 2 || o->fit_power >= 4,
+                       "--fit-power must be 2 (off) or lie in [4, 32], got ", o->fit_power);
+      UMBRELLA_REQUIRE(o->fit_power != 2 || sub->count("--fit-power-weight") == 0,
+                       "--fit-power-weight needs --fit-power");
+      opt.fit_power = o->fit_power;
+      opt.fit_power_weight = o->fit_power_weight;
       opt.on_iteration = [](const design::IterationRecord& r) {
         spdlog::info(
             "  iter {:3d} (eval {:3d}): J {:.6e} = energy {:.6e} + fit {:.6e} + force {:.6e} ({} plates in "

@@ -53,6 +53,10 @@ nlohmann::json default_config() {
             // Attraction continuation (optimize --attraction-schedule): one more optimisation stage
             // per weight, each from the previous stage's best heights; empty: one stage at 0.1.
             {"attraction_schedule", json::array()},
+            // A last stage for the maximum deviation (optimize --fit-power): the fit's distances to
+            // the power fit_power (4..32; 2: no such stage) with weight fit_power_weight.
+            {"fit_power", 2.0},
+            {"fit_power_weight", 1e8},
             // Optimise the state reached from rest (optimize --reachable, issue 18): rounds of
             // reachable_every iterations (reachable_algorithm), each followed by a plan from rest
             // with insertion orders and reachable_supports posts (empty: none); the optimiser goes

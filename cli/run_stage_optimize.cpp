@@ -59,6 +59,8 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   if (!terms.force) opt.force_weight = 0;
   opt.single_height = oc["single_height"].get<bool>();
   opt.attraction_schedule = oc["attraction_schedule"].get<std::vector<double>>();
+  opt.fit_power = oc["fit_power"].get<double>();
+  opt.fit_power_weight = oc["fit_power_weight"].get<double>();
   opt.algorithm = design::optimization_algorithm_from_string(oc["algorithm"]);
   opt.max_iterations = oc[o.quick ? "quick_max_iterations" : "max_iterations"].get<int>();
   Progress bar("optimize");
@@ -110,6 +112,8 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"weights", {{"fit", opt.fit_weight}, {"energy", opt.energy_weight}, {"force", opt.force_weight}}},
       {"single_height", opt.single_height},
       {"attraction_schedule", opt.attraction_schedule},
+      {"fit_power", opt.fit_power},
+      {"fit_power_weight", opt.fit_power_weight},
       {"max_iterations", opt.max_iterations},
       {"start", start}};
   j.update(design::optimization_report_to_json(rep));

@@ -64,6 +64,7 @@ struct HeightOptimizer::Impl {
   std::unique_ptr<simulate::NewtonWorkspace> newton_workspace = std::make_unique<simulate::NewtonWorkspace>();
   std::shared_ptr<const simulate::TargetSurface> target_model, target_mm;
   std::unique_ptr<simulate::AttractionTerm> fit;  // the objective's own fitter (re-projects every call)
+  double fit_power = 2;                           // of fit's surface part (set_fit_power)
   std::unique_ptr<PlateForceObjective> force;     // D̂; evaluated always (tension count), weighted by ι
   double U0 = 1;
   double force_scale = 0;  // ι/l0²
@@ -521,6 +522,18 @@ void HeightOptimizer::set_simulation_attraction(double weight) {
   I.accepted = I.model.state();
   ++I.accepted_version;
   remember_best();
+}
+
+void HeightOptimizer::set_fit_power(double power, double weight) {
+  Impl& I = *impl_;
+  UMBRELLA_REQUIRE(std::isfinite(weight) && weight > 0, "optimize: fit weight must be > 0, got ", weight);
+  I.fit->set_surface_power(power, I.opt.fit_power_reference * fit_l0());
+  I.fit->set_weight(weight);
+  I.fit_power = power;
+}
+
+double HeightOptimizer::fit_power() const {
+  return impl_->fit_power;
 }
 
 double HeightOptimizer::simulation_attraction() const {

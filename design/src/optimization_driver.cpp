@@ -133,16 +133,33 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   };
   // Next attraction weight (method-notes §3.6): the best equilibrium re-solved in the new scene;
   // each stage converges on its own.
+  // After the attraction stages, the fit-power stage (OptimizationOptions::fit_power): the same
+  // equilibrium, J in the minimax form. Its J is not comparable with the earlier stages', so the
+  // best point is re-based on it.
+  const bool fit_power_stage = options.fit_power != 2.0;
+  const std::size_t stages = options.attraction_schedule.size() + (fit_power_stage ? 1 : 0);
   auto enter_stage = [&](std::size_t stage) {
     hopt.restore_best();
-    hopt.set_simulation_attraction(options.attraction_schedule[stage - 1]);
+    const bool power_stage = stage > options.attraction_schedule.size();
+    if (power_stage)
+      hopt.set_fit_power(options.fit_power, options.fit_power_weight);
+    else
+      hopt.set_simulation_attraction(options.attraction_schedule[stage - 1]);
     const ObjectiveTerms t = hopt.evaluate(best_p, &why);
-    if (!std::isfinite(t.total)) throw SolverError("optimize: the next attraction stage failed: " + why);
+    if (!std::isfinite(t.total)) throw SolverError("optimize: the next optimisation stage failed: " + why);
     hopt.remember_best();
     best_J = t.total;
     g = hopt.gradient();
-    spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %", hopt.simulation_attraction(),
-                 t.total, 100 * hopt.deviation().max_rel);
+    if (power_stage) {
+      rep.fit_power_stage_start = t;
+      rep.fit_power_stage_iteration = rep.iterations;
+      rep.fit_power_stage_start_deviation = hopt.deviation().max_rel;
+      spdlog::info("optimize: fit power {:g} (weight {:g}): J {:.6e}, deviation max {:.4f} %",
+                   options.fit_power, options.fit_power_weight, t.total, 100 * hopt.deviation().max_rel);
+    } else {
+      spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %",
+                   hopt.simulation_attraction(), t.total, 100 * hopt.deviation().max_rel);
+    }
     monitor.reset();
     monitor.add(t.total, hopt.deviation().max_rel, std::numeric_limits<double>::quiet_NaN());
   };
@@ -150,7 +167,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     // The schedule applies to Newton-CG as to NLopt's methods (it was silently ignored before:
     // measured on the reference saddle, the result stayed at the first attraction, 1e-3, and its
     // released state was 4.76 % where the tracked one read 2.28 %).
-    for (std::size_t stage = 0; stage <= options.attraction_schedule.size(); ++stage) {
+    for (std::size_t stage = 0; stage <= stages; ++stage) {
       if (stage > 0) enter_stage(stage);
       rep.stop_reason.clear();
       OptimizationOptions staged = options;
@@ -220,7 +237,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   // NLopt's L-BFGS ends with FAILURE when a line search cannot decrease J (a gradient that is
   // off where the equilibrium is soft, as on saddles). After progress, restart it from the best
   // point with a fresh memory, at most max_restarts times, within the same budgets.
-  for (std::size_t stage = 0; stage <= options.attraction_schedule.size(); ++stage) {
+  for (std::size_t stage = 0; stage <= stages; ++stage) {
     hit_max_iterations = false;
     rep.stop_reason.clear();
     ctx.stage_iterations0 = rep.iterations;

@@ -53,6 +53,12 @@ void OptimizationOptions::validate() const {
   UMBRELLA_REQUIRE(energy_weight > 0 || fit_weight > 0 || force_weight > 0,
                    "optimize: every objective term is switched off");
   UMBRELLA_REQUIRE(fit_rest_share >= 0 && fit_rest_share <= 1, "optimize: fit jp must lie in [0, 1]");
+  UMBRELLA_REQUIRE(fit_power == 2.0 || (fit_power >= 4 && fit_power <= 32),
+                   "optimize: the fit power must be 2 (off) or lie in [4, 32], got ", fit_power);
+  UMBRELLA_REQUIRE(std::isfinite(fit_power_weight) && fit_power_weight > 0,
+                   "optimize: the fit-power stage's weight must be > 0, got ", fit_power_weight);
+  UMBRELLA_REQUIRE(std::isfinite(fit_power_reference) && fit_power_reference > 0 && fit_power_reference < 1,
+                   "optimize: the fit-power reference must lie in (0, 1) of l0, got ", fit_power_reference);
   UMBRELLA_REQUIRE(simulation_rest_share >= 0 && simulation_rest_share <= 1,
                    "optimize: simulation jp must lie in [0, 1]");
   UMBRELLA_REQUIRE(std::isfinite(simulation_attraction) && simulation_attraction > 0,

@@ -86,25 +86,31 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
                                                  ? nlohmann::json(it.projected_gradient_norm)
                                                  : nlohmann::json(nullptr)},
                  {"deviation_max_rel", it.deviation_max_rel}});
-  return {{"status", r.status},
-          {"stop_reason", r.stop_reason},
-          {"success", r.success},
-          {"iterations", r.iterations},
-          {"evaluations", r.evaluations},
-          {"rejected_evaluations", r.rejected_evaluations},
-          {"restarts", r.restarts},
-          {"hessian_vector_products", r.hessian_vector_products},
-          {"rejection_reasons", r.rejection_reasons},
-          {"newton_iterations", r.newton_iterations},
-          {"optimization_time_s", r.wall_time_s},
-          {"objective_before", terms_to_json(r.before)},
-          {"objective_after", terms_to_json(r.after)},
-          {"gradient_norm_before", r.gradient_norm_before},
-          {"gradient_norm_after", r.gradient_norm_after},
-          {"deviation_after", deviation_to_json(r.deviation_after)},
-          {"top_heights_mm", r.top_mm},
-          {"bottom_heights_mm", r.bottom_mm},
-          {"history", h}};
+  nlohmann::json out = {{"status", r.status},
+                        {"stop_reason", r.stop_reason},
+                        {"success", r.success},
+                        {"iterations", r.iterations},
+                        {"evaluations", r.evaluations},
+                        {"rejected_evaluations", r.rejected_evaluations},
+                        {"restarts", r.restarts},
+                        {"hessian_vector_products", r.hessian_vector_products},
+                        {"rejection_reasons", r.rejection_reasons},
+                        {"newton_iterations", r.newton_iterations},
+                        {"optimization_time_s", r.wall_time_s},
+                        {"objective_before", terms_to_json(r.before)},
+                        {"objective_after", terms_to_json(r.after)},
+                        {"gradient_norm_before", r.gradient_norm_before},
+                        {"gradient_norm_after", r.gradient_norm_after},
+                        {"deviation_after", deviation_to_json(r.deviation_after)},
+                        {"top_heights_mm", r.top_mm},
+                        {"bottom_heights_mm", r.bottom_mm},
+                        {"history", h}};
+  // The fit-power stage's J is in its own (minimax) form: objective_after is too.
+  if (r.fit_power_stage_iteration >= 0)
+    out["fit_power_stage"] = {{"from_iteration", r.fit_power_stage_iteration},
+                              {"objective_start", terms_to_json(r.fit_power_stage_start)},
+                              {"deviation_max_rel_start", r.fit_power_stage_start_deviation}};
+  return out;
 }
 
 }  // namespace umbrella::design

@@ -107,6 +107,7 @@ AttractionTerm::AttractionTerm(const Model& m, std::shared_ptr<const TargetSurfa
   UMBRELLA_REQUIRE(s_.weight >= 0 && std::isfinite(s_.weight), "attraction weight must be finite and >= 0");
   UMBRELLA_REQUIRE(s_.rest_target_share >= 0 && s_.rest_target_share <= 1,
                    "attraction: jp must lie in [0, 1]");
+  set_surface_power(s_.surface_power, s_.surface_reference);
   int n_int = 0, n_bdry = 0;
   for (const auto& p : points_) (p.boundary ? n_bdry : n_int)++;
   const double jp = s_.rest_target_share, bm = s_.boundary_multiplier;
@@ -120,6 +121,27 @@ AttractionTerm::AttractionTerm(const Model& m, std::shared_ptr<const TargetSurfa
   face_hint_.assign(points_.size(), -1);
 }
 
+void AttractionTerm::set_surface_power(double power, double reference) {
+  // Below 4, φ'' = (p/2 − 1)/s_ref·(s/s_ref)^(p/2−2) is unbounded at s → 0 (a point on the target).
+  UMBRELLA_REQUIRE(power == 2.0 || (power >= 4 && power <= 32),
+                   "attraction: the surface power must be 2 or lie in [4, 32], got ", power);
+  UMBRELLA_REQUIRE(power == 2.0 || (std::isfinite(reference) && reference > 0),
+                   "attraction: a surface power other than 2 needs a reference distance > 0, got ",
+                   reference);
+  s_.surface_power = power;
+  s_.surface_reference = reference;
+}
+
+AttractionTerm::SurfacePull AttractionTerm::surface_pull(double s) const {
+  const double p = s_.surface_power;
+  if (p == 2.0) return {s, 1.0, 0.0};
+  // φ(s) = (2/p)·s_ref·(s/s_ref)^(p/2): φ' = (s/s_ref)^(p/2−1), φ'' = (p/2−1)/s_ref·(s/s_ref)^(p/2−2).
+  const double s_ref = 0.5 * s_.surface_reference * s_.surface_reference;
+  const double ratio = s / s_ref;
+  const double h = 0.5 * p;
+  return {s_ref / h * std::pow(ratio, h), std::pow(ratio, h - 1), (h - 1) / s_ref * std::pow(ratio, h - 2)};
+}
+
 double AttractionTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const {
   const double c = s_.weight / (l0_ * l0_);
   if (c == 0) return 0;
@@ -130,9 +152,11 @@ double AttractionTerm::evaluate(const Model& m, VectorXd* g, Triplets* H) const 
     const ClosestPoint cp =
         p.boundary ? target_->closest_on_boundary(Q) : target_->closest(Q, &face_hint_[i]);
     const Vec3 rs = Q - cp.point;
-    double e = 0.5 * w_surface_[i] * rs.squaredNorm();
-    Vec3 gq = w_surface_[i] * rs;
-    core::Mat3 hq = w_surface_[i] * (core::Mat3::Identity() - cp.jacobian);
+    const SurfacePull pull = surface_pull(0.5 * rs.squaredNorm());
+    double e = w_surface_[i] * pull.value;
+    Vec3 gq = (w_surface_[i] * pull.slope) * rs;
+    core::Mat3 hq = (w_surface_[i] * pull.slope) * (core::Mat3::Identity() - cp.jacobian);
+    if (pull.curvature != 0) hq += (w_surface_[i] * pull.curvature) * (rs * rs.transpose());
     if (p.rest_target && w_rest_[i] > 0) {
       const Vec3 rr = Q - *p.rest_target;
       e += 0.5 * w_rest_[i] * rr.squaredNorm();

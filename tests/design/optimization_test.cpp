@@ -381,6 +381,46 @@ TEST(HeightOptimizer, DomeStopsByTheConvergenceRuleBeforeTheCap) {
   EXPECT_LT(val.deviation.max_rel, 0.0026);
 }
 
+// Issue 22's max-deviation stage: after the least-squares optimum (β = 1e7), the fit's distances
+// to the power 12 lower the maximum deviation, at the equilibrium and deployed from rest. The
+// least-squares optimum leaves the plate centres outside the target and the X joints inside.
+TEST(HeightOptimizer, FitPowerStageLowersTheMaximumDeviation) {
+  OptimizationOptions o;
+  o.fit_weight = 1e7;
+  o.fit_power = 12;
+  o.fit_power_weight = 1e9;
+  HeightOptimizer opt(deployed_dome(), o);
+  const OptimizationReport r = run_height_optimization(opt, o);
+  std::printf(
+      "dome (5 edges/segment), fit power 12 from iteration %d: %s after %d iterations, %.1f s; max "
+      "deviation %.4f %% -> %.4f %%\n",
+      r.fit_power_stage_iteration, r.status.c_str(), r.iterations, r.wall_time_s,
+      100 * r.fit_power_stage_start_deviation, 100 * r.deviation_after.max_rel);
+  ASSERT_GT(r.fit_power_stage_iteration, 0);
+  EXPECT_GT(r.iterations, r.fit_power_stage_iteration);  // the stage made progress
+  EXPECT_EQ(opt.fit_power(), 12);
+  EXPECT_LT(r.deviation_after.max_rel, 0.95 * r.fit_power_stage_start_deviation);
+  const auto json = optimization_report_to_json(r);
+  ASSERT_TRUE(json.contains("fit_power_stage"));
+  EXPECT_EQ(json["fit_power_stage"]["from_iteration"].get<int>(), r.fit_power_stage_iteration);
+  // Deployed from rest, with the defaults: the builder's figure.
+  const core::Design out = design_with_heights(dome(), r.top_mm, r.bottom_mm);
+  simulate::DeploymentOptions dep;
+  dep.model.edges_per_segment = 5;
+  simulate::Model check(out, dep.model);
+  const simulate::DeploymentReport val = simulate::deploy(check, dep);
+  ASSERT_TRUE(val.converged) << val.reason;
+  std::printf("validated from rest: max deviation %.4f %%\n", 100 * val.deviation.max_rel);
+  EXPECT_LT(val.deviation.max_rel, 0.97 * r.fit_power_stage_start_deviation);
+  // Bad settings are refused before any solve.
+  OptimizationOptions bad;
+  bad.fit_power = 3;
+  EXPECT_THROW(bad.validate(), InvalidInput);
+  bad.fit_power = 8;
+  bad.fit_power_weight = 0;
+  EXPECT_THROW(bad.validate(), InvalidInput);
+}
+
 TEST(HeightOptimizer, NewtonCgDecreasesJWithinTheBounds) {
   OptimizationOptions o;
   o.algorithm = OptimizationAlgorithm::NewtonCg;
@@ -500,6 +540,13 @@ TEST(OptimizeCli, BadObjectiveAndWeightsAreBadInput) {
   EXPECT_EQ(r.first, 2) << r.second;
   EXPECT_NE(r.second.find("--weights: \"stress\" is not one of fit, energy, force"), std::string::npos)
       << r.second;
+  r = run_cli("optimize " + in + " -o " + out + " --fit-power 3");
+  EXPECT_EQ(r.first, 2) << r.second;
+  EXPECT_NE(r.second.find("--fit-power must be 2 (off) or lie in [4, 32], got 3"), std::string::npos)
+      << r.second;
+  r = run_cli("optimize " + in + " -o " + out + " --fit-power-weight 1e9");
+  EXPECT_EQ(r.first, 2) << r.second;
+  EXPECT_NE(r.second.find("--fit-power-weight needs --fit-power"), std::string::npos) << r.second;
   EXPECT_FALSE(std::filesystem::exists(out));
   std::filesystem::remove_all(dir);
 }

@@ -4,6 +4,7 @@
 
 #include "finite_difference.hpp"
 #include "term_evaluator.hpp"
+#include "umbrella/core/error.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/simulate/deployment.hpp"
 #include "umbrella/simulate/energy.hpp"
@@ -99,6 +100,41 @@ TEST(EnergyTerms, AttractionDerivatives) {
     EXPECT_LT(r.gradient_error, 1e-6) << jp;
     EXPECT_LT(r.hessian_error, 1e-4) << jp;
   }
+}
+
+// The fit-power form of the surface part (issue 22's max-deviation stage): derivatives for
+// several powers, p = 2 is the least-squares term itself, and the value scales as r_ref^(2−p).
+TEST(EnergyTerms, AttractionPowerFormDerivativesAndScaling) {
+  Model m(dome());
+  auto target = std::make_shared<TargetSurface>(scaled(dome().target, 1.0 / m.length_scale()));
+  const Eigen::VectorXd x = perturbed(m, 5);
+  m.set_x(x);
+  const AttractionTerm plain(m, target, AttractionSettings{0.1, 0.0, 1.0});
+  const double E2 = plain.evaluate(m, nullptr, nullptr);
+  ASSERT_GT(E2, 0);
+  for (double p : {4.0, 8.0, 12.0}) {
+    AttractionSettings s{0.1, 0.1, 1.0};
+    s.surface_power = p;
+    s.surface_reference = 0.02;  // model units: about the perturbed state's distances
+    AttractionTerm t(m, target, s);
+    const auto r = test::check_derivatives(term_evaluator(m, t), x, test::random_direction(m.num_dofs(), 6),
+                                           {1e-5, 3e-6, 1e-6, 3e-7, 1e-7});
+    EXPECT_LT(r.gradient_error, 1e-6) << p;
+    EXPECT_LT(r.hessian_error, 1e-4) << p;
+    // Surface part only (jp = 0): doubling r_ref multiplies the energy by 2^(2−p).
+    m.set_x(x);
+    AttractionTerm a(m, target, AttractionSettings{0.1, 0.0, 1.0});
+    a.set_surface_power(p, 0.02);
+    const double Ea = a.evaluate(m, nullptr, nullptr);
+    a.set_surface_power(p, 0.04);
+    EXPECT_NEAR(a.evaluate(m, nullptr, nullptr), Ea * std::pow(2.0, 2 - p), 1e-12 * Ea) << p;
+    a.set_surface_power(2, 0);
+    EXPECT_DOUBLE_EQ(a.evaluate(m, nullptr, nullptr), E2) << p;
+  }
+  AttractionTerm a(m, target, AttractionSettings{0.1, 0.0, 1.0});
+  EXPECT_THROW(a.set_surface_power(3, 0.02), InvalidInput);  // φ'' unbounded at the target
+  EXPECT_THROW(a.set_surface_power(8, 0), InvalidInput);
+  EXPECT_THROW(a.set_surface_power(40, 0.02), InvalidInput);
 }
 
 TEST(EnergyTerms, GravityDerivatives) {

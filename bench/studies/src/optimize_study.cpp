@@ -26,6 +26,9 @@ struct OptimizeConfig {
   bool single_height = false;
   design::OptimizationAlgorithm algorithm = design::OptimizationAlgorithm::Lbfgs;
   const char* authors = "";  ///< the authors' figure for the dome, where the paper/logs give one
+  double fit_weight = 1e6;   ///< β (the authors')
+  double fit_power = 2;      ///< > 2: the max-deviation stage (OptimizationOptions::fit_power)
+  double fit_power_weight = 1e8;
 };
 
 std::vector<OptimizeConfig> all_configs() {
@@ -37,7 +40,11 @@ std::vector<OptimizeConfig> all_configs() {
           {"fit+energy mma", false, false, A::Mma, ""},
           {"fit+energy slsqp", false, false, A::Slsqp, ""},
           {"fit+energy tnewton", false, false, A::TNewton, ""},
-          {"fit+energy newton-cg", false, false, A::NewtonCg, "Knitro Newton-CG: 13 s"}};
+          {"fit+energy newton-cg", false, false, A::NewtonCg, "Knitro Newton-CG: 13 s"},
+          // Issue 22's trade: β = 1e7 then the max-deviation stage (p = 12); the force term with
+          // β = 4e6 (at the authors' 1e6 the force term keeps the fit at 1.2 %).
+          {"fit+energy beta=1e7 + max-dev stage", false, false, A::Lbfgs, "", 1e7, 12, 1e9},
+          {"fit+energy+force beta=4e6", true, false, A::Lbfgs, "", 4e6}};
 }
 
 struct OptimizeRow {
@@ -71,6 +78,9 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
   row.config = c;
   design::OptimizationOptions opt;
   opt.force_weight = c.force ? 1e10 : 0.0;
+  opt.fit_weight = c.fit_weight;
+  opt.fit_power = c.fit_power;
+  opt.fit_power_weight = c.fit_power_weight;
   opt.single_height = c.single_height;
   opt.algorithm = c.algorithm;
   opt.max_iterations = max_iterations;

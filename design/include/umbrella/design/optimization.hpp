@@ -100,6 +100,16 @@ struct OptimizationOptions {
   double force_threshold_n = std::numeric_limits<double>::quiet_NaN();
   /// jp of the fitting term (share of the weight on the correspondences m̄; authors: 0.1).
   double fit_rest_share = 0.1;
+  /// A last stage for the maximum deviation (issue 22): after the least-squares stages, the fit's
+  /// surface part becomes Σ W_s·(2/p)·s_ref·(s/s_ref)^(p/2) (s = ½ distance², s_ref = ½ r_ref²),
+  /// a smooth minimax that weights the worst points more, with weight `fit_power_weight` in place
+  /// of β. The least-squares optimum of the dome leaves its plate centres ~0.2 % of the diagonal
+  /// outside the target and its X joints inside; the max deviation is what a builder measures.
+  /// fit_power 2: no such stage (the authors' objective); otherwise p in [4, 32].
+  double fit_power = 2.0;
+  double fit_power_weight = 1e8;
+  /// r_ref as a fraction of l0: points at that distance weigh as in least squares.
+  double fit_power_reference = 2e-3;
   /// Attraction weight and jp of the simulation scene during optimisation (authors: 1e-3, 0.1).
   double simulation_attraction = 1e-3;
   double simulation_rest_share = 0.1;
@@ -185,6 +195,11 @@ class HeightOptimizer {
   /// it (throws SolverError when that fails); the result becomes the accepted and best state.
   void set_simulation_attraction(double weight);
   double simulation_attraction() const;
+  /// Switches the objective's fitting term to the power-p form (OptimizationOptions::fit_power)
+  /// with weight β = `weight` (same normalisation by l0²). The equilibrium is unchanged: the
+  /// fit is not part of the simulation scene; call evaluate() to get J in the new form.
+  void set_fit_power(double power, double weight);
+  double fit_power() const;
   /// Heights of the accepted equilibrium (model units; the initial parameters before the first
   /// evaluate()).
   Eigen::VectorXd parameters() const;
@@ -239,6 +254,12 @@ struct OptimizationReport {
   int hessian_vector_products = 0;  ///< newton-cg only
   std::vector<std::string> rejection_reasons;
   ObjectiveTerms before, after;
+  /// The fit-power stage (OptimizationOptions::fit_power): J at its start in its own form, the
+  /// max deviation there (the least-squares stages' result) and the accepted iterations before
+  /// it (-1: no such stage).
+  ObjectiveTerms fit_power_stage_start;
+  double fit_power_stage_start_deviation = 0;
+  int fit_power_stage_iteration = -1;
   double gradient_norm_before = 0, gradient_norm_after = 0;
   double wall_time_s = 0;
   simulate::Deviation deviation_before;   ///< validated deployment of the input design

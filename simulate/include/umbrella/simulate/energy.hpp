@@ -96,6 +96,11 @@ struct AttractionSettings {
   double weight = 0.1;                 ///< ε (pre-deployment default of the authors)
   double rest_target_share = 0.99999;  ///< jp: share of W on the correspondences m̄
   double boundary_multiplier = 1.0;
+  /// p of the surface part, Σ W_s·(2/p)·s_ref·(s/s_ref)^(p/2) with s = ½|Q − P(Q)|²: 2 is the
+  /// authors' least squares; a larger p (>= 4) weights the worst points more, towards the
+  /// maximum deviation (a smooth minimax). s_ref = ½·reference², reference in model units.
+  double surface_power = 2.0;
+  double surface_reference = 0.0;
 };
 class AttractionTerm : public EnergyTerm {
  public:
@@ -104,6 +109,8 @@ class AttractionTerm : public EnergyTerm {
   int count() const override { return static_cast<int>(points_.size()); }
   double evaluate(const Model& m, VectorXd* g, Triplets* H) const override;
   void set_weight(double w) { s_.weight = w; }
+  /// Changes the surface part's power p and reference distance (AttractionSettings).
+  void set_surface_power(double power, double reference);
   double weight() const { return s_.weight; }
   /// The rigid motion (R, t) of the current shape that minimises this term's energy, by
   /// weighted Kabsch iterations with re-projected closest points. This is where a vanishing
@@ -116,6 +123,11 @@ class AttractionTerm : public EnergyTerm {
   std::vector<QueryPoint> points_;
   std::vector<double> w_rest_, w_surface_;
   double l0_ = 1;
+  /// φ(s), φ'(s), φ''(s) of the surface part (AttractionSettings::surface_power).
+  struct SurfacePull {
+    double value, slope, curvature;
+  };
+  SurfacePull surface_pull(double s) const;
   /// Per query point, the target face of its last closest point: a search hint only (the
   /// energy does not depend on it), so evaluate() stays logically const. Not for concurrent
   /// evaluations of one term object.
