@@ -88,6 +88,16 @@ int run_pipeline(const RunOptions& o) {
   design::optimization_algorithm_from_string(c["optimize"]["algorithm"]);
   parse_objective(c["optimize"]["objective"].get<std::string>());
   if (c["optimize"]["reachable"].get<bool>()) reachable_options(c["optimize"]);
+  {
+    design::OptimizationOptions fit_stage;  // the max-deviation stage's settings, as optimize checks them
+    fit_stage.fit_power = c["optimize"]["fit_power"].get<double>();
+    fit_stage.fit_power_weight = c["optimize"]["fit_power_weight"].get<double>();
+    try {
+      fit_stage.validate();
+    } catch (const InvalidInput& e) {
+      throw InvalidInput(str_cat("optimize.fit_power/fit_power_weight: ", e.what()));
+    }
+  }
 
   const std::string in = fs::absolute(o.input).string();
   StageRunner runner(p, o.force);
