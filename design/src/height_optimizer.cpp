@@ -81,6 +81,14 @@ struct HeightOptimizer::Impl {
   // Factorisation of the equilibrium Hessian at the accepted state (adjoint solves and the
   // first-order prediction of the next equilibrium share it); valid while factor_version matches.
   int accepted_version = 0, factor_version = -1;
+  // The factorisation is either our own (`factor`) or, when the equilibrium solve that produced
+  // the accepted state converged with an unshifted Hessian, the Newton solver's of that very
+  // matrix (issue 22: 12 ms of the dome's ~90 ms per evaluation went into repeating it); the
+  // solve id tells whether the workspace still holds it.
+  bool factor_is_newton = false;
+  long factor_newton_solve = -1;
+  int newton_factor_version = -1;  // accepted_version whose solve left a reusable factor
+  long newton_factor_solve = -1;
   std::unique_ptr<Eigen::CholmodDecomposition<SpMat, Eigen::Lower>> factor;
   std::vector<bool> factor_fixed;
   std::vector<int> analyzed_outer, analyzed_inner;  // the pattern factor's analysis was done for
@@ -138,8 +146,33 @@ struct HeightOptimizer::Impl {
 
   // H = ∂²U/∂x² of the simulation scene at the accepted x* (paper §5.2.4), fixed and active-bound
   // variables removed, factorised once per accepted state.
+  // After an equilibrium solve that became the accepted state (call after ++accepted_version).
+  void note_newton_factor() {
+    if (!newton_workspace->has_final_factor()) return;
+    newton_factor_version = accepted_version;
+    newton_factor_solve = newton_workspace->last_solve_id();
+  }
+  bool factor_valid() const {
+    if (factor_version != accepted_version) return false;
+    if (!factor_is_newton) return factor != nullptr;
+    return newton_workspace->has_final_factor() && newton_workspace->last_solve_id() == factor_newton_solve;
+  }
+  VectorXd solve_with_factor(const VectorXd& b) {
+    return factor_is_newton ? newton_workspace->solve_with_final_factor(b) : VectorXd(factor->solve(b));
+  }
+
   void factorize_at_accepted() {
-    if (factor && factor_version == accepted_version) return;
+    if (factor_valid()) return;
+    if (newton_factor_version == accepted_version && newton_workspace->has_final_factor() &&
+        newton_workspace->last_solve_id() == newton_factor_solve) {
+      factor_is_newton = true;
+      factor_newton_solve = newton_factor_solve;
+      factor_fixed = newton_workspace->final_fixed();
+      factor_version = accepted_version;
+      ++profile.reused_factorizations;
+      return;
+    }
+    factor_is_newton = false;
     ScopedTimer timer(profile.factorization_s);
     ++profile.factorizations;
     model.set_state(accepted);
@@ -246,7 +279,7 @@ struct HeightOptimizer::Impl {
     apply_rest_lengths(L);
     for (int i = 0; i < n; ++i)
       if (factor_fixed[i]) rhs[i] = 0;
-    const VectorXd dx = -factor->solve(rhs);
+    const VectorXd dx = -solve_with_factor(rhs);
     if (!dx.allFinite()) return;
     const double U_start = problem->energy();
     const VectorXd x0 = model.x();
@@ -492,6 +525,7 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
   I.accepted_rest = L;
   I.accepted_p = p;
   ++I.accepted_version;
+  I.note_newton_factor();
   if (reason) reason->clear();
   return t;
 }
@@ -521,6 +555,7 @@ void HeightOptimizer::set_simulation_attraction(double weight) {
   I.model.reset_parametrization();
   I.accepted = I.model.state();
   ++I.accepted_version;
+  I.note_newton_factor();
   remember_best();
 }
 
@@ -568,6 +603,7 @@ void HeightOptimizer::set_tracked_state(const VectorXd& p, const simulate::Model
   I.accepted_rest = L;
   I.accepted_p = p;
   ++I.accepted_version;
+  I.note_newton_factor();
   remember_best();
 }
 
@@ -643,7 +679,7 @@ VectorXd HeightOptimizer::hessian_vector_product(const VectorXd& dp) {
     I.apply_rest_lengths(L0 + t * dL);
   };
 
-  const VectorXd w = I.factor->solve(zero_fixed(objective_x_gradient()));
+  const VectorXd w = I.solve_with_factor(zero_fixed(objective_x_gradient()));
   // δx = −H⁻¹ (∂²U/∂x∂L) δL; U depends on L only through E_el.
   VectorXd b;
   {
@@ -656,7 +692,7 @@ VectorXd HeightOptimizer::hessian_vector_product(const VectorXd& dp) {
     I.apply_rest_lengths(L0);
     b = (gp - gm) / (2 * h);
   }
-  const VectorXd dx = -I.factor->solve(zero_fixed(b));
+  const VectorXd dx = -I.solve_with_factor(zero_fixed(b));
   // Directional derivatives along (δx, δL) at fixed w, by central differences.
   const double scale = std::max(dx.lpNorm<Eigen::Infinity>(), dL.lpNorm<Eigen::Infinity>());
   if (!(scale > 0) || !std::isfinite(scale)) return VectorXd::Zero(I.nvars);
@@ -668,7 +704,7 @@ VectorXd HeightOptimizer::hessian_vector_product(const VectorXd& dp) {
   const VectorXd Fm = objective_x_gradient() - hessian_times(w);
   const VectorXd Gm = parameter_gradient_at_fixed_w(w);
   move_to(0, dx);
-  const VectorXd dw = I.factor->solve(zero_fixed((Fp - Fm) / (2 * eps)));
+  const VectorXd dw = I.solve_with_factor(zero_fixed((Fp - Fm) / (2 * eps)));
   const VectorXd HdL = (Gp - Gm) / (2 * eps) - mixed_times(dw);
   return to_parameter_gradient(HdL);
 }
@@ -698,7 +734,7 @@ VectorXd HeightOptimizer::gradient() {
   }
   for (int i = 0; i < n; ++i)
     if (fixed[i]) dJdx[i] = 0;
-  const VectorXd w = I.factor->solve(dJdx);
+  const VectorXd w = I.solve_with_factor(dJdx);
 
   // ∂J/∂L explicit part: (γ/U0) ∂E/∂L at fixed x (the fit term does not depend on p), plus
   // D̂'s (∂²E/∂L∂x)·s; the adjoint part is −(∂²U/∂L∂x)·w. U depends on p only through E_el, so

@@ -2,6 +2,7 @@
 
 #include <Eigen/SparseCore>
 #include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cmath>
 #include <limits>
@@ -52,6 +53,11 @@ struct NewtonWorkspace::Impl {
   // factorisation is 5-8× slower than the simplicial one on this machine (bench_cost_growth).
   PermutedCholesky chol;
   int analyzed_version = -1;  // the assembler's pattern version the analysis belongs to
+  // The last solve (NewtonWorkspace::last_solve_id): converged with `chol` holding the unshifted
+  // Hessian at the returned iterate, with these fixed variables.
+  long solve_id = 0;
+  bool final_factor = false;
+  std::vector<bool> final_fixed;
   detail::PermutedAssembler assembler;
   Triplets trip, metric_trip;  // kept between iterations and solves: their capacity is reused
   // The low-pass filter H + κ s M of the curvilinear correction (same pattern as the Hessian).
@@ -86,6 +92,34 @@ NewtonWorkspace::~NewtonWorkspace() = default;
 void NewtonWorkspace::reset() {
   impl_ = std::make_unique<Impl>();
 }
+long NewtonWorkspace::last_solve_id() const {
+  return impl_->solve_id;
+}
+bool NewtonWorkspace::has_final_factor() const {
+  return impl_->final_factor;
+}
+const std::vector<bool>& NewtonWorkspace::final_fixed() const {
+  return impl_->final_fixed;
+}
+Eigen::VectorXd NewtonWorkspace::solve_with_final_factor(const Eigen::VectorXd& b) {
+  UMBRELLA_REQUIRE_AS(SolverError, impl_->final_factor,
+                      "newton: no factorisation of the last solve's final Hessian to solve with");
+  const std::vector<bool>& fixed = impl_->final_fixed;
+  Eigen::VectorXd rhs = b;
+  for (Eigen::Index i = 0; i < rhs.size(); ++i)
+    if (fixed[i]) rhs[i] = 0;
+  Eigen::VectorXd x = impl_->chol.solve(rhs);
+  for (Eigen::Index i = 0; i < x.size(); ++i)
+    if (fixed[i]) x[i] = 0;
+  return x;
+}
+
+namespace {
+long next_solve_id() {
+  static std::atomic<long> id{0};
+  return ++id;
+}
+}  // namespace
 
 namespace {
 // Lowest eigenpair of H v = λ M v (fixed variables excluded) by inverse iteration with the
@@ -167,6 +201,8 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     wsp.impl().dofs = problem.model().num_dofs();
   }
   NewtonWorkspace::Impl* ws = &wsp.impl();
+  ws->solve_id = next_solve_id();
+  ws->final_factor = false;
   const auto t_start = Clock::now();
   Model& m = problem.model();
   const int n = m.num_dofs();
@@ -303,6 +339,8 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     }
     if (gnorm < opt.gradient_tolerance && !saddle) {
       rep.converged = true;
+      ws->final_factor = !indefinite;  // chol holds H itself at this iterate
+      if (ws->final_factor) ws->final_fixed = fixed;
       rep.reason =
           indefinite ? "gradient norm below tolerance (Hessian singular to round-off, no negative curvature)"
                      : "gradient norm below tolerance";

@@ -145,9 +145,9 @@ std::string profile_row(const std::string& name, const design::OptimizationRepor
   os << "| " << name << " | " << p.evaluations << " | " << bench_number(1e3 * rep.wall_time_s / n) << " | "
      << ms(p.equilibrium_s) << " | " << bench_number(static_cast<double>(rep.newton_iterations) / n) << " | "
      << ms(p.prediction_s) << " | " << ms(p.terms_s) << " | " << ms(p.factorization_s) << " ("
-     << p.factorizations << ", assembly " << ms(p.assembly_s) << ", metric " << ms(p.metric_s)
-     << ", analysis " << ms(p.analysis_s) << ") | " << ms(p.adjoint_s) << " | " << ms(p.deviation_s) << " | "
-     << ms(rep.wall_time_s - known) << " |\n";
+     << p.factorizations << ", " << p.reused_factorizations << " reused, assembly " << ms(p.assembly_s)
+     << ", metric " << ms(p.metric_s) << ", analysis " << ms(p.analysis_s) << ") | " << ms(p.adjoint_s)
+     << " | " << ms(p.deviation_s) << " | " << ms(rep.wall_time_s - known) << " |\n";
   return os.str();
 }
 
@@ -282,6 +282,7 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
           {{"evaluations", r.profile.evaluations},
            {"gradients", r.profile.gradients},
            {"factorizations", r.profile.factorizations},
+           {"reused_factorizations", r.profile.reused_factorizations},
            {"analyses", r.profile.analyses},
            {"prediction_s", r.profile.prediction_s},
            {"equilibrium_s", r.profile.equilibrium_s},
@@ -313,7 +314,8 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
         "NLopt, "
         "the best-state bookkeeping, the final re-solve.\n\n"
      << "| configuration | evals | total | equilibrium | Newton its | prediction | terms | factorisation "
-        "(count, of it: Hessian assembly, mass metric, symbolic analysis) | adjoint | deviation | other "
+        "(count, Newton factors reused, of it: Hessian assembly, mass metric, symbolic analysis) | adjoint | "
+        "deviation | other "
         "|\n|---|---|---|---|---|---|---|---|---|---|---|\n";
   for (const auto& r : rows)
     if (r.error.empty()) md << profile_row(r.config.name, r.report, r.profile);

@@ -156,6 +156,7 @@ struct OptimizationOptions {
 /// prediction share (analysis_s: its symbolic analysis, part of factorization_s), and the rest of gradient().
 struct EvaluationProfile {
   int evaluations = 0, gradients = 0, factorizations = 0, analyses = 0;
+  int reused_factorizations = 0;  ///< the Newton solve's own factor of the same Hessian used instead
   double prediction_s = 0, equilibrium_s = 0, terms_s = 0, deviation_s = 0;
   double analysis_s = 0, factorization_s = 0, adjoint_s = 0;
   double assembly_s = 0, metric_s = 0;  ///< parts of factorization_s: the Hessian, the mass metric

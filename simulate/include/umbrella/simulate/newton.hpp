@@ -107,6 +107,18 @@ class NewtonWorkspace {
   Impl& impl() { return *impl_; }
   void reset();  ///< forget everything (a fresh workspace)
 
+  /// The last solve with this workspace: an id unique to it (program-wide), and whether it
+  /// converged with the Hessian itself (no shift) factorised at the returned iterate. The design
+  /// optimisation's adjoint solves with that factor instead of assembling and factorising the same
+  /// matrix again (issue 22); valid until the next solve with this workspace.
+  long last_solve_id() const;
+  bool has_final_factor() const;
+  /// H⁻¹b at the last solve's final iterate, with the fixed variables (and the active length
+  /// bounds) zeroed in b and in the result; requires has_final_factor().
+  Eigen::VectorXd solve_with_final_factor(const Eigen::VectorXd& b);
+  /// The variables that factorisation held fixed (the problem's and the active bounds).
+  const std::vector<bool>& final_fixed() const;
+
  private:
   std::unique_ptr<Impl> impl_;
 };
