@@ -76,6 +76,18 @@ def test_optimize_bad_input(dome, dome_deployed):
         uf.optimize(dome_deployed, subdivisions=7)
     with pytest.raises(TypeError):
         uf.optimize(dome_deployed, iterations=3)
+    with pytest.raises(ValueError, match="fit power"):
+        uf.optimize(dome_deployed, fit_power=3)
+
+
+def test_optimize_max_deviation_stage_is_reported(dome_deployed):
+    # Issue 22: a last stage with the fit's distances to the power 8; one iteration per stage.
+    _, report = uf.optimize(dome_deployed, max_iterations=1, fit_power=8, fit_power_weight=1e8)
+    stage = report["fit_power_stage"]
+    assert stage["from_iteration"] == 1
+    assert report["iterations"] == 2
+    assert stage["objective_start"]["total"] > 0
+    assert 0 < stage["deviation_max_rel_start"] < 0.02
 
 
 def test_plan_of_the_dome_is_every_spacer_at_once(dome_deployed):
