@@ -130,6 +130,8 @@ void register_optimize(CLI::App& app, Action& action) {
     double max_height_step = 0.25;
     std::vector<double> attraction_schedule;
     double fit_power = 2, fit_power_weight = 1e8;
+    double coarse_tolerance = 0;
+    int polish_iterations = 3;
     double ftol = 1e-7, xtol = 1e-7;
     design::ConvergenceRule convergence;
     std::string force_threshold = "auto";
@@ -217,6 +219,15 @@ void register_optimize(CLI::App& app, Action& action) {
                   "further simulation attraction weights after 1e-3, one stage each from the previous best "
                   "heights (authors: 1e-4,1e-5,1e-6,1e-7)")
       ->delimiter(',');
+  sub->add_option("--coarse-tolerance", o->coarse_tolerance,
+                  "multi-fidelity: solve the first stage's equilibria only to this |g| (1e-5: a third "
+                  "fewer Newton iterations), then --polish-iterations at the full tolerance; 0: off")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
+  sub->add_option("--polish-iterations", o->polish_iterations,
+                  "accepted iterations at the full tolerance after the --coarse-tolerance stage")
+      ->check(CLI::Range(1, 100000))
+      ->capture_default_str();
   sub->add_option("--fit-power", o->fit_power,
                   "a last stage for the maximum deviation: the fit's distances to the power p (a smooth "
                   "minimax, 4..32; 8 on the dome) from the least-squares stages' best heights; 2: no such "
@@ -292,6 +303,10 @@ void register_optimize(CLI::App& app, Action& action) {
                        "--fit-power-weight needs --fit-power");
       opt.fit_power = o->fit_power;
       opt.fit_power_weight = o->fit_power_weight;
+      UMBRELLA_REQUIRE(o->coarse_tolerance > 0 || sub->count("--polish-iterations") == 0,
+                       "--polish-iterations needs --coarse-tolerance");
+      opt.coarse_tolerance = o->coarse_tolerance;
+      opt.polish_iterations = o->polish_iterations;
       opt.on_iteration = [](const design::IterationRecord& r) {
         spdlog::info(
             "  iter {:3d} (eval {:3d}): J {:.6e} = energy {:.6e} + fit {:.6e} + force {:.6e} ({} plates in "

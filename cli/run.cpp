@@ -92,10 +92,13 @@ int run_pipeline(const RunOptions& o) {
     design::OptimizationOptions fit_stage;  // the max-deviation stage's settings, as optimize checks them
     fit_stage.fit_power = c["optimize"]["fit_power"].get<double>();
     fit_stage.fit_power_weight = c["optimize"]["fit_power_weight"].get<double>();
+    fit_stage.coarse_tolerance = c["optimize"]["coarse_tolerance"].get<double>();
+    fit_stage.polish_iterations = c["optimize"]["polish_iterations"].get<int>();
     try {
       fit_stage.validate();
     } catch (const InvalidInput& e) {
-      throw InvalidInput(str_cat("optimize.fit_power/fit_power_weight: ", e.what()));
+      throw InvalidInput(
+          str_cat("optimize.fit_power/fit_power_weight/coarse_tolerance/polish_iterations: ", e.what()));
     }
   }
 

@@ -61,6 +61,8 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   opt.attraction_schedule = oc["attraction_schedule"].get<std::vector<double>>();
   opt.fit_power = oc["fit_power"].get<double>();
   opt.fit_power_weight = oc["fit_power_weight"].get<double>();
+  opt.coarse_tolerance = oc["coarse_tolerance"].get<double>();
+  opt.polish_iterations = oc["polish_iterations"].get<int>();
   opt.algorithm = design::optimization_algorithm_from_string(oc["algorithm"]);
   opt.max_iterations = oc[o.quick ? "quick_max_iterations" : "max_iterations"].get<int>();
   Progress bar("optimize");
@@ -114,6 +116,8 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"attraction_schedule", opt.attraction_schedule},
       {"fit_power", opt.fit_power},
       {"fit_power_weight", opt.fit_power_weight},
+      {"coarse_tolerance", opt.coarse_tolerance},
+      {"polish_iterations", opt.polish_iterations},
       {"max_iterations", opt.max_iterations},
       {"start", start}};
   j.update(design::optimization_report_to_json(rep));

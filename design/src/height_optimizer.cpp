@@ -571,6 +571,16 @@ double HeightOptimizer::fit_power() const {
   return impl_->fit_power;
 }
 
+void HeightOptimizer::set_equilibrium_tolerance(double tolerance) {
+  UMBRELLA_REQUIRE(std::isfinite(tolerance) && tolerance > 0 && tolerance < 1,
+                   "optimize: the equilibrium tolerance must lie in (0, 1), got ", tolerance);
+  impl_->opt.equilibrium.gradient_tolerance = tolerance;
+}
+
+double HeightOptimizer::equilibrium_tolerance() const {
+  return impl_->opt.equilibrium.gradient_tolerance;
+}
+
 double HeightOptimizer::simulation_attraction() const {
   const auto* attraction = impl_->problem->find<simulate::AttractionTerm>();
   return attraction ? attraction->weight() : 0.0;

@@ -133,18 +133,73 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   };
   // Next attraction weight (method-notes §3.6): the best equilibrium re-solved in the new scene;
   // each stage converges on its own.
-  // After the attraction stages, the fit-power stage (OptimizationOptions::fit_power): the same
-  // equilibrium, J in the minimax form. Its J is not comparable with the earlier stages', so the
-  // best point is re-based on it.
-  const bool fit_power_stage = options.fit_power != 2.0;
-  const std::size_t stages = options.attraction_schedule.size() + (fit_power_stage ? 1 : 0);
+  // The stages, in order: the first (at the optimizer's attraction; with coarse_tolerance its
+  // equilibria are solved to that looser |g| only), its polish at the full tolerance (at most
+  // polish_iterations), one per further attraction weight, and the fit-power stage (the same
+  // equilibrium, J in the minimax form, not comparable with the earlier stages', so the best point
+  // is re-based on it).
+  enum class StageKind { First, Polish, Attraction, FitPower };
+  struct Stage {
+    StageKind kind;
+    double attraction = 0;
+    int max_iterations = 0;
+  };
+  std::vector<Stage> plan{{StageKind::First, 0, options.max_iterations}};
+  const bool coarse = options.coarse_tolerance > 0;
+  if (coarse) plan.push_back({StageKind::Polish, 0, options.polish_iterations});
+  for (double w : options.attraction_schedule)
+    plan.push_back({StageKind::Attraction, w, options.max_iterations});
+  if (options.fit_power != 2.0) plan.push_back({StageKind::FitPower, 0, options.max_iterations});
+  const double full_tolerance = hopt.equilibrium_tolerance();
+  auto stage_mark = [&]() {
+    StageSummary s;
+    s.iterations = rep.iterations;
+    s.newton_iterations = hopt.newton_iterations();
+    s.equilibrium_solves = hopt.equilibrium_solves();
+    s.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    return s;
+  };
+  StageSummary mark = stage_mark();
+  // Closes the stage that ran since `mark` (its cost and where it left the design).
+  auto close_stage = [&](const Stage& st) {
+    const StageSummary now = stage_mark();
+    StageSummary s;
+    s.name = st.kind == StageKind::First      ? (coarse ? "coarse" : "first")
+             : st.kind == StageKind::Polish   ? "polish"
+             : st.kind == StageKind::FitPower ? "fit_power"
+                                              : "attraction";
+    s.attraction = st.kind == StageKind::Attraction ? st.attraction : hopt.simulation_attraction();
+    s.equilibrium_tolerance = hopt.equilibrium_tolerance();
+    s.iterations = now.iterations - mark.iterations;
+    s.newton_iterations = now.newton_iterations - mark.newton_iterations;
+    s.equilibrium_solves = now.equilibrium_solves - mark.equilibrium_solves;
+    s.time_s = now.time_s - mark.time_s;
+    s.best_total = best_J;
+    s.deviation_max_rel = rep.history.empty() ? 0 : rep.history.back().deviation_max_rel;
+    s.status = rep.status;
+    s.stop_reason = rep.stop_reason.empty() ? stop_reason_of_status(rep.status, options) : rep.stop_reason;
+    if (st.kind == StageKind::Polish && rep.status == "MAX_ITERATIONS") {
+      // The polish's cap is its designed end: the run's status is the coarse stage's.
+      s.stop_reason = str_cat("polished for ", st.max_iterations,
+                              " iterations at the full equilibrium tolerance (polish_iterations)");
+      const StageSummary& first = rep.stages.front();
+      if (first.status == "CONVERGED") rep.status = first.status;
+      rep.stop_reason = str_cat(first.stop_reason, "; then ", s.stop_reason);
+    }
+    rep.stages.push_back(s);
+    mark = now;
+  };
+  if (coarse) hopt.set_equilibrium_tolerance(options.coarse_tolerance);
   auto enter_stage = [&](std::size_t stage) {
     hopt.restore_best();
-    const bool power_stage = stage > options.attraction_schedule.size();
-    if (power_stage)
+    const Stage& st = plan[stage];
+    const bool power_stage = st.kind == StageKind::FitPower;
+    if (st.kind == StageKind::Polish)
+      hopt.set_equilibrium_tolerance(full_tolerance);  // evaluate() below re-solves to it
+    else if (power_stage)
       hopt.set_fit_power(options.fit_power, options.fit_power_weight);
     else
-      hopt.set_simulation_attraction(options.attraction_schedule[stage - 1]);
+      hopt.set_simulation_attraction(st.attraction);
     const ObjectiveTerms t = hopt.evaluate(best_p, &why);
     if (!std::isfinite(t.total)) throw SolverError("optimize: the next optimisation stage failed: " + why);
     hopt.remember_best();
@@ -156,6 +211,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       rep.fit_power_stage_start_deviation = hopt.deviation().max_rel;
       spdlog::info("optimize: fit power {:g} (weight {:g}): J {:.6e}, deviation max {:.4f} %",
                    options.fit_power, options.fit_power_weight, t.total, 100 * hopt.deviation().max_rel);
+    } else if (st.kind == StageKind::Polish) {
+      spdlog::info("optimize: polish at |g| < {:g} (at most {} iterations): J {:.6e}, deviation max {:.4f} %",
+                   full_tolerance, st.max_iterations, t.total, 100 * hopt.deviation().max_rel);
     } else {
       spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %",
                    hopt.simulation_attraction(), t.total, 100 * hopt.deviation().max_rel);
@@ -167,14 +225,15 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     // The schedule applies to Newton-CG as to NLopt's methods (it was silently ignored before:
     // measured on the reference saddle, the result stayed at the first attraction, 1e-3, and its
     // released state was 4.76 % where the tracked one read 2.28 %).
-    for (std::size_t stage = 0; stage <= stages; ++stage) {
+    for (std::size_t stage = 0; stage < plan.size(); ++stage) {
       if (stage > 0) enter_stage(stage);
       rep.stop_reason.clear();
       OptimizationOptions staged = options;
-      staged.max_iterations = rep.iterations + options.max_iterations;  // budgets apply per stage
+      staged.max_iterations = rep.iterations + plan[stage].max_iterations;  // budgets apply per stage
       double J = best_J;
       run_newton_cg(hopt, staged, rep, best_p, J, g, monitor);
       best_J = J;
+      close_stage(plan[stage]);
     }
     return finish();
   }
@@ -193,7 +252,8 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     ConvergenceMonitor* monitor;
     const VectorXd* lower;
     int evaluations = 1;
-    int stage_iterations0 = 0;  // budgets apply per attraction stage
+    int stage_iterations0 = 0;  // budgets apply per stage
+    int stage_max_iterations = 0;
   } ctx{&hopt, nullptr, &options, &rep, &best_p, &best_J, &hit_max_iterations, &monitor, &lower};
   auto objective = [](const std::vector<double>& xv, std::vector<double>& grad, void* data) -> double {
     auto& c = *static_cast<Ctx*>(data);
@@ -227,7 +287,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       c.rep->stop_reason = c.monitor->add(t.total, rec.deviation_max_rel, pgnorm);
       if (!c.rep->stop_reason.empty()) {
         c.o->force_stop();
-      } else if (c.rep->iterations - c.stage_iterations0 >= c.options->max_iterations) {
+      } else if (c.rep->iterations - c.stage_iterations0 >= c.stage_max_iterations) {
         *c.hit_max = true;
         c.o->force_stop();
       }
@@ -237,10 +297,11 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   // NLopt's L-BFGS ends with FAILURE when a line search cannot decrease J (a gradient that is
   // off where the equilibrium is soft, as on saddles). After progress, restart it from the best
   // point with a fresh memory, at most max_restarts times, within the same budgets.
-  for (std::size_t stage = 0; stage <= stages; ++stage) {
+  for (std::size_t stage = 0; stage < plan.size(); ++stage) {
     hit_max_iterations = false;
     rep.stop_reason.clear();
     ctx.stage_iterations0 = rep.iterations;
+    ctx.stage_max_iterations = plan[stage].max_iterations;
     const int stage_evaluations0 = ctx.evaluations;
     if (stage > 0) enter_stage(stage);
     for (int run = 0;; ++run) {
@@ -286,6 +347,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       spdlog::info("optimize: NLopt stopped with {} after {} iterations; restart {} from the best point",
                    rep.status, rep.iterations, rep.restarts);
     }
+    close_stage(plan[stage]);
   }
   rep.evaluations = ctx.evaluations;
 

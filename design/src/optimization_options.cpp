@@ -57,6 +57,13 @@ void OptimizationOptions::validate() const {
                    "optimize: the fit power must be 2 (off) or lie in [4, 32], got ", fit_power);
   UMBRELLA_REQUIRE(std::isfinite(fit_power_weight) && fit_power_weight > 0,
                    "optimize: the fit-power stage's weight must be > 0, got ", fit_power_weight);
+  UMBRELLA_REQUIRE(
+      coarse_tolerance == 0 || (std::isfinite(coarse_tolerance) &&
+                                coarse_tolerance > equilibrium.gradient_tolerance && coarse_tolerance < 1),
+      "optimize: the coarse tolerance must be 0 (off) or lie between the equilibrium tolerance (",
+      equilibrium.gradient_tolerance, ") and 1, got ", coarse_tolerance);
+  UMBRELLA_REQUIRE(polish_iterations >= 1 && polish_iterations <= 100000,
+                   "optimize: the polish stage needs at least 1 iteration, got ", polish_iterations);
   UMBRELLA_REQUIRE(std::isfinite(fit_power_reference) && fit_power_reference > 0 && fit_power_reference < 1,
                    "optimize: the fit-power reference must lie in (0, 1) of l0, got ", fit_power_reference);
   UMBRELLA_REQUIRE(simulation_rest_share >= 0 && simulation_rest_share <= 1,

@@ -105,6 +105,20 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
                         {"top_heights_mm", r.top_mm},
                         {"bottom_heights_mm", r.bottom_mm},
                         {"history", h}};
+  nlohmann::json stages = nlohmann::json::array();
+  for (const auto& s : r.stages)
+    stages.push_back({{"name", s.name},
+                      {"status", s.status},
+                      {"stop_reason", s.stop_reason},
+                      {"attraction", s.attraction},
+                      {"equilibrium_tolerance", s.equilibrium_tolerance},
+                      {"iterations", s.iterations},
+                      {"newton_iterations", s.newton_iterations},
+                      {"equilibrium_solves", s.equilibrium_solves},
+                      {"time_s", s.time_s},
+                      {"best_objective", s.best_total},
+                      {"deviation_max_rel", s.deviation_max_rel}});
+  out["stages"] = stages;
   // The fit-power stage's J is in its own (minimax) form: objective_after is too.
   if (r.fit_power_stage_iteration >= 0)
     out["fit_power_stage"] = {{"from_iteration", r.fit_power_stage_iteration},

@@ -421,6 +421,59 @@ TEST(HeightOptimizer, FitPowerStageLowersTheMaximumDeviation) {
   EXPECT_THROW(bad.validate(), InvalidInput);
 }
 
+// Issue 22's multi-fidelity: the first stage's equilibria solved to |g| < 1e-5 only, then a polish
+// of at most 3 iterations at 1e-8. Against the same optimisation at 1e-8 throughout: fewer Newton
+// iterations per equilibrium solve in the coarse stage, a design as good from rest.
+TEST(HeightOptimizer, CoarseStageThenPolishCostsFewerNewtonIterationsForTheSameFit) {
+  OptimizationOptions full;
+  HeightOptimizer ref_opt(deployed_dome(), full);
+  const OptimizationReport ref = run_height_optimization(ref_opt, full);
+  ASSERT_EQ(ref.stages.size(), 1u);
+  EXPECT_EQ(ref.stages[0].name, "first");
+
+  OptimizationOptions o;
+  o.coarse_tolerance = 1e-5;
+  HeightOptimizer opt(deployed_dome(), o);
+  const OptimizationReport r = run_height_optimization(opt, o);
+  ASSERT_EQ(r.stages.size(), 2u);
+  const StageSummary &coarse = r.stages[0], &polish = r.stages[1];
+  EXPECT_EQ(coarse.name, "coarse");
+  EXPECT_EQ(polish.name, "polish");
+  EXPECT_DOUBLE_EQ(coarse.equilibrium_tolerance, 1e-5);
+  EXPECT_DOUBLE_EQ(polish.equilibrium_tolerance, o.equilibrium.gradient_tolerance);
+  EXPECT_DOUBLE_EQ(opt.equilibrium_tolerance(), o.equilibrium.gradient_tolerance);
+  EXPECT_GE(polish.iterations, 1);
+  EXPECT_LE(polish.iterations, o.polish_iterations);
+  EXPECT_EQ(coarse.iterations + polish.iterations, r.iterations);
+  const double per_solve_ref = double(ref.stages[0].newton_iterations) / ref.stages[0].equilibrium_solves;
+  const double per_solve_coarse = double(coarse.newton_iterations) / coarse.equilibrium_solves;
+  std::printf(
+      "Newton iterations per equilibrium solve: %.2f at 1e-8, %.2f at 1e-5; %d + %d iterations "
+      "against %d; %s\n",
+      per_solve_ref, per_solve_coarse, coarse.iterations, polish.iterations, ref.iterations,
+      r.stop_reason.c_str());
+  EXPECT_LT(per_solve_coarse, 0.85 * per_solve_ref);
+  EXPECT_NE(r.stop_reason.find("then polished for"), std::string::npos) << r.stop_reason;
+  const auto json = optimization_report_to_json(r);
+  ASSERT_EQ(json["stages"].size(), 2u);
+  EXPECT_EQ(json["stages"][1]["name"], "polish");
+  // Both designs deployed from rest with the defaults.
+  auto from_rest = [](const OptimizationReport& rep) {
+    simulate::DeploymentOptions dep;
+    dep.model.edges_per_segment = 5;
+    simulate::Model check(design_with_heights(dome(), rep.top_mm, rep.bottom_mm), dep.model);
+    const simulate::DeploymentReport val = simulate::deploy(check, dep);
+    EXPECT_TRUE(val.converged) << val.reason;
+    return val.deviation.max_rel;
+  };
+  const double dev_ref = from_rest(ref), dev = from_rest(r);
+  std::printf("from rest: %.4f %% (1e-8 throughout), %.4f %% (coarse + polish)\n", 100 * dev_ref, 100 * dev);
+  EXPECT_LT(dev, 1.1 * dev_ref);
+  OptimizationOptions bad;
+  bad.coarse_tolerance = 1e-9;  // tighter than the full tolerance
+  EXPECT_THROW(bad.validate(), InvalidInput);
+}
+
 TEST(HeightOptimizer, NewtonCgDecreasesJWithinTheBounds) {
   OptimizationOptions o;
   o.algorithm = OptimizationAlgorithm::NewtonCg;

@@ -29,6 +29,7 @@ struct OptimizeConfig {
   double fit_weight = 1e6;   ///< β (the authors')
   double fit_power = 2;      ///< > 2: the max-deviation stage (OptimizationOptions::fit_power)
   double fit_power_weight = 1e8;
+  double coarse_tolerance = 0;  ///< > 0: multi-fidelity (OptimizationOptions::coarse_tolerance)
 };
 
 std::vector<OptimizeConfig> all_configs() {
@@ -44,7 +45,9 @@ std::vector<OptimizeConfig> all_configs() {
           // Issue 22's trade: β = 1e7 then the max-deviation stage (p = 12); the force term with
           // β = 4e6 (at the authors' 1e6 the force term keeps the fit at 1.2 %).
           {"fit+energy beta=1e7 + max-dev stage", false, false, A::Lbfgs, "", 1e7, 12, 1e9},
-          {"fit+energy+force beta=4e6", true, false, A::Lbfgs, "", 4e6}};
+          {"fit+energy+force beta=4e6", true, false, A::Lbfgs, "", 4e6},
+          // Multi-fidelity: the equilibria to |g| < 1e-5 first, then 3 iterations at 1e-8.
+          {"fit+energy coarse 1e-5 + polish", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-5}};
 }
 
 struct OptimizeRow {
@@ -81,6 +84,7 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
   opt.fit_weight = c.fit_weight;
   opt.fit_power = c.fit_power;
   opt.fit_power_weight = c.fit_power_weight;
+  opt.coarse_tolerance = c.coarse_tolerance;
   opt.single_height = c.single_height;
   opt.algorithm = c.algorithm;
   opt.max_iterations = max_iterations;

@@ -110,6 +110,12 @@ struct OptimizationOptions {
   double fit_power_weight = 1e8;
   /// r_ref as a fraction of l0: points at that distance weigh as in least squares.
   double fit_power_reference = 2e-3;
+  /// Multi-fidelity (issue 22, the user's speed/accuracy trade): > 0 solves the first stage's
+  /// equilibria only to this |g| (1e-5: about a third fewer Newton iterations per evaluation; the
+  /// adjoint gradient is then that much less exact), followed by a polish stage of at most
+  /// `polish_iterations` accepted iterations at `equilibrium.gradient_tolerance`. 0: off.
+  double coarse_tolerance = 0;
+  int polish_iterations = 3;
   /// Attraction weight and jp of the simulation scene during optimisation (authors: 1e-3, 0.1).
   double simulation_attraction = 1e-3;
   double simulation_rest_share = 0.1;
@@ -201,6 +207,9 @@ class HeightOptimizer {
   /// fit is not part of the simulation scene; call evaluate() to get J in the new form.
   void set_fit_power(double power, double weight);
   double fit_power() const;
+  /// The |g| tolerance of the equilibrium re-solves from the next evaluate() on (multi-fidelity).
+  void set_equilibrium_tolerance(double tolerance);
+  double equilibrium_tolerance() const;
   /// Heights of the accepted equilibrium (model units; the initial parameters before the first
   /// evaluate()).
   Eigen::VectorXd parameters() const;
@@ -242,6 +251,17 @@ class HeightOptimizer {
   std::unique_ptr<Impl> impl_;
 };
 
+/// What one optimisation stage cost and where it left the design (OptimizationReport::stages).
+struct StageSummary {
+  std::string name;  ///< "first" ("coarse" with coarse_tolerance), "polish", "attraction", "fit_power"
+  std::string status, stop_reason;  ///< how the stage ended
+  double attraction = 0, equilibrium_tolerance = 0;
+  int iterations = 0, newton_iterations = 0, equilibrium_solves = 0;
+  double time_s = 0;
+  double best_total = 0;         ///< best J at its end (in that stage's form)
+  double deviation_max_rel = 0;  ///< at its last accepted iteration
+};
+
 struct OptimizationReport {
   std::string
       status;  ///< "CONVERGED" (ConvergenceRule), "MAX_ITERATIONS", NLopt's result ("FTOL_REACHED", ...)
@@ -267,6 +287,7 @@ struct OptimizationReport {
   simulate::Deviation deviation_after;    ///< optimisation equilibrium at the final heights
   std::vector<double> top_mm, bottom_mm;  ///< final heights
   std::vector<IterationRecord> history;
+  std::vector<StageSummary> stages;  ///< in the order they ran
 };
 
 /// Runs NLopt on an optimizer from p0 (defaults to initial_parameters()). The optimizer is left
