@@ -33,7 +33,6 @@ void NewtonOptions::validate() const {
 namespace {
 using Clock = std::chrono::steady_clock;
 using SpMat = Eigen::SparseMatrix<double>;
-using detail::apply_fixed;
 using detail::max_abs_row_sum;
 using detail::PermutedCholesky;
 using detail::symmetric_product;
@@ -53,7 +52,8 @@ struct NewtonWorkspace::Impl {
   PermutedCholesky chol;
   int analyzed_version = -1;  // the assembler's pattern version the analysis belongs to
   detail::PermutedAssembler assembler;
-  Triplets trip, metric_trip;  // kept between iterations and solves: their capacity is reused
+  Triplets trip, metric_trip;          // kept between iterations and solves: their capacity is reused
+  detail::FixedEntries fixed_entries;  // the fixed rows' entries of the assembled pattern
   // The low-pass filter H + κ s M of the curvilinear correction (same pattern as the Hessian).
   PermutedCholesky filter;
   int filter_analyzed_version = -1;
@@ -193,6 +193,8 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
   SpMat M_in_pattern;                                  // this solve's M with the Hessian's pattern
   SpMat K;                                             // H + τ M, same pattern
   int pattern_version = -1;
+  SpMat Mfixed;  // M_in_pattern with the fixed rows of the current fixed set (metric() below)
+  bool mfixed_valid = false;
 
   ws->filter_valid = false;  // the filter belongs to the solve's own Hessians
   Eigen::VectorXd g(n);
@@ -235,8 +237,10 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       pattern_version = assembler.version();
       M_in_pattern = assembler.in_pattern(M);
       K = H;
+      mfixed_valid = false;
     }
-    apply_fixed(H, assembler.pattern(), fixed);
+    if (ws->fixed_entries.update(H, assembler.pattern(), assembler.version(), fixed)) mfixed_valid = false;
+    ws->fixed_entries.apply(H);
     rep.time_assembly_s += seconds(ta);
     rep.iterations = it;
     if (opt.on_iteration) opt.on_iteration(it, U, gnorm);
@@ -251,11 +255,13 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     const double scale = normM > 0 ? normH / normM : 1.0;
     double tau = 0;
     bool indefinite = false;
-    SpMat Mfixed;  // the metric with the fixed rows, when needed
+    // The metric with the fixed rows, built when first needed and kept while the fixed set and
+    // the pattern stay (a release needs it every iteration, for its curvilinear correction).
     auto metric = [&]() -> const SpMat& {
-      if (Mfixed.nonZeros() == 0) {
+      if (!mfixed_valid) {
         Mfixed = M_in_pattern;
-        apply_fixed(Mfixed, assembler.pattern(), fixed);
+        ws->fixed_entries.apply(Mfixed);
+        mfixed_valid = true;
       }
       return Mfixed;
     };
@@ -353,11 +359,14 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
             ? curvilinear_correction(problem, *ws, H, metric(), opt.curvilinear_shift * scale,
                                      opt.curvilinear_refresh, x0, dir, fixed)
             : Eigen::VectorXd();
-    auto trial_energy = [&](double step, bool curved = true) {
+    auto place = [&](double step, bool curved) {
       xt = x0 + step * dir;
       if (curved && correction.size() > 0) xt += (step * step) * correction;
       for (int d : length_dofs) xt[d] = std::max(xt[d], lower);
       m.set_x(xt);
+    };
+    auto trial_energy = [&](double step, bool curved = true) {
+      place(step, curved);
       // The rods' energy is evaluated once and serves both the limit and the total.
       const double E_el = problem.elastic_energy();
       if (E_el > limit && E_el0 > 0) return std::numeric_limits<double>::infinity();
@@ -398,15 +407,17 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       return std::isfinite(Ut) && Ut <= U_ref + opt.armijo * t * std::min(slope, 0.0);
     };
     for (int ls = 0; ls < opt.max_line_search_steps && !accepted; ++ls) {
+      // The line first, then the parabola, which leaves the model on the parabola: the winner is
+      // then placed without evaluating its energy again (the model's state is x alone).
+      const double U_line = trial_energy(step, false);
       const double U_curve =
           correction.size() > 0 ? trial_energy(step) : std::numeric_limits<double>::infinity();
-      const double U_line = trial_energy(step, false);  // the model is left on the line
       const bool curve_wins = armijo_ok(U_curve, step) && !(U_line < U_curve);
       if (curve_wins) {
-        trial_energy(step);  // back onto the parabola
         ++rep.curvilinear_steps;
         accepted = true;
       } else if (armijo_ok(U_line, step)) {
+        if (correction.size() > 0) place(step, false);  // back onto the line
         accepted = true;
       } else {
         step *= 0.5;

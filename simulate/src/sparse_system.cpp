@@ -174,6 +174,29 @@ void apply_fixed(SpMat& H, const PermutedPattern& p, const std::vector<bool>& fi
   }
 }
 
+bool FixedEntries::update(const SpMat& H, const PermutedPattern& p, int version,
+                          const std::vector<bool>& fixed) {
+  if (version == version_ && fixed == fixed_) return false;
+  version_ = version;
+  fixed_ = fixed;
+  off_diagonal_.clear();
+  diagonal_.clear();
+  const int* outer = H.outerIndexPtr();
+  const int* inner = H.innerIndexPtr();
+  for (int k = 0; k < H.outerSize(); ++k) {
+    const bool col_fixed = fixed[p.perm[k]];
+    for (int s = outer[k]; s < outer[k + 1]; ++s)
+      if (col_fixed || fixed[p.perm[inner[s]]]) (inner[s] == k ? diagonal_ : off_diagonal_).push_back(s);
+  }
+  return true;
+}
+
+void FixedEntries::apply(SpMat& H) const {
+  double* v = H.valuePtr();
+  for (int s : off_diagonal_) v[s] = 0.0;
+  for (int s : diagonal_) v[s] = 1.0;
+}
+
 Eigen::VectorXd symmetric_product(const SpMat& A, const PermutedPattern& p, const Eigen::VectorXd& x) {
   const Eigen::Index n = x.size();
   Eigen::VectorXd xp(n), yp;
@@ -188,13 +211,20 @@ Eigen::VectorXd symmetric_product(const SpMat& A, const PermutedPattern& p, cons
 }
 
 double max_abs_row_sum(const SpMat& A) {
-  Eigen::VectorXd rs = Eigen::VectorXd::Zero(A.rows());
+  // Raw arrays (the same sums in the same order as an InnerIterator loop, without its per-entry
+  // bookkeeping): this runs on every Newton iteration's Hessian.
+  UMBRELLA_REQUIRE(A.isCompressed(), "newton: max_abs_row_sum needs a compressed matrix");
+  std::vector<double> rs(static_cast<std::size_t>(A.rows()), 0.0);
+  const int* outer = A.outerIndexPtr();
+  const int* inner = A.innerIndexPtr();
+  const double* v = A.valuePtr();
   for (int k = 0; k < A.outerSize(); ++k)
-    for (SpMat::InnerIterator it(A, k); it; ++it) {
-      rs[it.row()] += std::abs(it.value());
-      if (it.row() != it.col()) rs[it.col()] += std::abs(it.value());
+    for (int s = outer[k]; s < outer[k + 1]; ++s) {
+      const double a = std::abs(v[s]);
+      rs[inner[s]] += a;
+      if (inner[s] != k) rs[k] += a;
     }
-  return rs.size() ? rs.maxCoeff() : 0.0;
+  return rs.empty() ? 0.0 : *std::max_element(rs.begin(), rs.end());
 }
 
 PermutedCholesky::PermutedCholesky() : c_(new cholmod_common) {

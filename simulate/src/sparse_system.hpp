@@ -65,6 +65,26 @@ class PermutedAssembler {
 /// Rows and columns of the variables flagged in `fixed` (variable order) become identity rows,
 /// so that the pattern and the symbolic analysis stay the same every iteration.
 void apply_fixed(SpMat& H, const PermutedPattern& p, const std::vector<bool>& fixed);
+/// apply_fixed for one pattern and fixed set, remembered: the entries of the fixed rows and
+/// columns are found once (a pass over every entry), after which applying them writes only those
+/// entries. A Newton solve applies the same fixed set to its Hessian every iteration (and to the
+/// metric), where the full pass cost about a tenth of a factorisation.
+class FixedEntries {
+ public:
+  /// Finds the entries again when the pattern version or the fixed set differs from the last
+  /// call's; returns whether it did.
+  bool update(const SpMat& H, const PermutedPattern& p, int version, const std::vector<bool>& fixed);
+  /// The same values as apply_fixed(H, p, fixed) for the pattern and fixed set of update().
+  void apply(SpMat& H) const;
+  /// Forget the entries (the next update finds them again).
+  void clear() { version_ = -1; }
+
+ private:
+  int version_ = -1;
+  std::vector<bool> fixed_;
+  std::vector<int> off_diagonal_, diagonal_;
+};
+
 /// y = A x for the stored triangle of a symmetric A, x and y in variable order.
 Eigen::VectorXd symmetric_product(const SpMat& A, const PermutedPattern& p, const Eigen::VectorXd& x);
 /// A cheap stand-in for ‖A‖₂ (largest absolute row sum of the symmetric matrix).

@@ -116,6 +116,37 @@ TEST(SparseSystem, FixedVariablesBecomeIdentityRows) {
   EXPECT_LT((chol.solve(b) - D.ldlt().solve(b)).norm(), 1e-10 * b.norm());
 }
 
+TEST(SparseSystem, RememberedFixedEntriesMatchApplyFixedAndFollowTheFixedSet) {
+  const Problem p = random_problem(200, 4, 0, 5);
+  PermutedAssembler a;
+  const SpMat H0 = a.assemble(p.t, no_extra(p.n), true);
+  std::vector<bool> fixed(p.n, false);
+  for (int i = 0; i < p.n; i += 5) fixed[i] = true;
+  FixedEntries fe;
+  EXPECT_TRUE(fe.update(H0, a.pattern(), a.version(), fixed));
+  EXPECT_FALSE(fe.update(H0, a.pattern(), a.version(), fixed));  // same set: nothing to find
+  auto compare = [&](const std::vector<bool>& f) {
+    SpMat expected = H0, got = H0;
+    apply_fixed(expected, a.pattern(), f);
+    fe.apply(got);
+    for (Eigen::Index k = 0; k < H0.nonZeros(); ++k) EXPECT_EQ(got.valuePtr()[k], expected.valuePtr()[k]);
+    EXPECT_NE(Eigen::VectorXd(H0.coeffs()), Eigen::VectorXd(got.coeffs()));
+  };
+  compare(fixed);
+  fixed[3] = true;  // a bound becomes active
+  EXPECT_TRUE(fe.update(H0, a.pattern(), a.version(), fixed));
+  compare(fixed);
+  EXPECT_TRUE(fe.update(H0, a.pattern(), a.version() + 1, fixed));  // another pattern
+}
+
+TEST(SparseSystem, MaxAbsRowSumCountsBothTrianglesOfTheStoredOne) {
+  const Problem p = random_problem(120, 3, 0, 6);
+  PermutedAssembler a;
+  const SpMat& H = a.assemble(p.t, no_extra(p.n), true);
+  const double expected = p.dense.cwiseAbs().rowwise().sum().maxCoeff();
+  EXPECT_NEAR(max_abs_row_sum(H), expected, 1e-12 * expected);
+}
+
 TEST(SparseSystem, IndefiniteMatrixIsRefusedAndAShiftRepairsIt) {
   Problem p = random_problem(150, 3, 0, 4);
   p.t.emplace_back(70, 70, -1e3);  // one strongly negative pivot
