@@ -181,6 +181,147 @@ inline D2<N> atan2(const D2<N>& y, const D2<N>& x) {
   return r;
 }
 
+// ---- First order only -----------------------------------------------------------------------
+// D1<N>: a value and its gradient, for evaluations that need no Hessian (the gradient at a trial
+// point of the curvilinear line search). Every gradient is formed by the same expression as D2's
+// first-order part, so a D1 gradient equals the D2 one bit for bit, at O(N) per operation.
+template <int N>
+struct D1 {
+  using Vec = Eigen::Matrix<double, N, 1>;
+  struct NoInit {};
+  double v = 0;
+  Vec g;
+
+  D1() : g(Vec::Zero()) {}
+  D1(double x) : v(x), g(Vec::Zero()) {}  // NOLINT: constants convert implicitly
+  explicit D1(NoInit) {}
+  static D1 variable(double x, int i) {
+    D1 r(x);
+    r.g[i] = 1.0;
+    return r;
+  }
+};
+
+template <int N>
+inline D1<N> apply(const D1<N>& a, double f, double df) {
+  D1<N> r{typename D1<N>::NoInit{}};
+  r.v = f;
+  r.g = df * a.g;
+  return r;
+}
+template <int N>
+inline D1<N> operator+(const D1<N>& a, const D1<N>& b) {
+  D1<N> r{typename D1<N>::NoInit{}};
+  r.v = a.v + b.v;
+  r.g = a.g + b.g;
+  return r;
+}
+template <int N>
+inline D1<N> operator-(const D1<N>& a, const D1<N>& b) {
+  D1<N> r{typename D1<N>::NoInit{}};
+  r.v = a.v - b.v;
+  r.g = a.g - b.g;
+  return r;
+}
+template <int N>
+inline D1<N> operator-(const D1<N>& a) {
+  D1<N> r{typename D1<N>::NoInit{}};
+  r.v = -a.v;
+  r.g = -a.g;
+  return r;
+}
+template <int N>
+inline D1<N> operator*(const D1<N>& a, const D1<N>& b) {
+  D1<N> r{typename D1<N>::NoInit{}};
+  r.v = a.v * b.v;
+  r.g = a.v * b.g + b.v * a.g;
+  return r;
+}
+template <int N>
+inline D1<N> operator*(double s, const D1<N>& a) {
+  D1<N> r{typename D1<N>::NoInit{}};
+  r.v = s * a.v;
+  r.g = s * a.g;
+  return r;
+}
+template <int N>
+inline D1<N> operator*(const D1<N>& a, double s) {
+  return s * a;
+}
+template <int N>
+inline D1<N> operator+(const D1<N>& a, double s) {
+  D1<N> r = a;
+  r.v += s;
+  return r;
+}
+template <int N>
+inline D1<N> operator+(double s, const D1<N>& a) {
+  return a + s;
+}
+template <int N>
+inline D1<N> operator-(const D1<N>& a, double s) {
+  D1<N> r = a;
+  r.v -= s;
+  return r;
+}
+template <int N>
+inline D1<N> operator-(double s, const D1<N>& a) {
+  D1<N> r{typename D1<N>::NoInit{}};
+  r.v = s - a.v;
+  r.g = -a.g;
+  return r;
+}
+template <int N>
+inline D1<N> inv(const D1<N>& a) {
+  const double i = 1.0 / a.v;
+  return apply(a, i, -i * i);
+}
+template <int N>
+inline D1<N> operator/(const D1<N>& a, const D1<N>& b) {
+  return a * inv(b);
+}
+template <int N>
+inline D1<N> operator/(const D1<N>& a, double s) {
+  return (1.0 / s) * a;
+}
+template <int N>
+inline D1<N> operator/(double s, const D1<N>& a) {
+  const double i = 1.0 / a.v;
+  return apply(a, s * i, -s * i * i);
+}
+template <int N>
+inline D1<N>& operator+=(D1<N>& a, const D1<N>& b) {
+  a.v += b.v;
+  a.g += b.g;
+  return a;
+}
+template <int N>
+inline D1<N> sqrt(const D1<N>& a) {
+  const double s = std::sqrt(a.v);
+  return apply(a, s, 0.5 / s);
+}
+template <int N>
+inline D1<N> sin(const D1<N>& a) {
+  return apply(a, std::sin(a.v), std::cos(a.v));
+}
+template <int N>
+inline D1<N> cos(const D1<N>& a) {
+  return apply(a, std::cos(a.v), -std::sin(a.v));
+}
+template <int N>
+inline D1<N> atan2(const D1<N>& y, const D1<N>& x) {
+  const double r2 = x.v * x.v + y.v * y.v;
+  D1<N> r{typename D1<N>::NoInit{}};
+  r.v = std::atan2(y.v, x.v);
+  const double ax = -y.v / r2, ay = x.v / r2;
+  r.g = ax * x.g + ay * y.g;
+  return r;
+}
+template <int N>
+inline double value(const D1<N>& x) {
+  return x.v;
+}
+
 // Scalar overloads so that templated energy code compiles for double as well.
 inline double inv(double a) {
   return 1.0 / a;

@@ -3,6 +3,7 @@
 // rest-length gradient used by the design optimisation.
 #include <Eigen/Geometry>
 #include <cmath>
+#include <type_traits>
 
 #include "rod_assembly.hpp"
 #include "umbrella/core/error.hpp"
@@ -73,7 +74,7 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian, bool lower_o
       for (int e = 0; e < 2; ++e) {
         const TerminalEdge& te = terminals_[st.terminal[e]];
         if (derivs) {
-          td[e] = terminal_derivatives(*this, te, x_);
+          td[e] = hessian ? terminal_derivatives(*this, te, x_) : terminal_gradient(*this, te, x_);
           const auto& val = td[e].value;
           tv[e].xa = V3<double>(val[0], val[1], val[2]);
           tv[e].xb = V3<double>(val[3], val[4], val[5]);
@@ -144,26 +145,33 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian, bool lower_o
       }
       // Bending and twisting: per-edge frames with derivatives in the edge's 3 variables, then
       // per stencil the dot-product form of rod_kernels.hpp.
-      auto& frames = sc.frames;
-      frames.resize(n);
-      for (int e = 0; e < n; ++e) {
-        using S3 = D2<3>;
-        const Vec3 ev = V[e + 1] - V[e];
-        const V3<S3> E(S3::variable(ev.x(), 0), S3::variable(ev.y(), 1), S3::variable(ev.z(), 2));
-        frames[e] = kernels::edge_frame(E, st.ref_tangent[e], st.ref_director[e]);
-      }
-      for (int i = 1; i <= n - 1; ++i) {
-        Eigen::Matrix<double, 8, 1> g8;
-        Eigen::Matrix<double, 8, 8> H8;
-        energy += stencil_derivatives(frames[i - 1], frames[i], th[i - 1], th[i], rest, rest, k, g8,
-                                      hessian ? &H8 : nullptr);
-        Eigen::Matrix<double, 11, 1> g11;
-        Eigen::Matrix<double, 11, 11> H11;
-        edges_to_vertices(g8, hessian ? &H8 : nullptr, g11, hessian ? &H11 : nullptr);
-        const auto f = bend_coords(i);
-        for (int a = 0; a < 11; ++a) gf[f[a]] += g11[a];
-        if (hessian) sc.band.add<11>(plan.bend_table, 48 * static_cast<std::size_t>(i - 1), H11);
-      }
+      // Second-order frames for a Hessian, first-order ones (the same gradients, bit for bit) for
+      // a gradient alone.
+      auto stencils = [&](auto& frames) {
+        using S3 = typename std::decay_t<decltype(frames)>::value_type::Scalar;
+        frames.resize(n);
+        for (int e = 0; e < n; ++e) {
+          const Vec3 ev = V[e + 1] - V[e];
+          const V3<S3> E(S3::variable(ev.x(), 0), S3::variable(ev.y(), 1), S3::variable(ev.z(), 2));
+          frames[e] = kernels::edge_frame(E, st.ref_tangent[e], st.ref_director[e]);
+        }
+        for (int i = 1; i <= n - 1; ++i) {
+          Eigen::Matrix<double, 8, 1> g8;
+          Eigen::Matrix<double, 8, 8> H8;
+          energy += stencil_derivatives(frames[i - 1], frames[i], th[i - 1], th[i], rest, rest, k, g8,
+                                        hessian ? &H8 : nullptr);
+          Eigen::Matrix<double, 11, 1> g11;
+          Eigen::Matrix<double, 11, 11> H11;
+          edges_to_vertices(g8, hessian ? &H8 : nullptr, g11, hessian ? &H11 : nullptr);
+          const auto f = bend_coords(i);
+          for (int a = 0; a < 11; ++a) gf[f[a]] += g11[a];
+          if (hessian) sc.band.add<11>(plan.bend_table, 48 * static_cast<std::size_t>(i - 1), H11);
+        }
+      };
+      if (hessian)
+        stencils(sc.frames);
+      else
+        stencils(sc.frames_first_order);
 
       // Free variables: gradient straight into the global vector (each belongs to one segment).
       if (gradient)

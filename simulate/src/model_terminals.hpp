@@ -21,6 +21,10 @@ template <int N>
 Vec3 value_of(const V3<D2<N>>& v) {
   return {v.x.v, v.y.v, v.z.v};
 }
+template <int N>
+Vec3 value_of(const V3<ad::D1<N>>& v) {
+  return {v.x.v, v.y.v, v.z.v};
+}
 
 // Values of the terminal map at the current x (double evaluation).
 inline kernels::TerminalOut<double> terminal_value(const Model& m, const TerminalEdge& te,
@@ -95,6 +99,38 @@ inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& t
     r.jac(c, 7) = sign * t.v;
     r.hess[c].block<4, 1>(3, 7) = sign * t.g;
     r.hess[c].block<1, 4>(7, 3) = sign * t.g.transpose();
+  }
+  return r;
+}
+
+// The value and Jacobian of the terminal map only (TerminalDerivs::hess left unset), in
+// first-order arithmetic: the same entries as terminal_derivatives' value and jac, bit for bit
+// (ad::D1), for gradient-only evaluations. Away from ω = 0 (a trial point) the rotation goes
+// through Rodrigues' series, whose second-order arithmetic was most of such an evaluation's cost.
+inline TerminalDerivs terminal_gradient(const Model& m, const TerminalEdge& te, const VectorXd& x) {
+  using S = ad::D1<4>;
+  const auto& js = m.joints()[te.joint];
+  const auto& seg = m.segments()[te.segment];
+  const int e = te.at_start ? 0 : seg.edges - 1;
+  const int d = js.dof;
+  const V3<S> q = V3<S>::constant(Vec3(x[d], x[d + 1], x[d + 2]));
+  const V3<S> w(S::variable(x[d + 3], 0), S::variable(x[d + 4], 1), S::variable(x[d + 5], 2));
+  const S alpha = S::variable(x[d + 6], 3);
+  const S len(x[te.length_dof]);
+  const auto out =
+      kernels::terminal_map<S>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e], q, w, alpha, len);
+  TerminalDerivs r;
+  r.jac.setZero();
+  const S* comps[7] = {&out.xa.x, &out.xa.y, &out.xa.z, &out.xb.x, &out.xb.y, &out.xb.z, &out.theta};
+  const S* tangent[3] = {&out.t.x, &out.t.y, &out.t.z};
+  for (int c = 0; c < 7; ++c) {
+    const S& v = *comps[c];
+    r.value[c] = v.v;
+    r.jac.block<1, 4>(c, 3) = v.g.transpose();
+    if (c == 6) break;
+    const double sign = c < 3 ? -0.5 : 0.5;
+    r.jac(c, c % 3) = 1.0;
+    r.jac(c, 7) = sign * tangent[c % 3]->v;
   }
   return r;
 }

@@ -8,9 +8,11 @@
 #include <array>
 #include <atomic>
 #include <thread>
+#include <type_traits>
 #include <vector>
 
 #include "model_terminals.hpp"
+#include "umbrella/core/error.hpp"
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -193,15 +195,17 @@ inline SegmentPlan make_plan(int n) {
 // its derivatives come from two 4-variable and one 7-variable AD evaluation, and the chain rule
 //   ∇²E = Jᵀ ∇²Φ J + Σ_z Φ_z ∇²D_z,  ∇²D_z = [Σ_c b_c ∇²a_c, J_aᵀ J_b; J_bᵀ J_a, Σ_c a_c ∇²b_c]
 // is applied by hand.
-inline double stencil_derivatives(const kernels::EdgeFrame<D2<3>>& f0, const kernels::EdgeFrame<D2<3>>& f1,
+// F: the frames' scalar, D2<3>, or D1<3> for the gradient alone (hess must then be null).
+template <typename F>
+inline double stencil_derivatives(const kernels::EdgeFrame<F>& f0, const kernels::EdgeFrame<F>& f1,
                                   double th0, double th1, double rest0, double rest1, const RodStiffness& k,
                                   Eigen::Matrix<double, 8, 1>& grad, Eigen::Matrix<double, 8, 8>* hess) {
   using kernels::kDotA;
   using kernels::kDotB;
   using kernels::kNumDots;
   using M3 = Eigen::Matrix3d;
-  const V3<D2<3>>* fa[3] = {&f0.t, &f0.u, &f0.v};
-  const V3<D2<3>>* fb[3] = {&f1.t, &f1.u, &f1.v};
+  const V3<F>* fa[3] = {&f0.t, &f0.u, &f0.v};
+  const V3<F>* fb[3] = {&f1.t, &f1.u, &f1.v};
   // Values and Jacobians (row c = component c) of the six frame vectors.
   Vec3 av[3], bv[3];
   M3 Ja[3], Jb[3];
@@ -260,31 +264,36 @@ inline double stencil_derivatives(const kernels::EdgeFrame<D2<3>>& f0, const ker
   grad.head<6>() = Jz.transpose() * pg.head<kNumDots>();
   grad.tail<2>() = pg.tail<2>();
   const double energy = b0.value + b1.value + kt * tau * tau;
-  if (!hess) return energy;
-  Eigen::Matrix<double, 8, 8>& H = *hess;
-  const Eigen::Matrix<double, 6, kNumDots> JtH =
-      Jz.transpose().lazyProduct(ph.topLeftCorner<kNumDots, kNumDots>());
-  H.topLeftCorner<6, 6>().noalias() = JtH.lazyProduct(Jz);
-  H.block<6, 2>(0, 6).noalias() = Jz.transpose().lazyProduct(ph.block<kNumDots, 2>(0, kNumDots));
-  H.block<2, 6>(6, 0) = H.block<6, 2>(0, 6).transpose();
-  H.bottomRightCorner<2, 2>() = ph.bottomRightCorner<2, 2>();
-  M3 h00 = M3::Zero(), h11 = M3::Zero(), h01 = M3::Zero();
-  for (int i = 0; i < 3; ++i) {
-    h00 += ca[i].x() * fa[i]->x.h + ca[i].y() * fa[i]->y.h + ca[i].z() * fa[i]->z.h;
-    h11 += cb[i].x() * fb[i]->x.h + cb[i].y() * fb[i]->y.h + cb[i].z() * fb[i]->z.h;
+  if constexpr (!std::is_same_v<F, D2<3>>) {
+    UMBRELLA_REQUIRE(!hess, "rod stencil: a Hessian needs second-order frames");
+    return energy;
+  } else {
+    if (!hess) return energy;
+    Eigen::Matrix<double, 8, 8>& H = *hess;
+    const Eigen::Matrix<double, 6, kNumDots> JtH =
+        Jz.transpose().lazyProduct(ph.topLeftCorner<kNumDots, kNumDots>());
+    H.topLeftCorner<6, 6>().noalias() = JtH.lazyProduct(Jz);
+    H.block<6, 2>(0, 6).noalias() = Jz.transpose().lazyProduct(ph.block<kNumDots, 2>(0, kNumDots));
+    H.block<2, 6>(6, 0) = H.block<6, 2>(0, 6).transpose();
+    H.bottomRightCorner<2, 2>() = ph.bottomRightCorner<2, 2>();
+    M3 h00 = M3::Zero(), h11 = M3::Zero(), h01 = M3::Zero();
+    for (int i = 0; i < 3; ++i) {
+      h00 += ca[i].x() * fa[i]->x.h + ca[i].y() * fa[i]->y.h + ca[i].z() * fa[i]->z.h;
+      h11 += cb[i].x() * fb[i]->x.h + cb[i].y() * fb[i]->y.h + cb[i].z() * fb[i]->z.h;
+    }
+    // Σ_z Φ_z J_aᵀ J_b = Σ_a J_aᵀ (Σ_{z: a_z = a} Φ_z J_b).
+    for (int ia = 0; ia < 3; ++ia) {
+      M3 acc = M3::Zero();
+      for (int z = 0; z < kNumDots; ++z)
+        if (kDotA[z] == ia) acc += pg[z] * Jb[kDotB[z]];
+      h01.noalias() += Ja[ia].transpose() * acc;
+    }
+    H.block<3, 3>(0, 0) += h00;
+    H.block<3, 3>(3, 3) += h11;
+    H.block<3, 3>(0, 3) += h01;
+    H.block<3, 3>(3, 0) += h01.transpose();
+    return energy;
   }
-  // Σ_z Φ_z J_aᵀ J_b = Σ_a J_aᵀ (Σ_{z: a_z = a} Φ_z J_b).
-  for (int ia = 0; ia < 3; ++ia) {
-    M3 acc = M3::Zero();
-    for (int z = 0; z < kNumDots; ++z)
-      if (kDotA[z] == ia) acc += pg[z] * Jb[kDotB[z]];
-    h01.noalias() += Ja[ia].transpose() * acc;
-  }
-  H.block<3, 3>(0, 0) += h00;
-  H.block<3, 3>(3, 3) += h11;
-  H.block<3, 3>(0, 3) += h01;
-  H.block<3, 3>(3, 0) += h01.transpose();
-  return energy;
 }
 
 // Maps a stencil's derivatives over (e0, e1, θ0, θ1), e0 = x_i − x_{i−1}, e1 = x_{i+1} − x_i, to its
@@ -355,6 +364,7 @@ struct SegmentScratch {
   std::vector<Vec3> V;
   std::vector<double> th;
   std::vector<kernels::EdgeFrame<D2<3>>> frames;
+  std::vector<kernels::EdgeFrame<ad::D1<3>>> frames_first_order;  // gradient-only evaluations
 };
 
 }  // namespace umbrella::simulate::model_detail

@@ -51,6 +51,7 @@ inline V3<S> transport_from(const Vec3& a, const V3<S>& b, const Vec3& v) {
 /// Reference frame of an edge e: tangent t, director u = P_{t_ref→t} u_ref and v = t × u.
 template <typename S>
 struct EdgeFrame {
+  using Scalar = S;
   V3<S> t, u, v;
 };
 

@@ -92,6 +92,27 @@ TEST(RodEnergy, LowerTriangleTripletsAreTheFullHessiansLowerTriangle) {
   EXPECT_LT(D.coeffs().cwiseAbs().maxCoeff(), 1e-12 * scale);
 }
 
+// A gradient-only evaluation runs in first-order arithmetic (ad::D1: terminal maps, edge frames);
+// its gradient and energy must be those of the Hessian evaluation bit for bit, so that the line
+// search's trial gradients and the solver's iterates do not depend on which path computed them.
+// Checked off ω = 0 (Rodrigues, a line-search trial point) and at a reset state (ω = 0).
+TEST(RodEnergy, GradientAloneIsTheHessianEvaluationsGradientBitForBit) {
+  Model m(dome());
+  m.set_hinge_angles(0.3);
+  m.set_x(m.x() + 1e-3 * test::random_direction(m.num_dofs(), 23) * std::sqrt(m.num_dofs()));
+  for (bool reset : {false, true}) {
+    if (reset) m.reset_parametrization();
+    const int n = m.num_dofs();
+    Triplets t;
+    Eigen::VectorXd g_hess = Eigen::VectorXd::Zero(n), g_alone = Eigen::VectorXd::Zero(n);
+    const double e_hess = m.elastic_energy(&g_hess, &t, true);
+    const double e_alone = m.elastic_energy(&g_alone, nullptr);
+    EXPECT_EQ(e_hess, e_alone) << "reset " << reset;
+    EXPECT_GT(g_hess.lpNorm<Eigen::Infinity>(), 0);
+    EXPECT_EQ((g_hess - g_alone).lpNorm<Eigen::Infinity>(), 0.0) << "reset " << reset;
+  }
+}
+
 core::Design rotated(const core::Design& d, const Eigen::Matrix3d& R) {
   core::Design r = d;
   for (auto& j : r.joints) {
