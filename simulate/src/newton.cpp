@@ -251,8 +251,14 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       chol.analyze(H, assembler.pattern());
       ws->analyzed_version = assembler.version();
     }
-    const double normH = max_abs_row_sum(H);
-    const double scale = normM > 0 ? normH / normM : 1.0;
+    // ‖H‖/‖M‖, the metric's scale in the shift: a pass over every entry of H, taken only when a
+    // shift, a mode estimate or the curvilinear correction needs it (most iterations factorise
+    // the Hessian unshifted).
+    double scale_value = -1;
+    auto scale = [&]() {
+      if (scale_value < 0) scale_value = normM > 0 ? max_abs_row_sum(H) / normM : 1.0;
+      return scale_value;
+    };
     double tau = 0;
     bool indefinite = false;
     // The metric with the fixed rows, built when first needed and kept while the fixed set and
@@ -268,7 +274,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     for (int tries = 0; tries < 80; ++tries) {
       if (tau > 0) {
         // K = H + τ·scale·M entry by entry (same pattern).
-        const double c = tau * scale;
+        const double c = tau * scale();
         const double* h = H.valuePtr();
         const double* mv = metric().valuePtr();
         double* kv = K.valuePtr();
@@ -284,8 +290,9 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     }
     rep.time_factorization_s += seconds(tf);
     if (!chol.valid()) {
-      rep.reason = str_cat("Hessian could not be made positive definite (finite: ",
-                           Eigen::VectorXd(H.coeffs()).allFinite(), ", shift ", tau, ", scale ", scale, ")");
+      rep.reason = str_cat(
+          "Hessian could not be made positive definite (finite: ", Eigen::VectorXd(H.coeffs()).allFinite(),
+          ", shift ", tau, ", scale ", scale(), ")");
       break;
     }
     if (indefinite) {
@@ -303,7 +310,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     if (indefinite && gnorm < 100 * opt.gradient_tolerance) {
       const auto [v, curvature] = lowest_curvature_mode(chol, assembler.pattern(), H, metric(), fixed);
       spdlog::trace("newton {}: lowest curvature {:.3e} (relative to the metric scale: {:.3e})", it,
-                    curvature, curvature / scale);
+                    curvature, curvature / scale());
       saddle = curvature < 0;
       if (saddle) escape = v.dot(g) > 0 ? Eigen::VectorXd(-v) : v;
     }
@@ -321,7 +328,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
       const double recent = *std::min_element(gh.end() - opt.stall_window, gh.end());
       const double before = *std::min_element(gh.begin(), gh.end() - opt.stall_window);
       if (recent > 0.1 * before) {
-        MechanismReport mech = mechanism_report(m, chol, assembler.pattern(), H, metric(), fixed, g, scale);
+        MechanismReport mech = mechanism_report(m, chol, assembler.pattern(), H, metric(), fixed, g, scale());
         spdlog::debug(
             "newton {}: stalled (|g| {:.3e} after {:.3e}); lowest stiffness {:.3e} (relative {:.2e})", it,
             recent, before, mech.eigenvalue, mech.relative_eigenvalue);
@@ -356,7 +363,7 @@ NewtonReport solve_equilibrium(Problem& problem, const NewtonOptions& opt, Newto
     Eigen::VectorXd xt(n);
     const Eigen::VectorXd correction =
         (opt.curvilinear_shift > 0 && !indefinite && escape.size() == 0)
-            ? curvilinear_correction(problem, *ws, H, metric(), opt.curvilinear_shift * scale,
+            ? curvilinear_correction(problem, *ws, H, metric(), opt.curvilinear_shift * scale(),
                                      opt.curvilinear_refresh, x0, dir, fixed)
             : Eigen::VectorXd();
     auto place = [&](double step, bool curved) {
