@@ -209,6 +209,11 @@ inline D1<N> apply(const D1<N>& a, double f, double df) {
   r.g = df * a.g;
   return r;
 }
+/// The chain rule's second-order signature (f'' unused), for code generic over D1 and D2.
+template <int N>
+inline D1<N> apply(const D1<N>& a, double f, double df, double /*ddf*/) {
+  return apply(a, f, df);
+}
 template <int N>
 inline D1<N> operator+(const D1<N>& a, const D1<N>& b) {
   D1<N> r{typename D1<N>::NoInit{}};

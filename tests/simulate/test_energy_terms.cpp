@@ -51,6 +51,28 @@ TEST(EnergyTerms, ActuatorDerivatives) {
   expect_derivatives(m, t);
 }
 
+// A gradient alone is evaluated in first-order arithmetic (ad::D1<12>): the same gradient and
+// energy as the Hessian evaluation's, bit for bit, off ω = 0 (a line-search trial) and at it.
+TEST(EnergyTerms, ActuatorGradientAloneIsTheHessianEvaluationsGradientBitForBit) {
+  Model m(dome());
+  ActuatorSettings s;
+  for (std::size_t u = 0; u < dome().umbrellas.size(); ++u) {
+    s.umbrellas.push_back(static_cast<int>(u));
+    s.weights.push_back(0.5 + 0.01 * u);
+    s.target_spacing.push_back(15.0 / m.length_scale());
+  }
+  const ActuatorTerm t(s);
+  m.set_x(perturbed(m, 5));
+  for (bool reset : {false, true}) {
+    if (reset) m.reset_parametrization();
+    Triplets h;
+    Eigen::VectorXd g_hess = Eigen::VectorXd::Zero(m.num_dofs()), g_alone = g_hess;
+    EXPECT_EQ(t.evaluate(m, &g_hess, &h), t.evaluate(m, &g_alone, nullptr)) << "reset " << reset;
+    EXPECT_GT(g_hess.lpNorm<Eigen::Infinity>(), 0);
+    EXPECT_EQ((g_hess - g_alone).lpNorm<Eigen::Infinity>(), 0.0) << "reset " << reset;
+  }
+}
+
 TEST(EnergyTerms, BarrierDerivativesAndShape) {
   // Scalar barrier: zero below the activation, C² at it, derivative checks on a sweep.
   const double A = -0.02, B = 10;
