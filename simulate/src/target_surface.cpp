@@ -1,6 +1,8 @@
 #include "umbrella/simulate/target_surface.hpp"
 
-#include <map>
+#include <algorithm>
+#include <utility>
+#include <vector>
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/spatial/triangle_tree.hpp"
@@ -43,14 +45,22 @@ TargetSurface::TargetSurface(const core::TriangleMesh& mesh) : impl_(std::make_u
   impl_->V = mesh.vertices;
   impl_->F = mesh.faces;
   impl_->tree = spatial::TriangleTree(mesh.vertices, mesh.faces);
-  std::map<std::pair<int, int>, int> count;
+  // Boundary edges: those of one face only, in (min, max) order. Sorting the edge list is several
+  // times faster than counting in a map on a 40k-face target (a deployment builds two surfaces).
+  std::vector<std::pair<int, int>> edges;
+  edges.reserve(3 * mesh.faces.size());
   for (const auto& f : mesh.faces)
     for (int k = 0; k < 3; ++k) {
       const int a = f[k], b = f[(k + 1) % 3];
-      ++count[{std::min(a, b), std::max(a, b)}];
+      edges.emplace_back(std::min(a, b), std::max(a, b));
     }
-  for (const auto& [e, c] : count)
-    if (c == 1) impl_->boundary_edges.push_back({e.first, e.second});
+  std::sort(edges.begin(), edges.end());
+  for (std::size_t i = 0; i < edges.size();) {
+    std::size_t j = i + 1;
+    while (j < edges.size() && edges[j] == edges[i]) ++j;
+    if (j - i == 1) impl_->boundary_edges.push_back({edges[i].first, edges[i].second});
+    i = j;
+  }
   impl_->diag = core::bounding_box(mesh.vertices).diagonal();
 }
 
