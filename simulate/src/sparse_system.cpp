@@ -83,10 +83,7 @@ std::ptrdiff_t PermutedPattern::slot(const SpMat& H, int a, int b) const {
 }
 
 SpMat& PermutedAssembler::assemble(const Triplets& t, const SpMat& extra, bool full_check) {
-  if (!matches(t, full_check ? 1 : 97)) {
-    rebuild(t, extra);
-    ++version_;
-  }
+  if (!matches(t, full_check ? 1 : 97) && rebuild(t, extra)) ++version_;
   double* v = H_.valuePtr();
   std::fill(v, v + H_.nonZeros(), 0.0);
   const std::size_t n = lower_.size();
@@ -103,8 +100,13 @@ bool PermutedAssembler::matches(const Triplets& t, std::size_t stride) const {
   return true;
 }
 
-void PermutedAssembler::rebuild(const Triplets& t, const SpMat& extra) {
+bool PermutedAssembler::rebuild(const Triplets& t, const SpMat& extra) {
   const int n = static_cast<int>(extra.rows());
+  // Another triplet sequence can have the same entries (the release's: the attraction's triplets
+  // at weight 0 are gone, but the rods cover their entries). Then the order, the permuted pattern
+  // and with them the symbolic analysis stay (the same order CHOLMOD would choose again: it
+  // depends on the entries only); only the slots are found again.
+  if (find_slots(t) && covers(extra)) return false;
   // 1. The pattern in variable order (lower triangle) and CHOLMOD's order for it.
   Triplets ones;
   ones.reserve(t.size() / 2 + static_cast<std::size_t>(extra.nonZeros()));
@@ -130,17 +132,42 @@ void PermutedAssembler::rebuild(const Triplets& t, const SpMat& extra) {
   H_.setFromTriplets(permuted.begin(), permuted.end());
   H_.makeCompressed();
   // 3. The slot of every triplet of the lower triangle.
+  find_slots(t);
+  return true;
+}
+
+bool PermutedAssembler::find_slots(const Triplets& t) {
   rows_.resize(t.size());
   cols_.resize(t.size());
   lower_.clear();
   slot_.clear();
+  const bool have_pattern = H_.rows() > 0 && pattern_.iperm.size() == static_cast<std::size_t>(H_.rows());
+  bool all = have_pattern;
   for (std::size_t k = 0; k < t.size(); ++k) {
     rows_[k] = t[k].row();
     cols_[k] = t[k].col();
-    if (rows_[k] < cols_[k]) continue;
+    if (rows_[k] < cols_[k] || !all) continue;
+    const std::ptrdiff_t s = pattern_.slot(H_, rows_[k], cols_[k]);
+    all = s >= 0;
     lower_.push_back(static_cast<int>(k));
-    slot_.push_back(static_cast<int>(pattern_.slot(H_, rows_[k], cols_[k])));
+    slot_.push_back(static_cast<int>(s));
   }
+  if (!all) rows_.clear();  // not a usable slot table (matches() fails until the next rebuild)
+  return all;
+}
+
+bool PermutedAssembler::covers(const SpMat& extra) const {
+  // Every entry of the pattern is one of a triplet's or of `extra`'s (the slot table lies inside).
+  std::vector<char> used(static_cast<std::size_t>(H_.nonZeros()), 0);
+  for (int s : slot_) used[static_cast<std::size_t>(s)] = 1;
+  for (int k = 0; k < extra.outerSize(); ++k)
+    for (SpMat::InnerIterator it(extra, k); it; ++it) {
+      if (it.row() < it.col()) continue;
+      const std::ptrdiff_t s = pattern_.slot(H_, static_cast<int>(it.row()), static_cast<int>(it.col()));
+      if (s < 0) return false;
+      used[static_cast<std::size_t>(s)] = 1;
+    }
+  return std::all_of(used.begin(), used.end(), [](char u) { return u != 0; });
 }
 
 bool PermutedAssembler::contains(const SpMat& A) const {

@@ -35,8 +35,9 @@ struct PermutedPattern {
 
 /// Scatters triplets (variable order, their lower triangle row >= col) into the permuted
 /// pattern. The slot of every triplet is found once and reused while the triplet sequence keeps
-/// its structure (every term emits a structurally fixed list); a changed sequence rebuilds the
-/// pattern, its permutation and the slot table.
+/// its structure (every term emits a structurally fixed list); a changed sequence finds the slots
+/// again, and rebuilds the pattern and its permutation (a new version) only when its entries
+/// changed.
 class PermutedAssembler {
  public:
   /// `extra`: entries to include in the pattern besides the triplets' (the metric M), lower
@@ -55,7 +56,12 @@ class PermutedAssembler {
 
  private:
   bool matches(const Triplets& t, std::size_t stride) const;
-  void rebuild(const Triplets& t, const SpMat& extra);
+  /// New slots for `t`; a new pattern (and true) only when its entries differ from the current.
+  bool rebuild(const Triplets& t, const SpMat& extra);
+  /// The slot table of `t` in the current pattern; false when an entry lies outside it.
+  bool find_slots(const Triplets& t);
+  /// Whether the slot table and `extra` together use every entry of the pattern.
+  bool covers(const SpMat& extra) const;
   SpMat H_;
   PermutedPattern pattern_;
   std::vector<int> rows_, cols_, lower_, slot_;

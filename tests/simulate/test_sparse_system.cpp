@@ -95,6 +95,36 @@ TEST(SparseSystem, SupernodalSolvesMatchDenseEigen) {
   check_solves(random_problem(400, 6, 150, 2), true);
 }
 
+// Another triplet sequence with the same entries (the release drops the attraction's triplets,
+// whose entries the rods cover) keeps the pattern's version, so the symbolic analysis stays, but
+// assembles from its own slots; one with a new entry gets a new pattern.
+TEST(SparseSystem, ATripletSequenceWithTheSameEntriesKeepsThePattern) {
+  const Problem p = random_problem(300, 5, 0, 8);
+  PermutedAssembler a;
+  const SpMat extra = no_extra(p.n);
+  const SpMat H1 = a.assemble(p.t, extra, true);
+  const int version = a.version();
+  const std::vector<int> perm = a.pattern().perm;
+  // Reversed, with every diagonal entry once more at zero and one covered entry split in two.
+  Triplets t2(p.t.rbegin(), p.t.rend());
+  for (int i = 0; i < p.n; ++i) t2.emplace_back(i, i, 0.0);
+  const auto& first = p.t.front();
+  t2.emplace_back(first.row(), first.col(), 0.25 * first.value());
+  t2.emplace_back(first.row(), first.col(), -0.25 * first.value());
+  const SpMat H2 = a.assemble(t2, extra, true);
+  EXPECT_EQ(a.version(), version);
+  EXPECT_EQ(a.pattern().perm, perm);
+  ASSERT_EQ(H1.nonZeros(), H2.nonZeros());
+  for (Eigen::Index k = 0; k < H1.nonZeros(); ++k)
+    EXPECT_NEAR(H2.valuePtr()[k], H1.valuePtr()[k], 1e-14 * (1 + std::abs(H1.valuePtr()[k])));
+  // A new entry (outside the band) is a new pattern.
+  Triplets t3 = p.t;
+  t3.emplace_back(p.n - 1, 0, 1e-3);
+  a.assemble(t3, extra, true);
+  EXPECT_EQ(a.version(), version + 1);
+  EXPECT_GT(a.matrix().nonZeros(), H1.nonZeros());
+}
+
 TEST(SparseSystem, FixedVariablesBecomeIdentityRows) {
   const Problem p = random_problem(200, 4, 0, 3);
   PermutedAssembler a;
