@@ -70,18 +70,52 @@ struct TerminalDerivs {
 // The terminal map is linear in q and bilinear in (len, t(ω, α)): x_{a,b} = q + p(ω, α) ∓ ½ len t(ω, α).
 // Only (ω, α) need automatic differentiation; the q and len derivatives follow exactly from that
 // structure (issue 3 "speed": 4 AD variables instead of 8).
-inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& te, const VectorXd& x) {
+//
+// At ω = 0 (every Newton iteration's Hessian, after the parametrisation reset) the rotated vector
+// R(ω) g(α), g = F R_z(φ) v̂, φ = ±α/2, is formed without AD before the rotation: g depends on α
+// alone, so of its D2<4> entries only the value, ∂_α and ∂²_α are non-zero, and they are computed
+// here by the same floating-point operations the D2 arithmetic performs on them (so the result is
+// the same bit for bit); the rotation at ω = 0 is rotate_at_zero's closed form as before.
+// `closed_form_at_zero` = false forces the generic AD path (tests compare the two).
+inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& te, const VectorXd& x,
+                                           bool closed_form_at_zero = true) {
   using S = D2<4>;
   const auto& js = m.joints()[te.joint];
   const auto& seg = m.segments()[te.segment];
   const int e = te.at_start ? 0 : seg.edges - 1;
   const int d = js.dof;
   const V3<S> q = V3<S>::constant(Vec3(x[d], x[d + 1], x[d + 2]));
-  const V3<S> w(S::variable(x[d + 3], 0), S::variable(x[d + 4], 1), S::variable(x[d + 5], 2));
-  const S alpha = S::variable(x[d + 6], 3);
   const S len(x[te.length_dof]);
-  const auto out =
-      kernels::terminal_map<S>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e], q, w, alpha, len);
+  kernels::TerminalOut<S> out;
+  if (closed_form_at_zero && x[d + 3] == 0.0 && x[d + 4] == 0.0 && x[d + 5] == 0.0) {
+    // (value, ∂_α, ∂²_α) of c = cos φ and s = sin φ, φ = h α (ad::cos, ad::sin through ad::apply).
+    const double h = 0.5 * te.leaf_sign;
+    const double phi = h * x[d + 6];
+    const double sv = std::sin(phi), cv = std::cos(phi);
+    const double c[3] = {cv, -sv * h, (-cv * h) * h};
+    const double s[3] = {sv, cv * h, (-sv * h) * h};
+    const Eigen::Matrix3d& F = js.frame;
+    auto to_world = [&](const Vec3& v) {
+      V3<S> f;
+      S* fc[3] = {&f.x, &f.y, &f.z};
+      for (int i = 0; i < 3; ++i) {
+        // lx = c vx − s vy, ly = s vx + c vy, lz = vz; f_i = F_i0 lx + F_i1 ly + F_i2 lz.
+        const double lx[3] = {v.x() * c[0] - v.y() * s[0], v.x() * c[1] - v.y() * s[1],
+                              v.x() * c[2] - v.y() * s[2]};
+        const double ly[3] = {v.x() * s[0] + v.y() * c[0], v.x() * s[1] + v.y() * c[1],
+                              v.x() * s[2] + v.y() * c[2]};
+        fc[i]->v = F(i, 0) * lx[0] + F(i, 1) * ly[0] + F(i, 2) * v.z();
+        fc[i]->g[3] = F(i, 0) * lx[1] + F(i, 1) * ly[1];
+        fc[i]->h(3, 3) = F(i, 0) * lx[2] + F(i, 1) * ly[2];
+      }
+      return ad::rotate_at_zero(0, f);
+    };
+    out = kernels::terminal_map_from<S>(to_world, te, seg.ref_tangent[e], seg.ref_director[e], q, len);
+  } else {
+    const V3<S> w(S::variable(x[d + 3], 0), S::variable(x[d + 4], 1), S::variable(x[d + 5], 2));
+    const S alpha = S::variable(x[d + 6], 3);
+    out = kernels::terminal_map<S>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e], q, w, alpha, len);
+  }
   TerminalDerivs r;
   r.jac.setZero();
   const S* comps[7] = {&out.xa.x, &out.xa.y, &out.xa.z, &out.xb.x, &out.xb.y, &out.xb.z, &out.theta};

@@ -235,6 +235,25 @@ struct TerminalOut {
   V3<S> t, d1;
 };
 
+/// The terminal map from the joint's rotated vectors: `to_world(v̂)` = R(ω) F R_z(±α/2) v̂ for the
+/// edge's local tangent, normal and offset (terminal_map below; terminal_derivatives takes a
+/// cheaper `to_world` at ω = 0).
+template <typename S, typename ToWorld>
+inline TerminalOut<S> terminal_map_from(const ToWorld& to_world, const TerminalEdge& te, const Vec3& t_ref,
+                                        const Vec3& u_ref, const V3<S>& q, const S& len) {
+  TerminalOut<S> out;
+  out.t = to_world(te.local_tangent);
+  const V3<S> d2 = to_world(te.local_normal);
+  const V3<S> p = to_world(te.local_offset);
+  const V3<S> half_e = (0.5 * len) * out.t;
+  out.xa = q + p - half_e;
+  out.xb = q + p + half_e;
+  out.d1 = ad::cross(d2, out.t);
+  const V3<S> u = transport_from(t_ref, out.t, u_ref);
+  out.theta = ad::signed_angle(u, out.d1, out.t);
+  return out;
+}
+
 template <typename S>
 inline TerminalOut<S> terminal_map(const Eigen::Matrix3d& F, const TerminalEdge& te, const Vec3& t_ref,
                                    const Vec3& u_ref, const V3<S>& q, const V3<S>& w, const S& alpha,
@@ -251,17 +270,7 @@ inline TerminalOut<S> terminal_map(const Eigen::Matrix3d& F, const TerminalEdge&
                   F(2, 0) * lx + F(2, 1) * ly + F(2, 2) * lz);
     return ad::rotate(w, f);
   };
-  TerminalOut<S> out;
-  out.t = to_world(te.local_tangent);
-  const V3<S> d2 = to_world(te.local_normal);
-  const V3<S> p = to_world(te.local_offset);
-  const V3<S> half_e = (0.5 * len) * out.t;
-  out.xa = q + p - half_e;
-  out.xb = q + p + half_e;
-  out.d1 = ad::cross(d2, out.t);
-  const V3<S> u = transport_from(t_ref, out.t, u_ref);
-  out.theta = ad::signed_angle(u, out.d1, out.t);
-  return out;
+  return terminal_map_from<S>(to_world, te, t_ref, u_ref, q, len);
 }
 
 }  // namespace umbrella::simulate::kernels

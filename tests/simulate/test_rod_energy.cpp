@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include "finite_difference.hpp"
+#include "model_terminals.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/simulate/model.hpp"
 
@@ -111,6 +112,26 @@ TEST(RodEnergy, GradientAloneIsTheHessianEvaluationsGradientBitForBit) {
     EXPECT_GT(g_hess.lpNorm<Eigen::Infinity>(), 0);
     EXPECT_EQ((g_hess - g_alone).lpNorm<Eigen::Infinity>(), 0.0) << "reset " << reset;
   }
+}
+
+// At ω = 0 the terminal map's derivatives skip the AD before the joint's rotation
+// (terminal_derivatives' closed form): the same value, Jacobian and Hessians as the generic AD,
+// bit for bit, for every terminal edge of the dome at a deformed, reset state.
+TEST(RodEnergy, TerminalDerivativesAtZeroRotationAreTheGenericADsBitForBit) {
+  Model m(dome());
+  m.set_hinge_angles(0.3);
+  m.set_x(m.x() + 1e-3 * test::random_direction(m.num_dofs(), 29) * std::sqrt(m.num_dofs()));
+  m.reset_parametrization();
+  int compared = 0;
+  for (const auto& te : m.terminals()) {
+    const model_detail::TerminalDerivs a = model_detail::terminal_derivatives(m, te, m.x());
+    const model_detail::TerminalDerivs b = model_detail::terminal_derivatives(m, te, m.x(), false);
+    ASSERT_EQ(a.value, b.value);
+    ASSERT_EQ(a.jac, b.jac);
+    for (int c = 0; c < 7; ++c) ASSERT_EQ(a.hess[c], b.hess[c]) << "output " << c;
+    compared += m.x().segment<3>(m.joints()[te.joint].dof + 3).isZero(0.0);
+  }
+  EXPECT_GT(compared, 800);  // terminal edges that took the closed form
 }
 
 core::Design rotated(const core::Design& d, const Eigen::Matrix3d& R) {
