@@ -74,7 +74,10 @@ double Model::elastic_energy(VectorXd* gradient, Triplets* hessian, bool lower_o
       for (int e = 0; e < 2; ++e) {
         const TerminalEdge& te = terminals_[st.terminal[e]];
         if (derivs) {
-          td[e] = hessian ? terminal_derivatives(*this, te, x_) : terminal_gradient(*this, te, x_);
+          if (hessian)
+            terminal_derivatives_into(td[e], *this, te, x_);
+          else
+            td[e] = terminal_gradient(*this, te, x_);
           const auto& val = td[e].value;
           tv[e].xa = V3<double>(val[0], val[1], val[2]);
           tv[e].xb = V3<double>(val[3], val[4], val[5]);

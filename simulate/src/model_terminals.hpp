@@ -77,8 +77,9 @@ struct TerminalDerivs {
 // here by the same floating-point operations the D2 arithmetic performs on them (so the result is
 // the same bit for bit); the rotation at ω = 0 is rotate_at_zero's closed form as before.
 // `closed_form_at_zero` = false forces the generic AD path (tests compare the two).
-inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& te, const VectorXd& x,
-                                           bool closed_form_at_zero = true) {
+// `r` is written in place (a TerminalDerivs is 4 kB: a returned copy cost a tenth of the call).
+inline void terminal_derivatives_into(TerminalDerivs& r, const Model& m, const TerminalEdge& te,
+                                      const VectorXd& x, bool closed_form_at_zero = true) {
   using S = D2<4>;
   const auto& js = m.joints()[te.joint];
   const auto& seg = m.segments()[te.segment];
@@ -116,7 +117,6 @@ inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& t
     const S alpha = S::variable(x[d + 6], 3);
     out = kernels::terminal_map<S>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e], q, w, alpha, len);
   }
-  TerminalDerivs r;
   r.jac.setZero();
   const S* comps[7] = {&out.xa.x, &out.xa.y, &out.xa.z, &out.xb.x, &out.xb.y, &out.xb.z, &out.theta};
   const S* tangent[3] = {&out.t.x, &out.t.y, &out.t.z};
@@ -134,6 +134,11 @@ inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& t
     r.hess[c].block<4, 1>(3, 7) = sign * t.g;
     r.hess[c].block<1, 4>(7, 3) = sign * t.g.transpose();
   }
+}
+inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& te, const VectorXd& x,
+                                           bool closed_form_at_zero = true) {
+  TerminalDerivs r;
+  terminal_derivatives_into(r, m, te, x, closed_form_at_zero);
   return r;
 }
 
