@@ -70,15 +70,19 @@ void use_fast_continuation(DeploymentOptions& o) {
   o.newton.nonmonotone_window = 10;
 }
 
-Deviation measure_deviation(const Model& m, const TargetSurface& target) {
+namespace {
+// The deviation with the target given in units of `unit_mm` mm (1: a surface in mm; the model's
+// length scale: the attraction's surface, so that a deployment builds one AABB tree, not two:
+// 37 ms each on the dome's 39k-face target). `diag_mm`: the target's bounding-box diagonal.
+Deviation deviation_from(const Model& m, const TargetSurface& target, double unit_mm, double diag_mm) {
   Deviation dev;
-  dev.bbox_diagonal_mm = target.bbox_diagonal();
-  const double D = m.length_scale();
+  dev.bbox_diagonal_mm = diag_mm;
+  const double D = m.length_scale() / unit_mm;
   double sum = 0;
   for (const auto& q : midsurface_query_points(m)) {
     const Vec3 p = D * query_position(m, q);
     const Vec3 c = q.boundary ? target.closest_on_boundary(p).point : target.closest(p).point;
-    const double d = (p - c).norm();
+    const double d = unit_mm * (p - c).norm();
     dev.per_point_mm.push_back(d);
     dev.max_rel = std::max(dev.max_rel, d);
     sum += d;
@@ -87,6 +91,11 @@ Deviation measure_deviation(const Model& m, const TargetSurface& target) {
   dev.mean_rel = sum / n / dev.bbox_diagonal_mm;
   dev.max_rel /= dev.bbox_diagonal_mm;
   return dev;
+}
+}  // namespace
+
+Deviation measure_deviation(const Model& m, const TargetSurface& target) {
+  return deviation_from(m, target, 1.0, target.bbox_diagonal());
 }
 
 std::vector<Vec3> joint_positions_mm(const Model& m) {
@@ -134,8 +143,8 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   const double D = model.length_scale();
   const double factor = opt.spacing_factor > 0 ? opt.spacing_factor : d.params.target_spacing_factor;
   const double s_target = factor * d.params.thickness / D;
-  auto target_mm = std::make_shared<TargetSurface>(d.target);
   auto target_model = std::make_shared<TargetSurface>(scaled(d.target, 1.0 / D));
+  const double diag_mm = core::bounding_box(d.target.vertices).diagonal();
 
   if (!opt.from_current_state) model.set_hinge_angles(opt.symmetry_break_angle);
   Problem problem(model);
@@ -248,7 +257,7 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
       run("stage", k < opt.staged_steps);
     }
   }
-  rep.deviation_before_check = measure_deviation(model, *target_mm);
+  rep.deviation_before_check = deviation_from(model, *target_model, D, diag_mm);
   if (ok && opt.final_check && attraction) {
     // Paper §4: validate without fictitious forces: ε = 0, central joint pinned.
     const double eps = attraction->weight();
@@ -267,7 +276,7 @@ DeploymentReport deploy(Model& model, const DeploymentOptions& opt) {
   rep.converged = ok;
   if (ok) rep.reason = "converged";
   rep.energies = problem.term_energies();
-  rep.deviation = measure_deviation(model, *target_mm);
+  rep.deviation = deviation_from(model, *target_model, D, diag_mm);
   rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
   return rep;
 }
