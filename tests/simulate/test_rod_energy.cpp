@@ -116,8 +116,9 @@ TEST(RodEnergy, GradientAloneIsTheHessianEvaluationsGradientBitForBit) {
 
 // At ω = 0 the terminal map's derivatives skip the AD before the joint's rotation
 // (terminal_derivatives' closed form): the same value, Jacobian and Hessians as the generic AD,
-// bit for bit, for every terminal edge of the dome at a deformed, reset state.
-TEST(RodEnergy, TerminalDerivativesAtZeroRotationAreTheGenericADsBitForBit) {
+// bit for bit, for every terminal edge of the dome at a deformed, reset state; and the
+// first-order evaluation (terminal_gradient) has the same value and Jacobian there and off ω = 0.
+TEST(RodEnergy, TerminalDerivativesAtZeroRotationAndFirstOrderAreTheGenericADsBitForBit) {
   Model m(dome());
   m.set_hinge_angles(0.3);
   m.set_x(m.x() + 1e-3 * test::random_direction(m.num_dofs(), 29) * std::sqrt(m.num_dofs()));
@@ -129,9 +130,21 @@ TEST(RodEnergy, TerminalDerivativesAtZeroRotationAreTheGenericADsBitForBit) {
     ASSERT_EQ(a.value, b.value);
     ASSERT_EQ(a.jac, b.jac);
     for (int c = 0; c < 7; ++c) ASSERT_EQ(a.hess[c], b.hess[c]) << "output " << c;
+    // The first-order evaluation (gradients alone, the mass metric) has the same value and Jacobian.
+    const model_detail::TerminalDerivs f = model_detail::terminal_gradient(m, te, m.x());
+    ASSERT_EQ(f.value, a.value);
+    ASSERT_EQ(f.jac, a.jac);
     compared += m.x().segment<3>(m.joints()[te.joint].dof + 3).isZero(0.0);
   }
   EXPECT_GT(compared, 800);  // terminal edges that took the closed form
+  // Off ω = 0 (a trial point): first order against second order, both through Rodrigues.
+  m.set_x(m.x() + 1e-3 * test::random_direction(m.num_dofs(), 31) * std::sqrt(m.num_dofs()));
+  for (const auto& te : m.terminals()) {
+    const model_detail::TerminalDerivs a = model_detail::terminal_derivatives(m, te, m.x());
+    const model_detail::TerminalDerivs f = model_detail::terminal_gradient(m, te, m.x());
+    ASSERT_EQ(f.value, a.value);
+    ASSERT_EQ(f.jac, a.jac);
+  }
 }
 
 core::Design rotated(const core::Design& d, const Eigen::Matrix3d& R) {
