@@ -265,12 +265,12 @@ std::array<double, 3> Model::elastic_energy_split() const {
 }
 
 void Model::mass_metric(Triplets& out, bool consistent) const {
-  std::vector<TerminalDerivs> td;
-  td.reserve(terminals_.size());
   // The metric needs the terminal maps' Jacobians only: first-order arithmetic (the same Jacobians).
-  for (const auto& te : terminals_) td.push_back(terminal_gradient(*this, te, x_));
+  std::vector<Eigen::Matrix<double, 7, 8>> jac;
+  jac.reserve(terminals_.size());
+  for (const auto& te : terminals_) jac.push_back(terminal_gradient(*this, te, x_).jac);
   std::vector<Eigen::Matrix<double, 7, 1>> unused(terminals_.size(), Eigen::Matrix<double, 7, 1>::Zero());
-  ReducedAccumulator acc(*this, &td, nullptr, &out, &unused);
+  ReducedAccumulator acc(*this, &jac, nullptr, &out, &unused);
   const RodGeometry geo = consistent ? rod_geometry() : RodGeometry{};
   for (std::size_t s = 0; s < segments_.size(); ++s) {
     const auto& st = segments_[s];

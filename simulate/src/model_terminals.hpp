@@ -177,9 +177,11 @@ inline TerminalDerivs terminal_gradient(const Model& m, const TerminalEdge& te, 
 // Accumulates a local full-coordinate gradient/Hessian into the reduced system.
 class ReducedAccumulator {
  public:
-  ReducedAccumulator(const Model& m, const std::vector<TerminalDerivs>* td, VectorXd* g, Triplets* H,
-                     std::vector<Eigen::Matrix<double, 7, 1>>* terminal_grad)
-      : m_(m), td_(td), g_(g), H_(H), tg_(terminal_grad) {}
+  /// `jac`: each terminal edge's map Jacobian (TerminalDerivs::jac; the Hessians are not needed,
+  /// and 0.45 kB per edge instead of 4 kB keeps the buffer out of fresh pages).
+  ReducedAccumulator(const Model& m, const std::vector<Eigen::Matrix<double, 7, 8>>* jac, VectorXd* g,
+                     Triplets* H, std::vector<Eigen::Matrix<double, 7, 1>>* terminal_grad)
+      : m_(m), jac_(jac), g_(g), H_(H), tg_(terminal_grad) {}
 
   template <int K>
   void add(const std::array<FullVar, K>& vars, const Eigen::Matrix<double, K, 1>& grad,
@@ -209,7 +211,7 @@ class ReducedAccumulator {
       } else {
         identity = false;
         const TerminalEdge& te = m_.terminals()[vars[a].terminal];
-        const auto& jac = (*td_)[vars[a].terminal].jac;
+        const auto& jac = (*jac_)[vars[a].terminal];
         for (int i = 0; i < 8; ++i) J(a, slot(terminal_var_index(m_, te, i))) += jac(vars[a].component, i);
       }
     }
@@ -226,7 +228,7 @@ class ReducedAccumulator {
 
  private:
   const Model& m_;
-  const std::vector<TerminalDerivs>* td_;
+  const std::vector<Eigen::Matrix<double, 7, 8>>* jac_;
   VectorXd* g_;
   Triplets* H_;
   std::vector<Eigen::Matrix<double, 7, 1>>* tg_;
