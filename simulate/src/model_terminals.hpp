@@ -21,6 +21,10 @@ template <int N>
 Vec3 value_of(const V3<D2<N>>& v) {
   return {v.x.v, v.y.v, v.z.v};
 }
+template <int N>
+Vec3 value_of(const V3<ad::D1<N>>& v) {
+  return {v.x.v, v.y.v, v.z.v};
+}
 
 // Values of the terminal map at the current x (double evaluation).
 inline kernels::TerminalOut<double> terminal_value(const Model& m, const TerminalEdge& te,
@@ -66,8 +70,84 @@ struct TerminalDerivs {
 // The terminal map is linear in q and bilinear in (len, t(ω, α)): x_{a,b} = q + p(ω, α) ∓ ½ len t(ω, α).
 // Only (ω, α) need automatic differentiation; the q and len derivatives follow exactly from that
 // structure (issue 3 "speed": 4 AD variables instead of 8).
-inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& te, const VectorXd& x) {
+//
+// At ω = 0 (every Newton iteration's Hessian, after the parametrisation reset) the rotated vector
+// R(ω) g(α), g = F R_z(φ) v̂, φ = ±α/2, is formed without AD before the rotation: g depends on α
+// alone, so of its D2<4> entries only the value, ∂_α and ∂²_α are non-zero, and they are computed
+// here by the same floating-point operations the D2 arithmetic performs on them (so the result is
+// the same bit for bit); the rotation at ω = 0 is rotate_at_zero's closed form as before.
+// `closed_form_at_zero` = false forces the generic AD path (tests compare the two).
+// `r` is written in place (a TerminalDerivs is 4 kB: a returned copy cost a tenth of the call).
+inline void terminal_derivatives_into(TerminalDerivs& r, const Model& m, const TerminalEdge& te,
+                                      const VectorXd& x, bool closed_form_at_zero = true) {
   using S = D2<4>;
+  const auto& js = m.joints()[te.joint];
+  const auto& seg = m.segments()[te.segment];
+  const int e = te.at_start ? 0 : seg.edges - 1;
+  const int d = js.dof;
+  const V3<S> q = V3<S>::constant(Vec3(x[d], x[d + 1], x[d + 2]));
+  const S len(x[te.length_dof]);
+  kernels::TerminalOut<S> out;
+  if (closed_form_at_zero && x[d + 3] == 0.0 && x[d + 4] == 0.0 && x[d + 5] == 0.0) {
+    // (value, ∂_α, ∂²_α) of c = cos φ and s = sin φ, φ = h α (ad::cos, ad::sin through ad::apply).
+    const double h = 0.5 * te.leaf_sign;
+    const double phi = h * x[d + 6];
+    const double sv = std::sin(phi), cv = std::cos(phi);
+    const double c[3] = {cv, -sv * h, (-cv * h) * h};
+    const double s[3] = {sv, cv * h, (-sv * h) * h};
+    const Eigen::Matrix3d& F = js.frame;
+    auto to_world = [&](const Vec3& v) {
+      V3<S> f;
+      S* fc[3] = {&f.x, &f.y, &f.z};
+      for (int i = 0; i < 3; ++i) {
+        // lx = c vx − s vy, ly = s vx + c vy, lz = vz; f_i = F_i0 lx + F_i1 ly + F_i2 lz.
+        const double lx[3] = {v.x() * c[0] - v.y() * s[0], v.x() * c[1] - v.y() * s[1],
+                              v.x() * c[2] - v.y() * s[2]};
+        const double ly[3] = {v.x() * s[0] + v.y() * c[0], v.x() * s[1] + v.y() * c[1],
+                              v.x() * s[2] + v.y() * c[2]};
+        fc[i]->v = F(i, 0) * lx[0] + F(i, 1) * ly[0] + F(i, 2) * v.z();
+        fc[i]->g[3] = F(i, 0) * lx[1] + F(i, 1) * ly[1];
+        fc[i]->h(3, 3) = F(i, 0) * lx[2] + F(i, 1) * ly[2];
+      }
+      return ad::rotate_at_zero(0, f);
+    };
+    out = kernels::terminal_map_from<S>(to_world, te, seg.ref_tangent[e], seg.ref_director[e], q, len);
+  } else {
+    const V3<S> w(S::variable(x[d + 3], 0), S::variable(x[d + 4], 1), S::variable(x[d + 5], 2));
+    const S alpha = S::variable(x[d + 6], 3);
+    out = kernels::terminal_map<S>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e], q, w, alpha, len);
+  }
+  r.jac.setZero();
+  const S* comps[7] = {&out.xa.x, &out.xa.y, &out.xa.z, &out.xb.x, &out.xb.y, &out.xb.z, &out.theta};
+  const S* tangent[3] = {&out.t.x, &out.t.y, &out.t.z};
+  for (int c = 0; c < 7; ++c) {
+    const S& v = *comps[c];
+    r.value[c] = v.v;
+    r.jac.block<1, 4>(c, 3) = v.g.transpose();
+    r.hess[c].setZero();
+    r.hess[c].block<4, 4>(3, 3) = v.h;
+    if (c == 6) break;
+    const double sign = c < 3 ? -0.5 : 0.5;
+    const S& t = *tangent[c % 3];
+    r.jac(c, c % 3) = 1.0;
+    r.jac(c, 7) = sign * t.v;
+    r.hess[c].block<4, 1>(3, 7) = sign * t.g;
+    r.hess[c].block<1, 4>(7, 3) = sign * t.g.transpose();
+  }
+}
+inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& te, const VectorXd& x,
+                                           bool closed_form_at_zero = true) {
+  TerminalDerivs r;
+  terminal_derivatives_into(r, m, te, x, closed_form_at_zero);
+  return r;
+}
+
+// The value and Jacobian of the terminal map only (TerminalDerivs::hess left unset), in
+// first-order arithmetic: the same entries as terminal_derivatives' value and jac, bit for bit
+// (ad::D1), for gradient-only evaluations. Away from ω = 0 (a trial point) the rotation goes
+// through Rodrigues' series, whose second-order arithmetic was most of such an evaluation's cost.
+inline TerminalDerivs terminal_gradient(const Model& m, const TerminalEdge& te, const VectorXd& x) {
+  using S = ad::D1<4>;
   const auto& js = m.joints()[te.joint];
   const auto& seg = m.segments()[te.segment];
   const int e = te.at_start ? 0 : seg.edges - 1;
@@ -86,15 +166,10 @@ inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& t
     const S& v = *comps[c];
     r.value[c] = v.v;
     r.jac.block<1, 4>(c, 3) = v.g.transpose();
-    r.hess[c].setZero();
-    r.hess[c].block<4, 4>(3, 3) = v.h;
     if (c == 6) break;
     const double sign = c < 3 ? -0.5 : 0.5;
-    const S& t = *tangent[c % 3];
     r.jac(c, c % 3) = 1.0;
-    r.jac(c, 7) = sign * t.v;
-    r.hess[c].block<4, 1>(3, 7) = sign * t.g;
-    r.hess[c].block<1, 4>(7, 3) = sign * t.g.transpose();
+    r.jac(c, 7) = sign * tangent[c % 3]->v;
   }
   return r;
 }
@@ -102,9 +177,11 @@ inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& t
 // Accumulates a local full-coordinate gradient/Hessian into the reduced system.
 class ReducedAccumulator {
  public:
-  ReducedAccumulator(const Model& m, const std::vector<TerminalDerivs>* td, VectorXd* g, Triplets* H,
-                     std::vector<Eigen::Matrix<double, 7, 1>>* terminal_grad)
-      : m_(m), td_(td), g_(g), H_(H), tg_(terminal_grad) {}
+  /// `jac`: each terminal edge's map Jacobian (TerminalDerivs::jac; the Hessians are not needed,
+  /// and 0.45 kB per edge instead of 4 kB keeps the buffer out of fresh pages).
+  ReducedAccumulator(const Model& m, const std::vector<Eigen::Matrix<double, 7, 8>>* jac, VectorXd* g,
+                     Triplets* H, std::vector<Eigen::Matrix<double, 7, 1>>* terminal_grad)
+      : m_(m), jac_(jac), g_(g), H_(H), tg_(terminal_grad) {}
 
   template <int K>
   void add(const std::array<FullVar, K>& vars, const Eigen::Matrix<double, K, 1>& grad,
@@ -134,7 +211,7 @@ class ReducedAccumulator {
       } else {
         identity = false;
         const TerminalEdge& te = m_.terminals()[vars[a].terminal];
-        const auto& jac = (*td_)[vars[a].terminal].jac;
+        const auto& jac = (*jac_)[vars[a].terminal];
         for (int i = 0; i < 8; ++i) J(a, slot(terminal_var_index(m_, te, i))) += jac(vars[a].component, i);
       }
     }
@@ -151,7 +228,7 @@ class ReducedAccumulator {
 
  private:
   const Model& m_;
-  const std::vector<TerminalDerivs>* td_;
+  const std::vector<Eigen::Matrix<double, 7, 8>>* jac_;
   VectorXd* g_;
   Triplets* H_;
   std::vector<Eigen::Matrix<double, 7, 1>>* tg_;

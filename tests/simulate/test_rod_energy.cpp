@@ -5,6 +5,7 @@
 #include <Eigen/Geometry>
 
 #include "finite_difference.hpp"
+#include "model_terminals.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/simulate/model.hpp"
 
@@ -90,6 +91,60 @@ TEST(RodEnergy, LowerTriangleTripletsAreTheFullHessiansLowerTriangle) {
   EXPECT_GT(scale, 0);
   const Eigen::SparseMatrix<double> D = H_lower - L;
   EXPECT_LT(D.coeffs().cwiseAbs().maxCoeff(), 1e-12 * scale);
+}
+
+// A gradient-only evaluation runs in first-order arithmetic (ad::D1: terminal maps, edge frames);
+// its gradient and energy must be those of the Hessian evaluation bit for bit, so that the line
+// search's trial gradients and the solver's iterates do not depend on which path computed them.
+// Checked off ω = 0 (Rodrigues, a line-search trial point) and at a reset state (ω = 0).
+TEST(RodEnergy, GradientAloneIsTheHessianEvaluationsGradientBitForBit) {
+  Model m(dome());
+  m.set_hinge_angles(0.3);
+  m.set_x(m.x() + 1e-3 * test::random_direction(m.num_dofs(), 23) * std::sqrt(m.num_dofs()));
+  for (bool reset : {false, true}) {
+    if (reset) m.reset_parametrization();
+    const int n = m.num_dofs();
+    Triplets t;
+    Eigen::VectorXd g_hess = Eigen::VectorXd::Zero(n), g_alone = Eigen::VectorXd::Zero(n);
+    const double e_hess = m.elastic_energy(&g_hess, &t, true);
+    const double e_alone = m.elastic_energy(&g_alone, nullptr);
+    EXPECT_EQ(e_hess, e_alone) << "reset " << reset;
+    EXPECT_GT(g_hess.lpNorm<Eigen::Infinity>(), 0);
+    EXPECT_EQ((g_hess - g_alone).lpNorm<Eigen::Infinity>(), 0.0) << "reset " << reset;
+  }
+}
+
+// At ω = 0 the terminal map's derivatives skip the AD before the joint's rotation
+// (terminal_derivatives' closed form): the same value, Jacobian and Hessians as the generic AD,
+// bit for bit, for every terminal edge of the dome at a deformed, reset state; and the
+// first-order evaluation (terminal_gradient) has the same value and Jacobian there and off ω = 0.
+TEST(RodEnergy, TerminalDerivativesAtZeroRotationAndFirstOrderAreTheGenericADsBitForBit) {
+  Model m(dome());
+  m.set_hinge_angles(0.3);
+  m.set_x(m.x() + 1e-3 * test::random_direction(m.num_dofs(), 29) * std::sqrt(m.num_dofs()));
+  m.reset_parametrization();
+  int compared = 0;
+  for (const auto& te : m.terminals()) {
+    const model_detail::TerminalDerivs a = model_detail::terminal_derivatives(m, te, m.x());
+    const model_detail::TerminalDerivs b = model_detail::terminal_derivatives(m, te, m.x(), false);
+    ASSERT_EQ(a.value, b.value);
+    ASSERT_EQ(a.jac, b.jac);
+    for (int c = 0; c < 7; ++c) ASSERT_EQ(a.hess[c], b.hess[c]) << "output " << c;
+    // The first-order evaluation (gradients alone, the mass metric) has the same value and Jacobian.
+    const model_detail::TerminalDerivs f = model_detail::terminal_gradient(m, te, m.x());
+    ASSERT_EQ(f.value, a.value);
+    ASSERT_EQ(f.jac, a.jac);
+    compared += m.x().segment<3>(m.joints()[te.joint].dof + 3).isZero(0.0);
+  }
+  EXPECT_GT(compared, 800);  // terminal edges that took the closed form
+  // Off ω = 0 (a trial point): first order against second order, both through Rodrigues.
+  m.set_x(m.x() + 1e-3 * test::random_direction(m.num_dofs(), 31) * std::sqrt(m.num_dofs()));
+  for (const auto& te : m.terminals()) {
+    const model_detail::TerminalDerivs a = model_detail::terminal_derivatives(m, te, m.x());
+    const model_detail::TerminalDerivs f = model_detail::terminal_gradient(m, te, m.x());
+    ASSERT_EQ(f.value, a.value);
+    ASSERT_EQ(f.jac, a.jac);
+  }
 }
 
 core::Design rotated(const core::Design& d, const Eigen::Matrix3d& R) {

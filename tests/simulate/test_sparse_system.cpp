@@ -95,6 +95,36 @@ TEST(SparseSystem, SupernodalSolvesMatchDenseEigen) {
   check_solves(random_problem(400, 6, 150, 2), true);
 }
 
+// Another triplet sequence with the same entries (the release drops the attraction's triplets,
+// whose entries the rods cover) keeps the pattern's version, so the symbolic analysis stays, but
+// assembles from its own slots; one with a new entry gets a new pattern.
+TEST(SparseSystem, ATripletSequenceWithTheSameEntriesKeepsThePattern) {
+  const Problem p = random_problem(300, 5, 0, 8);
+  PermutedAssembler a;
+  const SpMat extra = no_extra(p.n);
+  const SpMat H1 = a.assemble(p.t, extra, true);
+  const int version = a.version();
+  const std::vector<int> perm = a.pattern().perm;
+  // Reversed, with every diagonal entry once more at zero and one covered entry split in two.
+  Triplets t2(p.t.rbegin(), p.t.rend());
+  for (int i = 0; i < p.n; ++i) t2.emplace_back(i, i, 0.0);
+  const auto& first = p.t.front();
+  t2.emplace_back(first.row(), first.col(), 0.25 * first.value());
+  t2.emplace_back(first.row(), first.col(), -0.25 * first.value());
+  const SpMat H2 = a.assemble(t2, extra, true);
+  EXPECT_EQ(a.version(), version);
+  EXPECT_EQ(a.pattern().perm, perm);
+  ASSERT_EQ(H1.nonZeros(), H2.nonZeros());
+  for (Eigen::Index k = 0; k < H1.nonZeros(); ++k)
+    EXPECT_NEAR(H2.valuePtr()[k], H1.valuePtr()[k], 1e-14 * (1 + std::abs(H1.valuePtr()[k])));
+  // A new entry (outside the band) is a new pattern.
+  Triplets t3 = p.t;
+  t3.emplace_back(p.n - 1, 0, 1e-3);
+  a.assemble(t3, extra, true);
+  EXPECT_EQ(a.version(), version + 1);
+  EXPECT_GT(a.matrix().nonZeros(), H1.nonZeros());
+}
+
 TEST(SparseSystem, FixedVariablesBecomeIdentityRows) {
   const Problem p = random_problem(200, 4, 0, 3);
   PermutedAssembler a;
@@ -114,6 +144,37 @@ TEST(SparseSystem, FixedVariablesBecomeIdentityRows) {
   ASSERT_TRUE(chol.factorize(H));
   Eigen::VectorXd b = Eigen::VectorXd::LinSpaced(p.n, -1, 1);
   EXPECT_LT((chol.solve(b) - D.ldlt().solve(b)).norm(), 1e-10 * b.norm());
+}
+
+TEST(SparseSystem, RememberedFixedEntriesMatchApplyFixedAndFollowTheFixedSet) {
+  const Problem p = random_problem(200, 4, 0, 5);
+  PermutedAssembler a;
+  const SpMat H0 = a.assemble(p.t, no_extra(p.n), true);
+  std::vector<bool> fixed(p.n, false);
+  for (int i = 0; i < p.n; i += 5) fixed[i] = true;
+  FixedEntries fe;
+  EXPECT_TRUE(fe.update(H0, a.pattern(), a.version(), fixed));
+  EXPECT_FALSE(fe.update(H0, a.pattern(), a.version(), fixed));  // same set: nothing to find
+  auto compare = [&](const std::vector<bool>& f) {
+    SpMat expected = H0, got = H0;
+    apply_fixed(expected, a.pattern(), f);
+    fe.apply(got);
+    for (Eigen::Index k = 0; k < H0.nonZeros(); ++k) EXPECT_EQ(got.valuePtr()[k], expected.valuePtr()[k]);
+    EXPECT_NE(Eigen::VectorXd(H0.coeffs()), Eigen::VectorXd(got.coeffs()));
+  };
+  compare(fixed);
+  fixed[3] = true;  // a bound becomes active
+  EXPECT_TRUE(fe.update(H0, a.pattern(), a.version(), fixed));
+  compare(fixed);
+  EXPECT_TRUE(fe.update(H0, a.pattern(), a.version() + 1, fixed));  // another pattern
+}
+
+TEST(SparseSystem, MaxAbsRowSumCountsBothTrianglesOfTheStoredOne) {
+  const Problem p = random_problem(120, 3, 0, 6);
+  PermutedAssembler a;
+  const SpMat& H = a.assemble(p.t, no_extra(p.n), true);
+  const double expected = p.dense.cwiseAbs().rowwise().sum().maxCoeff();
+  EXPECT_NEAR(max_abs_row_sum(H), expected, 1e-12 * expected);
 }
 
 TEST(SparseSystem, IndefiniteMatrixIsRefusedAndAShiftRepairsIt) {
