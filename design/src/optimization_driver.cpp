@@ -133,11 +133,11 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   };
   // Next attraction weight (method-notes §3.6): the best equilibrium re-solved in the new scene;
   // each stage converges on its own.
-  // The stages, in order: the first (at the optimizer's attraction; with coarse_tolerance its
-  // equilibria are solved to that looser |g| only), its polish at the full tolerance (at most
-  // polish_iterations), one per further attraction weight, and the fit-power stage (the same
-  // equilibrium, J in the minimax form, not comparable with the earlier stages', so the best point
-  // is re-based on it).
+  // The stages, in order: the first (at the optimizer's attraction), one per further attraction
+  // weight, the fit-power stage (the same equilibrium, J in the minimax form, not comparable with
+  // the earlier stages', so the best point is re-based on it), and with coarse_tolerance, whose
+  // looser |g| every stage before it solves its equilibria to, the polish at the full tolerance
+  // (at most polish_iterations): the cheap model first, the full one last.
   enum class StageKind { First, Polish, Attraction, FitPower };
   struct Stage {
     StageKind kind;
@@ -146,10 +146,10 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   };
   std::vector<Stage> plan{{StageKind::First, 0, options.max_iterations}};
   const bool coarse = options.coarse_tolerance > 0;
-  if (coarse) plan.push_back({StageKind::Polish, 0, options.polish_iterations});
   for (double w : options.attraction_schedule)
     plan.push_back({StageKind::Attraction, w, options.max_iterations});
   if (options.fit_power != 2.0) plan.push_back({StageKind::FitPower, 0, options.max_iterations});
+  if (coarse) plan.push_back({StageKind::Polish, 0, options.polish_iterations});
   const double full_tolerance = hopt.equilibrium_tolerance();
   auto stage_mark = [&]() {
     StageSummary s;
@@ -164,7 +164,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   auto close_stage = [&](const Stage& st) {
     const StageSummary now = stage_mark();
     StageSummary s;
-    s.name = st.kind == StageKind::First      ? (coarse ? "coarse" : "first")
+    s.name = st.kind == StageKind::First      ? "first"
              : st.kind == StageKind::Polish   ? "polish"
              : st.kind == StageKind::FitPower ? "fit_power"
                                               : "attraction";
@@ -182,9 +182,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       // The polish's cap is its designed end: the run's status is the coarse stage's.
       s.stop_reason = str_cat("polished for ", st.max_iterations,
                               " iterations at the full equilibrium tolerance (polish_iterations)");
-      const StageSummary& first = rep.stages.front();
-      if (first.status == "CONVERGED") rep.status = first.status;
-      rep.stop_reason = str_cat(first.stop_reason, "; then ", s.stop_reason);
+      const StageSummary& before = rep.stages.back();  // the last coarse stage
+      if (before.status == "CONVERGED") rep.status = before.status;
+      rep.stop_reason = str_cat(before.stop_reason, "; then ", s.stop_reason);
     }
     rep.stages.push_back(s);
     mark = now;

@@ -437,7 +437,7 @@ TEST(HeightOptimizer, CoarseStageThenPolishCostsFewerNewtonIterationsForTheSameF
   const OptimizationReport r = run_height_optimization(opt, o);
   ASSERT_EQ(r.stages.size(), 2u);
   const StageSummary &coarse = r.stages[0], &polish = r.stages[1];
-  EXPECT_EQ(coarse.name, "coarse");
+  EXPECT_EQ(coarse.name, "first");
   EXPECT_EQ(polish.name, "polish");
   EXPECT_DOUBLE_EQ(coarse.equilibrium_tolerance, 1e-5);
   EXPECT_DOUBLE_EQ(polish.equilibrium_tolerance, o.equilibrium.gradient_tolerance);

@@ -34,20 +34,22 @@ struct OptimizeConfig {
 
 std::vector<OptimizeConfig> all_configs() {
   using A = design::OptimizationAlgorithm;
-  return {{"fit+energy", false, false, A::Lbfgs, "13 s (Knitro)"},
-          {"fit+energy+force", true, false, A::Lbfgs, "56 s (Knitro)"},
-          {"fit+energy single-height", false, true, A::Lbfgs, ""},
-          {"fit+energy+force single-height", true, true, A::Lbfgs, ""},
-          {"fit+energy mma", false, false, A::Mma, ""},
-          {"fit+energy slsqp", false, false, A::Slsqp, ""},
-          {"fit+energy tnewton", false, false, A::TNewton, ""},
-          {"fit+energy newton-cg", false, false, A::NewtonCg, "Knitro Newton-CG: 13 s"},
-          // Issue 22's trade: β = 1e7 then the max-deviation stage (p = 12); the force term with
-          // β = 4e6 (at the authors' 1e6 the force term keeps the fit at 1.2 %).
-          {"fit+energy beta=1e7 + max-dev stage", false, false, A::Lbfgs, "", 1e7, 12, 1e9},
-          {"fit+energy+force beta=4e6", true, false, A::Lbfgs, "", 4e6},
-          // Multi-fidelity: the equilibria to |g| < 1e-5 first, then 3 iterations at 1e-8.
-          {"fit+energy coarse 1e-5 + polish", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-5}};
+  return {
+      {"fit+energy", false, false, A::Lbfgs, "13 s (Knitro)"},
+      {"fit+energy+force", true, false, A::Lbfgs, "56 s (Knitro)"},
+      {"fit+energy single-height", false, true, A::Lbfgs, ""},
+      {"fit+energy+force single-height", true, true, A::Lbfgs, ""},
+      {"fit+energy mma", false, false, A::Mma, ""},
+      {"fit+energy slsqp", false, false, A::Slsqp, ""},
+      {"fit+energy tnewton", false, false, A::TNewton, ""},
+      {"fit+energy newton-cg", false, false, A::NewtonCg, "Knitro Newton-CG: 13 s"},
+      // Issue 22's trade: β = 1e7 then the max-deviation stage (p = 12); the force term with
+      // β = 4e6 (at the authors' 1e6 the force term keeps the fit at 1.2 %).
+      {"fit+energy beta=1e7 + max-dev stage", false, false, A::Lbfgs, "", 1e7, 12, 1e9},
+      {"fit+energy+force beta=4e6", true, false, A::Lbfgs, "", 4e6},
+      // Multi-fidelity: the equilibria to |g| < 1e-5 first, then 3 iterations at 1e-8.
+      {"fit+energy coarse 1e-5 + polish", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-5},
+      {"fit+energy beta=1e7 + max-dev stage, coarse 1e-5", false, false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-5}};
 }
 
 struct OptimizeRow {

@@ -110,10 +110,11 @@ struct OptimizationOptions {
   double fit_power_weight = 1e8;
   /// r_ref as a fraction of l0: points at that distance weigh as in least squares.
   double fit_power_reference = 2e-3;
-  /// Multi-fidelity (issue 22, the user's speed/accuracy trade): > 0 solves the first stage's
-  /// equilibria only to this |g| (1e-5: about a third fewer Newton iterations per evaluation; the
-  /// adjoint gradient is then that much less exact), followed by a polish stage of at most
-  /// `polish_iterations` accepted iterations at `equilibrium.gradient_tolerance`. 0: off.
+  /// Multi-fidelity (issue 22, the user's speed/accuracy trade): > 0 solves the equilibria of every
+  /// stage (first, attraction schedule, fit power) only to this |g| (1e-5: half the Newton
+  /// iterations per evaluation on the dome; the adjoint gradient is then that much less exact),
+  /// followed by a last, polish stage of at most `polish_iterations` accepted iterations at
+  /// `equilibrium.gradient_tolerance`. 0: off.
   double coarse_tolerance = 0;
   int polish_iterations = 3;
   /// Attraction weight and jp of the simulation scene during optimisation (authors: 1e-3, 0.1).
@@ -253,7 +254,8 @@ class HeightOptimizer {
 
 /// What one optimisation stage cost and where it left the design (OptimizationReport::stages).
 struct StageSummary {
-  std::string name;  ///< "first" ("coarse" with coarse_tolerance), "polish", "attraction", "fit_power"
+  std::string name;  ///< "first", "attraction", "fit_power", "polish" (its equilibrium_tolerance says which
+                     ///< ran coarse)
   std::string status, stop_reason;  ///< how the stage ended
   double attraction = 0, equilibrium_tolerance = 0;
   int iterations = 0, newton_iterations = 0, equilibrium_solves = 0;
