@@ -45,6 +45,15 @@ const simulate::Model& deployed_dome() {
   return m;
 }
 
+// The optimised design of `r` deployed from its rest state with the defaults (5 edges per
+// segment, as the test dome): the builder's figure.
+simulate::DeploymentReport deployed_from_rest(const OptimizationReport& r) {
+  simulate::DeploymentOptions dep;
+  dep.model.edges_per_segment = 5;
+  simulate::Model check(design_with_heights(dome(), r.top_mm, r.bottom_mm), dep.model);
+  return simulate::deploy(check, dep);
+}
+
 TEST(RestLengthGradient, MatchesFiniteDifferencesPerSegment) {
   simulate::ModelOptions mo;
   mo.edges_per_segment = 6;
@@ -367,11 +376,7 @@ TEST(HeightOptimizer, DomeStopsByTheConvergenceRuleBeforeTheCap) {
   EXPECT_NE(r.stop_reason.find("over the last 10 iterations"), std::string::npos) << r.stop_reason;
   ASSERT_FALSE(r.history.empty());
   EXPECT_DOUBLE_EQ(r.history.back().terms.total, r.after.total);
-  const core::Design out = design_with_heights(dome(), r.top_mm, r.bottom_mm);
-  simulate::DeploymentOptions dep;
-  dep.model.edges_per_segment = 5;
-  simulate::Model check(out, dep.model);
-  const simulate::DeploymentReport val = simulate::deploy(check, dep);
+  const simulate::DeploymentReport val = deployed_from_rest(r);
   ASSERT_TRUE(val.converged) << val.reason;
   std::printf(
       "validated from rest: max deviation %.4f %% (input %.4f %%)\n", 100 * val.deviation.max_rel,
@@ -403,12 +408,7 @@ TEST(HeightOptimizer, FitPowerStageLowersTheMaximumDeviation) {
   const auto json = optimization_report_to_json(r);
   ASSERT_TRUE(json.contains("fit_power_stage"));
   EXPECT_EQ(json["fit_power_stage"]["from_iteration"].get<int>(), r.fit_power_stage_iteration);
-  // Deployed from rest, with the defaults: the builder's figure.
-  const core::Design out = design_with_heights(dome(), r.top_mm, r.bottom_mm);
-  simulate::DeploymentOptions dep;
-  dep.model.edges_per_segment = 5;
-  simulate::Model check(out, dep.model);
-  const simulate::DeploymentReport val = simulate::deploy(check, dep);
+  const simulate::DeploymentReport val = deployed_from_rest(r);
   ASSERT_TRUE(val.converged) << val.reason;
   std::printf("validated from rest: max deviation %.4f %%\n", 100 * val.deviation.max_rel);
   EXPECT_LT(val.deviation.max_rel, 0.97 * r.fit_power_stage_start_deviation);
@@ -459,10 +459,7 @@ TEST(HeightOptimizer, CoarseStageThenPolishCostsFewerNewtonIterationsForTheSameF
   EXPECT_EQ(json["stages"][1]["name"], "polish");
   // Both designs deployed from rest with the defaults.
   auto from_rest = [](const OptimizationReport& rep) {
-    simulate::DeploymentOptions dep;
-    dep.model.edges_per_segment = 5;
-    simulate::Model check(design_with_heights(dome(), rep.top_mm, rep.bottom_mm), dep.model);
-    const simulate::DeploymentReport val = simulate::deploy(check, dep);
+    const simulate::DeploymentReport val = deployed_from_rest(rep);
     EXPECT_TRUE(val.converged) << val.reason;
     return val.deviation.max_rel;
   };

@@ -40,14 +40,20 @@ void expect_derivatives(Model& m, const EnergyTerm& term, double gtol = 1e-6, do
   }
 }
 
-TEST(EnergyTerms, ActuatorDerivatives) {
-  Model m(dome());
+// Every umbrella actuated, with distinct weights, towards a 15 mm separation.
+ActuatorSettings every_umbrella_actuated(const Model& m) {
   ActuatorSettings s;
   for (std::size_t u = 0; u < dome().umbrellas.size(); ++u) {
     s.umbrellas.push_back(static_cast<int>(u));
     s.weights.push_back(0.5 + 0.01 * u);
     s.target_spacing.push_back(15.0 / m.length_scale());
   }
+  return s;
+}
+
+TEST(EnergyTerms, ActuatorDerivatives) {
+  Model m(dome());
+  const ActuatorSettings s = every_umbrella_actuated(m);
   ActuatorTerm t(s);
   expect_derivatives(m, t);
 }
@@ -56,12 +62,7 @@ TEST(EnergyTerms, ActuatorDerivatives) {
 // energy as the Hessian evaluation's, bit for bit, off ω = 0 (a line-search trial) and at it.
 TEST(EnergyTerms, ActuatorGradientAloneIsTheHessianEvaluationsGradientBitForBit) {
   Model m(dome());
-  ActuatorSettings s;
-  for (std::size_t u = 0; u < dome().umbrellas.size(); ++u) {
-    s.umbrellas.push_back(static_cast<int>(u));
-    s.weights.push_back(0.5 + 0.01 * u);
-    s.target_spacing.push_back(15.0 / m.length_scale());
-  }
+  const ActuatorSettings s = every_umbrella_actuated(m);
   const ActuatorTerm t(s);
   m.set_x(perturbed(m, 5));
   for (bool reset : {false, true}) {
