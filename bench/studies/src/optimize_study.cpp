@@ -49,7 +49,9 @@ std::vector<OptimizeConfig> all_configs() {
       {"fit+energy+force beta=4e6", true, false, A::Lbfgs, "", 4e6},
       // Multi-fidelity: the equilibria to |g| < 1e-5 first, then 3 iterations at 1e-8.
       {"fit+energy coarse 1e-5 + polish", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-5},
-      {"fit+energy beta=1e7 + max-dev stage, coarse 1e-5", false, false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-5}};
+      {"fit+energy beta=1e7 + max-dev stage, coarse 1e-5", false, false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-5},
+      {"fit+energy coarse 1e-4 + polish", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-4},
+      {"fit+energy beta=1e7 + max-dev stage, coarse 1e-4", false, false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-4}};
 }
 
 struct OptimizeRow {
