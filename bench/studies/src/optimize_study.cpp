@@ -7,6 +7,7 @@
 #include <ctime>
 #include <filesystem>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -30,6 +31,9 @@ struct OptimizeConfig {
   double fit_power = 2;      ///< > 2: the max-deviation stage (OptimizationOptions::fit_power)
   double fit_power_weight = 1e8;
   double coarse_tolerance = 0;  ///< > 0: multi-fidelity (OptimizationOptions::coarse_tolerance)
+  /// > 0: optimise on a cheaper rod model with this many edges per segment (deployed at it, inside
+  /// the timed cost), validated from rest at the study's --subdivisions like every row.
+  int subdivisions = 0;
 };
 
 std::vector<OptimizeConfig> all_configs() {
@@ -51,7 +55,10 @@ std::vector<OptimizeConfig> all_configs() {
       {"fit+energy coarse 1e-5 + polish", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-5},
       {"fit+energy beta=1e7 + max-dev stage, coarse 1e-5", false, false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-5},
       {"fit+energy coarse 1e-4 + polish", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-4},
-      {"fit+energy beta=1e7 + max-dev stage, coarse 1e-4", false, false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-4}};
+      {"fit+energy beta=1e7 + max-dev stage, coarse 1e-4", false, false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-4},
+      // The cheap model: 5 edges per segment (the minimum), validated at the study's 10.
+      {"fit+energy at 5 edges/segment", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 0, 5},
+      {"fit+energy at 5 edges/segment, coarse 1e-4", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-4, 5}};
 }
 
 struct OptimizeRow {
@@ -96,7 +103,17 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
   try {
     const auto t0 = Clock::now();
     const std::clock_t c0 = std::clock();
-    design::HeightOptimizer hopt(deployed, opt);
+    // The cheap model's own deployment is part of its cost.
+    std::optional<simulate::Model> cheap;
+    if (c.subdivisions > 0 && c.subdivisions != dep.model.edges_per_segment) {
+      simulate::DeploymentOptions cheap_dep = dep;
+      cheap_dep.model.edges_per_segment = c.subdivisions;
+      cheap.emplace(d, cheap_dep.model);
+      const simulate::DeploymentReport r = simulate::deploy(*cheap, cheap_dep);
+      if (!r.converged)
+        throw SolverError(str_cat("the design does not deploy at ", c.subdivisions, " edges: ", r.reason));
+    }
+    design::HeightOptimizer hopt(cheap ? *cheap : deployed, opt);
     row.setup_s = seconds_since(t0);
     row.report = design::run_height_optimization(hopt, opt);
     row.total_s = seconds_since(t0);
@@ -203,6 +220,21 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
   const double t0 = rows.empty() || !rows.front().error.empty() ? NAN : rows.front().total_s;
   const double load_end = load_average();
 
+  // The speed/accuracy front of the fit + energy rows (issue 22: the user's trade): a row is on it
+  // when no other row is both cheaper (CPU, × deployment) and closer from rest. The force rows
+  // trade the fit for the plates' tension, so they are not compared with these.
+  auto cost = [](const OptimizeRow& r) { return r.total_cpu_s / r.deployment_cpu_s; };
+  auto comparable = [](const OptimizeRow& r) { return r.error.empty() && r.validated && !r.config.force; };
+  std::vector<bool> on_front(rows.size(), false);
+  for (std::size_t a = 0; a < rows.size(); ++a) {
+    if (!comparable(rows[a])) continue;
+    bool dominated = false;
+    for (std::size_t b = 0; b < rows.size() && !dominated; ++b)
+      dominated = b != a && comparable(rows[b]) && cost(rows[b]) <= cost(rows[a]) &&
+                  rows[b].validated_max_rel <= rows[a].validated_max_rel &&
+                  (cost(rows[b]) < cost(rows[a]) || rows[b].validated_max_rel < rows[a].validated_max_rel);
+    on_front[a] = !dominated;
+  }
   std::ostringstream csv, md;
   csv << "# umbrella-fab bench optimize; units: deviations relative to the target bounding-box diagonal, "
          "forces N, times s; time_ratio against the first row (same process)\n"
@@ -212,7 +244,7 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
          "rel,deviation_validated_max_"
          "rel,deviation_validated_mean_rel,tensile_plates,min_compressive_force_n,deviation_released_max_"
          "rel,"
-         "tensile_plates_released,error\n";
+         "tensile_plates_released,on_front,error\n";
   md << "# Design optimisation benchmark: " << fs::path(o.design).filename().string() << "\n\n"
      << d.umbrellas.size() << " umbrellas; input deviation max "
      << bench_number(100 * before.deviation.max_rel, 4) << " %, " << plates_before.tensile_count << " of "
@@ -240,8 +272,8 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
      << "| configuration | status | its | evals | Newton its | time (s) (of it setup) | × first | deployment "
         "(s) | × "
         "deployment (wall / CPU) | J after | max dev "
-        "(released) | max dev (from rest) | plates in tension (released / from rest) | authors "
-        "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
+        "(released) | max dev (from rest) | plates in tension (released / from rest) | front | authors "
+        "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   nlohmann::json list = nlohmann::json::array();
   for (const auto& r : rows) {
     const auto& c = r.config;
@@ -255,7 +287,8 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
         << ',' << rep.before.total << ',' << rep.after.total << ',' << rep.deviation_after.max_rel << ','
         << r.validated_max_rel << ',' << r.validated_mean_rel << ',' << r.plates.tensile_count << ','
         << r.plates.min_compressive_force << ',' << r.released_max_rel << ','
-        << r.released_plates.tensile_count << ',' << csv_quote(r.error) << '\n';
+        << r.released_plates.tensile_count << ',' << (on_front[&r - rows.data()] ? 1 : 0) << ','
+        << csv_quote(r.error) << '\n';
     if (ok)
       md << "| " << c.name << " | " << rep.status << " | " << rep.iterations << " | " << rep.evaluations
          << " | " << rep.newton_iterations << " | " << bench_number(r.total_s) << " ("
@@ -264,16 +297,19 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
          << bench_number(r.total_cpu_s / r.deployment_cpu_s) << " | " << bench_number(rep.after.total, 4)
          << " | " << (r.released ? bench_number(100 * r.released_max_rel, 4) + " %" : "not converged")
          << " | " << (r.validated ? bench_number(100 * r.validated_max_rel, 4) + " %" : "not converged")
-         << " | " << r.released_plates.tensile_count << " / " << r.plates.tensile_count << " | " << c.authors
-         << " |\n";
+         << " | " << r.released_plates.tensile_count << " / " << r.plates.tensile_count << " | "
+         << (on_front[&r - rows.data()] ? "yes" : "") << " | " << c.authors << " |\n";
     else
-      md << "| " << c.name << " | error: " << md_escape(r.error) << " | | | | | | | | | | | | " << c.authors
+      md << "| " << c.name << " | error: " << md_escape(r.error) << " | | | | | | | | | | | | | " << c.authors
          << " |\n";
     list.push_back(
         {{"config", c.name},
          {"algorithm", design::to_string(c.algorithm)},
          {"force_term", c.force},
          {"single_height", c.single_height},
+         {"optimised_at_edges_per_segment",
+          c.subdivisions > 0 ? c.subdivisions : dep.model.edges_per_segment},
+         {"on_speed_accuracy_front", on_front[&r - rows.data()]},
          {"error", r.error},
          {"report", ok ? design::optimization_report_to_json(rep) : nlohmann::json(nullptr)},
          {"time_ratio", ok && std::isfinite(t0) ? nlohmann::json(r.total_s / t0) : nlohmann::json(nullptr)},

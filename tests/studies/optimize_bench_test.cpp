@@ -1,0 +1,57 @@
+// `bench optimize` core (issue 22): two configurations on the reference dome, the second on the
+// cheaper rod model, through the whole study (optimise, release, validate from rest, write the
+// reports). Only outcomes are asserted (the files parse, the figures are finite, the speed/accuracy
+// front is marked), never times.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+
+#include "umbrella/design/reference_import.hpp"
+#include "umbrella/io/json_io.hpp"
+#include "umbrella/studies/optimize_study.hpp"
+#include "umbrella_test/temp_dir.hpp"
+
+namespace umbrella {
+namespace {
+
+std::string slurp(const std::filesystem::path& p) {
+  std::ifstream in(p);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+TEST(OptimizeBench, CheapModelRowIsValidatedOnTheStudysModelAndTheFrontIsMarked) {
+  test::TempDir tmp;
+  const core::Design dome = design::import_reference_file(UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz");
+  studies::OptimizeStudyOptions o;
+  o.design = "hemisphere_5t.json.gz";
+  o.out = tmp.path().string();
+  o.only = {"fit+energy", "fit+energy at 5 edges/segment"};
+  o.max_iterations = 3;
+  o.subdivisions = 6;  // the study's model; the second row optimises at 5 edges
+  ASSERT_EQ(studies::run_optimize_study(o, dome), studies::StudyStatus::Ok);
+  const nlohmann::json j = io::read_json((tmp.path() / "optimize.json").string());
+  ASSERT_EQ(j["rows"].size(), 2u);
+  int on_front = 0;
+  for (const auto& r : j["rows"]) {
+    EXPECT_TRUE(r["validation"]["converged"].get<bool>()) << r["error"];
+    const double dev = r["validation"]["max_rel"].get<double>();
+    EXPECT_TRUE(std::isfinite(dev) && dev > 0 && dev < 0.0134) << r["config"];  // below the input's 1.34 %
+    on_front += r["on_speed_accuracy_front"].get<bool>();
+  }
+  EXPECT_EQ(j["rows"][0]["optimised_at_edges_per_segment"], 6);
+  EXPECT_EQ(j["rows"][1]["optimised_at_edges_per_segment"], 5);
+  EXPECT_GE(on_front, 1);  // one of two can be dominated, never both
+  const std::string csv = slurp(tmp.path() / "optimize.csv");
+  EXPECT_NE(csv.find("tensile_plates_released,on_front,error"), std::string::npos);
+  const std::string md = slurp(tmp.path() / "optimize.md");
+  EXPECT_NE(md.find("| front |"), std::string::npos);
+  EXPECT_NE(md.find("| fit+energy at 5 edges/segment | "), std::string::npos);
+}
+
+}  // namespace
+}  // namespace umbrella
