@@ -220,12 +220,12 @@ void register_optimize(CLI::App& app, Action& action) {
                   "heights (authors: 1e-4,1e-5,1e-6,1e-7)")
       ->delimiter(',');
   sub->add_option("--coarse-tolerance", o->coarse_tolerance,
-                  "multi-fidelity: solve the first stage's equilibria only to this |g| (1e-5: a third "
-                  "fewer Newton iterations), then --polish-iterations at the full tolerance; 0: off")
+                  "multi-fidelity: solve every stage's equilibria only to this |g| (1e-4..1e-5: half the "
+                  "Newton iterations), then --polish-iterations at the full tolerance; 0: off")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   sub->add_option("--polish-iterations", o->polish_iterations,
-                  "accepted iterations at the full tolerance after the --coarse-tolerance stage")
+                  "accepted iterations at the full tolerance after the --coarse-tolerance stages")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   sub->add_option("--fit-power", o->fit_power,

@@ -56,11 +56,11 @@ nlohmann::json default_config() {
             // A last stage for the maximum deviation (optimize --fit-power): the fit's distances to
             // the power fit_power (4..32; 2: no such stage) with weight fit_power_weight.
             {"fit_power", 2.0},
-            // Multi-fidelity (optimize --coarse-tolerance): the first stage's equilibria to this
-            // |g| only (0: off), then polish_iterations at the full tolerance.
+            {"fit_power_weight", 1e8},
+            // Multi-fidelity (optimize --coarse-tolerance): every stage's equilibria to this |g|
+            // only (0: off), then polish_iterations at the full tolerance.
             {"coarse_tolerance", 0.0},
             {"polish_iterations", 3},
-            {"fit_power_weight", 1e8},
             // Optimise the state reached from rest (optimize --reachable, issue 18): rounds of
             // reachable_every iterations (reachable_algorithm), each followed by a plan from rest
             // with insertion orders and reachable_supports posts (empty: none); the optimiser goes

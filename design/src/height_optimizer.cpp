@@ -86,9 +86,8 @@ struct HeightOptimizer::Impl {
   // matrix (issue 22: 12 ms of the dome's ~90 ms per evaluation went into repeating it); the
   // solve id tells whether the workspace still holds it.
   bool factor_is_newton = false;
-  long factor_newton_solve = -1;
   int newton_factor_version = -1;  // accepted_version whose solve left a reusable factor
-  long newton_factor_solve = -1;
+  long newton_factor_solve = -1;   // that solve's id
   std::unique_ptr<Eigen::CholmodDecomposition<SpMat, Eigen::Lower>> factor;
   std::vector<bool> factor_fixed;
   std::vector<int> analyzed_outer, analyzed_inner;  // the pattern factor's analysis was done for
@@ -144,29 +143,31 @@ struct HeightOptimizer::Impl {
     return (plus - minus) / (2 * h);
   }
 
-  // H = ∂²U/∂x² of the simulation scene at the accepted x* (paper §5.2.4), fixed and active-bound
-  // variables removed, factorised once per accepted state.
   // After an equilibrium solve that became the accepted state (call after ++accepted_version).
   void note_newton_factor() {
     if (!newton_workspace->has_final_factor()) return;
     newton_factor_version = accepted_version;
     newton_factor_solve = newton_workspace->last_solve_id();
   }
+  // The workspace still holds the factor of the solve that produced the accepted state.
+  bool newton_factor_usable() const {
+    return newton_factor_version == accepted_version && newton_workspace->has_final_factor() &&
+           newton_workspace->last_solve_id() == newton_factor_solve;
+  }
   bool factor_valid() const {
     if (factor_version != accepted_version) return false;
-    if (!factor_is_newton) return factor != nullptr;
-    return newton_workspace->has_final_factor() && newton_workspace->last_solve_id() == factor_newton_solve;
+    return factor_is_newton ? newton_factor_usable() : factor != nullptr;
   }
   VectorXd solve_with_factor(const VectorXd& b) {
     return factor_is_newton ? newton_workspace->solve_with_final_factor(b) : VectorXd(factor->solve(b));
   }
 
+  // H = ∂²U/∂x² of the simulation scene at the accepted x* (paper §5.2.4), fixed and active-bound
+  // variables removed, factorised once per accepted state.
   void factorize_at_accepted() {
     if (factor_valid()) return;
-    if (newton_factor_version == accepted_version && newton_workspace->has_final_factor() &&
-        newton_workspace->last_solve_id() == newton_factor_solve) {
+    if (newton_factor_usable()) {
       factor_is_newton = true;
-      factor_newton_solve = newton_factor_solve;
       factor_fixed = newton_workspace->final_fixed();
       factor_version = accepted_version;
       ++profile.reused_factorizations;

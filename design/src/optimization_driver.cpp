@@ -131,13 +131,15 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;
   };
-  // Next attraction weight (method-notes §3.6): the best equilibrium re-solved in the new scene;
-  // each stage converges on its own.
-  // The stages, in order: the first (at the optimizer's attraction), one per further attraction
-  // weight, the fit-power stage (the same equilibrium, J in the minimax form, not comparable with
-  // the earlier stages', so the best point is re-based on it), and with coarse_tolerance, whose
-  // looser |g| every stage before it solves its equilibria to, the polish at the full tolerance
-  // (at most polish_iterations): the cheap model first, the full one last.
+  // The stages, each converging on its own from the previous stage's best, in order:
+  // - the first, at the optimizer's attraction;
+  // - one per further attraction weight (method-notes §3.6: the best equilibrium re-solved in the
+  //   new scene);
+  // - the fit-power stage: the same equilibrium, J in the minimax form, not comparable with the
+  //   earlier stages', so the best point is re-based on it;
+  // - with coarse_tolerance, whose looser |g| every stage before it solves its equilibria to, the
+  //   polish at the full tolerance (at most polish_iterations): the cheap model first, the full
+  //   one last.
   enum class StageKind { First, Polish, Attraction, FitPower };
   struct Stage {
     StageKind kind;

@@ -67,6 +67,22 @@ struct TerminalDerivs {
   std::array<Eigen::Matrix<double, 8, 8>, 7> hess;
 };
 
+// TerminalDerivs::value and jac from the map's outputs in either arithmetic (ad::D1 or D2, whose
+// .g is the (ω, α) gradient): q enters x_{a,b} with the identity, len along ∓½ t.
+template <class S>
+void terminal_value_and_jacobian(TerminalDerivs& r, const kernels::TerminalOut<S>& out) {
+  r.jac.setZero();
+  const S* comps[7] = {&out.xa.x, &out.xa.y, &out.xa.z, &out.xb.x, &out.xb.y, &out.xb.z, &out.theta};
+  const S* tangent[3] = {&out.t.x, &out.t.y, &out.t.z};
+  for (int c = 0; c < 7; ++c) {
+    r.value[c] = comps[c]->v;
+    r.jac.template block<1, 4>(c, 3) = comps[c]->g.transpose();
+    if (c == 6) break;
+    r.jac(c, c % 3) = 1.0;
+    r.jac(c, 7) = (c < 3 ? -0.5 : 0.5) * tangent[c % 3]->v;
+  }
+}
+
 // The terminal map is linear in q and bilinear in (len, t(ω, α)): x_{a,b} = q + p(ω, α) ∓ ½ len t(ω, α).
 // Only (ω, α) need automatic differentiation; the q and len derivatives follow exactly from that
 // structure (issue 3 "speed": 4 AD variables instead of 8).
@@ -117,22 +133,17 @@ inline void terminal_derivatives_into(TerminalDerivs& r, const Model& m, const T
     const S alpha = S::variable(x[d + 6], 3);
     out = kernels::terminal_map<S>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e], q, w, alpha, len);
   }
-  r.jac.setZero();
+  terminal_value_and_jacobian(r, out);
+  // Second order: the (ω, α) block from AD, the len-(ω, α) coupling ∓½ ∂t.
   const S* comps[7] = {&out.xa.x, &out.xa.y, &out.xa.z, &out.xb.x, &out.xb.y, &out.xb.z, &out.theta};
   const S* tangent[3] = {&out.t.x, &out.t.y, &out.t.z};
   for (int c = 0; c < 7; ++c) {
-    const S& v = *comps[c];
-    r.value[c] = v.v;
-    r.jac.block<1, 4>(c, 3) = v.g.transpose();
     r.hess[c].setZero();
-    r.hess[c].block<4, 4>(3, 3) = v.h;
+    r.hess[c].block<4, 4>(3, 3) = comps[c]->h;
     if (c == 6) break;
     const double sign = c < 3 ? -0.5 : 0.5;
-    const S& t = *tangent[c % 3];
-    r.jac(c, c % 3) = 1.0;
-    r.jac(c, 7) = sign * t.v;
-    r.hess[c].block<4, 1>(3, 7) = sign * t.g;
-    r.hess[c].block<1, 4>(7, 3) = sign * t.g.transpose();
+    r.hess[c].block<4, 1>(3, 7) = sign * tangent[c % 3]->g;
+    r.hess[c].block<1, 4>(7, 3) = sign * tangent[c % 3]->g.transpose();
   }
 }
 inline TerminalDerivs terminal_derivatives(const Model& m, const TerminalEdge& te, const VectorXd& x,
@@ -159,18 +170,7 @@ inline TerminalDerivs terminal_gradient(const Model& m, const TerminalEdge& te, 
   const auto out =
       kernels::terminal_map<S>(js.frame, te, seg.ref_tangent[e], seg.ref_director[e], q, w, alpha, len);
   TerminalDerivs r;
-  r.jac.setZero();
-  const S* comps[7] = {&out.xa.x, &out.xa.y, &out.xa.z, &out.xb.x, &out.xb.y, &out.xb.z, &out.theta};
-  const S* tangent[3] = {&out.t.x, &out.t.y, &out.t.z};
-  for (int c = 0; c < 7; ++c) {
-    const S& v = *comps[c];
-    r.value[c] = v.v;
-    r.jac.block<1, 4>(c, 3) = v.g.transpose();
-    if (c == 6) break;
-    const double sign = c < 3 ? -0.5 : 0.5;
-    r.jac(c, c % 3) = 1.0;
-    r.jac(c, 7) = sign * tangent[c % 3]->v;
-  }
+  terminal_value_and_jacobian(r, out);
   return r;
 }
 
