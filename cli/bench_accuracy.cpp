@@ -34,6 +34,13 @@ void register_bench_accuracy(CLI::App& bench, Action& action) {
       ->check(CLI::Range(1e-14, 1e-8))
       ->capture_default_str();
   sub->add_flag("--quick", o->quick, "fewer configurations (for large designs)");
+  sub->add_flag("--optimization-front", o->optimization_front,
+                "also the design optimisation's speed/accuracy front: bench optimize's fit + energy L-BFGS "
+                "configurations, each validated from rest on the default model (optimization-front.csv; "
+                "minutes on the dome)");
+  sub->add_option("--optimization-only", o->optimization_only,
+                  "with --optimization-front: only these configurations (names as in bench optimize)")
+      ->needs("--optimization-front");
   sub->callback([o, &action] {
     action = [o] {
       const core::Design d = read_design_or_reference(o->design);

@@ -130,6 +130,7 @@ void register_optimize(CLI::App& app, Action& action) {
     double max_height_step = 0.25;
     std::vector<double> attraction_schedule;
     double fit_power = 2, fit_power_weight = 1e8;
+    int lead_in_window = 5, fit_power_window = 6;
     double coarse_tolerance = 0;
     int polish_iterations = 3;
     double ftol = 1e-7, xtol = 1e-7;
@@ -220,12 +221,14 @@ void register_optimize(CLI::App& app, Action& action) {
                   "heights (authors: 1e-4,1e-5,1e-6,1e-7)")
       ->delimiter(',');
   sub->add_option("--coarse-tolerance", o->coarse_tolerance,
-                  "multi-fidelity: solve every stage's equilibria only to this |g| (1e-4..1e-5: half the "
-                  "Newton iterations), then --polish-iterations at the full tolerance; 0: off")
+                  "multi-fidelity: solve the least-squares stages' equilibria only to this |g| (1e-3..1e-5: "
+                  "half the Newton iterations), then the last stage at the full tolerance: the --fit-power "
+                  "stage, or --polish-iterations; 0: off")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   sub->add_option("--polish-iterations", o->polish_iterations,
-                  "accepted iterations at the full tolerance after the --coarse-tolerance stages")
+                  "accepted iterations at the full tolerance after the --coarse-tolerance stages (not with "
+                  "--fit-power, whose stage is the full-tolerance one)")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   sub->add_option("--fit-power", o->fit_power,
@@ -237,6 +240,17 @@ void register_optimize(CLI::App& app, Action& action) {
   sub->add_option("--fit-power-weight", o->fit_power_weight,
                   "the fit's weight β in the --fit-power stage (normalised by l0² as the fit's)")
       ->check(CLI::PositiveNumber)
+      ->capture_default_str();
+  sub->add_option("--lead-in-window", o->lead_in_window,
+                  "with --fit-power: the least-squares stages before it stop once their best max deviation "
+                  "improved by less than --converge-deviation over this many iterations (0: by the "
+                  "--converge-* rule like every stage)")
+      ->check(CLI::Range(0, 100000))
+      ->capture_default_str();
+  sub->add_option("--fit-power-window", o->fit_power_window,
+                  "the --fit-power stage stops once its best max deviation improved by less than "
+                  "--converge-deviation over this many iterations (0: by the --converge-* rule)")
+      ->check(CLI::Range(0, 100000))
       ->capture_default_str();
   sub->add_flag(
       "--reachable", o->reachable,
@@ -303,8 +317,15 @@ void register_optimize(CLI::App& app, Action& action) {
                        "--fit-power-weight needs --fit-power");
       opt.fit_power = o->fit_power;
       opt.fit_power_weight = o->fit_power_weight;
+      for (const char* flag : {"--lead-in-window", "--fit-power-window"})
+        UMBRELLA_REQUIRE(o->fit_power != 2 || sub->count(flag) == 0, flag, " needs --fit-power");
+      opt.lead_in_window = o->lead_in_window;
+      opt.fit_power_window = o->fit_power_window;
       UMBRELLA_REQUIRE(o->coarse_tolerance > 0 || sub->count("--polish-iterations") == 0,
                        "--polish-iterations needs --coarse-tolerance");
+      UMBRELLA_REQUIRE(o->fit_power == 2 || sub->count("--polish-iterations") == 0,
+                       "--polish-iterations has no effect with --fit-power: its stage runs at the full "
+                       "tolerance in place of the polish");
       opt.coarse_tolerance = o->coarse_tolerance;
       opt.polish_iterations = o->polish_iterations;
       opt.on_iteration = [](const design::IterationRecord& r) {

@@ -94,11 +94,15 @@ int run_pipeline(const RunOptions& o) {
     fit_stage.fit_power_weight = c["optimize"]["fit_power_weight"].get<double>();
     fit_stage.coarse_tolerance = c["optimize"]["coarse_tolerance"].get<double>();
     fit_stage.polish_iterations = c["optimize"]["polish_iterations"].get<int>();
+    fit_stage.lead_in_window = c["optimize"]["lead_in_window"].get<int>();
+    fit_stage.fit_power_window = c["optimize"]["fit_power_window"].get<int>();
     try {
       fit_stage.validate();
     } catch (const InvalidInput& e) {
       throw InvalidInput(
-          str_cat("optimize.fit_power/fit_power_weight/coarse_tolerance/polish_iterations: ", e.what()));
+          str_cat("optimize.fit_power/fit_power_weight/lead_in_window/fit_power_window/coarse_tolerance/"
+                  "polish_iterations: ",
+                  e.what()));
     }
   }
 

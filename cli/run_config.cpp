@@ -54,11 +54,16 @@ nlohmann::json default_config() {
             // per weight, each from the previous stage's best heights; empty: one stage at 0.1.
             {"attraction_schedule", json::array()},
             // A last stage for the maximum deviation (optimize --fit-power): the fit's distances to
-            // the power fit_power (4..32; 2: no such stage) with weight fit_power_weight.
+            // the power fit_power (4..32; 2: no such stage) with weight fit_power_weight. The stages
+            // before it stop once their best max deviation is flat over lead_in_window iterations,
+            // it over fit_power_window (optimize --lead-in-window, --fit-power-window).
             {"fit_power", 2.0},
             {"fit_power_weight", 1e8},
-            // Multi-fidelity (optimize --coarse-tolerance): every stage's equilibria to this |g|
-            // only (0: off), then polish_iterations at the full tolerance.
+            {"lead_in_window", 5},
+            {"fit_power_window", 6},
+            // Multi-fidelity (optimize --coarse-tolerance): the least-squares stages' equilibria to
+            // this |g| only (0: off), then the fit-power stage, or polish_iterations, at the full
+            // tolerance.
             {"coarse_tolerance", 0.0},
             {"polish_iterations", 3},
             // Optimise the state reached from rest (optimize --reachable, issue 18): rounds of

@@ -63,6 +63,8 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   opt.fit_power_weight = oc["fit_power_weight"].get<double>();
   opt.coarse_tolerance = oc["coarse_tolerance"].get<double>();
   opt.polish_iterations = oc["polish_iterations"].get<int>();
+  opt.lead_in_window = oc["lead_in_window"].get<int>();
+  opt.fit_power_window = oc["fit_power_window"].get<int>();
   opt.algorithm = design::optimization_algorithm_from_string(oc["algorithm"]);
   opt.max_iterations = oc[o.quick ? "quick_max_iterations" : "max_iterations"].get<int>();
   Progress bar("optimize");
@@ -118,6 +120,8 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"fit_power_weight", opt.fit_power_weight},
       {"coarse_tolerance", opt.coarse_tolerance},
       {"polish_iterations", opt.polish_iterations},
+      {"lead_in_window", opt.lead_in_window},
+      {"fit_power_window", opt.fit_power_window},
       {"max_iterations", opt.max_iterations},
       {"start", start}};
   j.update(design::optimization_report_to_json(rep));

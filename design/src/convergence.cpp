@@ -41,6 +41,11 @@ std::string ConvergenceMonitor::add(double J, double deviation_max_rel, double p
   // Relative to the current values: J > 0 and deviations >= 0 here; guard a zero anyway.
   const double dJ = (J_[k - w] - J_[k]) / std::max(std::abs(J_[k]), 1e-300);
   const double dD = (best_deviation_[k - w] - best_deviation_[k]) / std::max(best_deviation_[k], 1e-300);
+  if (dJ < rule_.objective_change && dD < rule_.deviation_change && rule_.objective_change >= 1)
+    return fmt::format(
+        "converged: over the last {} iterations the best max deviation improved by {:.2f} % (< {:g} %; "
+        "J fell by {:.2f} %)",
+        w, 100 * dD, 100 * rule_.deviation_change, 100 * dJ);
   if (dJ < rule_.objective_change && dD < rule_.deviation_change)
     return fmt::format(
         "converged: over the last {} iterations J fell by {:.2f} % (< {:g} %) and the best max deviation "

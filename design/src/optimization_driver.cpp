@@ -103,7 +103,23 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   rep.gradient_norm_before = g.norm();
   VectorXd best_p = p;
   double best_J = rep.before.total;
-  ConvergenceMonitor monitor(options.convergence);
+  // With a fit-power stage, the least-squares stages before it stop once their best max deviation
+  // is flat over a short window while J falls by less than 10 % in it (a lead-in cut off while J
+  // still fell 27 % in 5 iterations left the 5-edge dome 0.233 % from rest instead of 0.194 %), and
+  // the fit-power stage by its best max deviation alone (OptimizationOptions::lead_in_window,
+  // fit_power_window).
+  const bool power = options.fit_power != 2.0;
+  auto short_rule = [&](int window, double objective_change) {
+    ConvergenceRule r = options.convergence;
+    if (!power || window <= 0) return r;
+    r.window = window;
+    r.objective_change = objective_change;
+    return r;
+  };
+  const ConvergenceRule lead_in_rule = short_rule(options.lead_in_window, 0.1);
+  // J would have to halve within the window to keep the fit-power stage going.
+  const ConvergenceRule fit_power_rule = short_rule(options.fit_power_window, 1.0);
+  ConvergenceMonitor monitor(lead_in_rule);
   {
     IterationRecord rec{0,
                         1,
@@ -139,7 +155,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   //   earlier stages', so the best point is re-based on it;
   // - with coarse_tolerance, whose looser |g| every stage before it solves its equilibria to, the
   //   polish at the full tolerance (at most polish_iterations): the cheap model first, the full
-  //   one last.
+  //   one last. A fit-power stage is that last stage itself: it runs at the full tolerance, and
+  //   no polish follows (on the dome: 0.193 % from rest in 1.6 deployments, against 0.191 % in
+  //   1.9 with a coarse fit-power stage and a polish).
   enum class StageKind { First, Polish, Attraction, FitPower };
   struct Stage {
     StageKind kind;
@@ -151,7 +169,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   for (double w : options.attraction_schedule)
     plan.push_back({StageKind::Attraction, w, options.max_iterations});
   if (options.fit_power != 2.0) plan.push_back({StageKind::FitPower, 0, options.max_iterations});
-  if (coarse) plan.push_back({StageKind::Polish, 0, options.polish_iterations});
+  // The fit-power stage decides the result, so with coarse_tolerance it runs at the full tolerance
+  // and takes the polish's place.
+  if (coarse && !power) plan.push_back({StageKind::Polish, 0, options.polish_iterations});
   const double full_tolerance = hopt.equilibrium_tolerance();
   auto stage_mark = [&]() {
     StageSummary s;
@@ -196,11 +216,12 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     hopt.restore_best();
     const Stage& st = plan[stage];
     const bool power_stage = st.kind == StageKind::FitPower;
-    if (st.kind == StageKind::Polish)
+    if (st.kind == StageKind::Polish) {
       hopt.set_equilibrium_tolerance(full_tolerance);  // evaluate() below re-solves to it
-    else if (power_stage)
+    } else if (power_stage) {
       hopt.set_fit_power(options.fit_power, options.fit_power_weight);
-    else
+      hopt.set_equilibrium_tolerance(full_tolerance);
+    } else
       hopt.set_simulation_attraction(st.attraction);
     const ObjectiveTerms t = hopt.evaluate(best_p, &why);
     if (!std::isfinite(t.total)) throw SolverError("optimize: the next optimisation stage failed: " + why);
@@ -220,7 +241,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %",
                    hopt.simulation_attraction(), t.total, 100 * hopt.deviation().max_rel);
     }
-    monitor.reset();
+    monitor = ConvergenceMonitor(st.kind == StageKind::Attraction ? lead_in_rule
+                                 : power_stage                    ? fit_power_rule
+                                                                  : options.convergence);
     monitor.add(t.total, hopt.deviation().max_rel, std::numeric_limits<double>::quiet_NaN());
   };
   if (options.algorithm == OptimizationAlgorithm::NewtonCg) {
@@ -256,6 +279,13 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     int evaluations = 1;
     int stage_iterations0 = 0;  // budgets apply per stage
     int stage_max_iterations = 0;
+    // The fit-power stage's accepted iterate with the lowest max deviation (its J is only the
+    // means to that): heights, equilibrium and where it came.
+    bool track_deviation = false;
+    double best_deviation = std::numeric_limits<double>::infinity();
+    VectorXd best_deviation_p = VectorXd();
+    simulate::ModelState best_deviation_state = simulate::ModelState();
+    int best_deviation_iteration = -1;
   } ctx{&hopt, nullptr, &options, &rep, &best_p, &best_J, &hit_max_iterations, &monitor, &lower};
   auto objective = [](const std::vector<double>& xv, std::vector<double>& grad, void* data) -> double {
     auto& c = *static_cast<Ctx*>(data);
@@ -285,6 +315,12 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       ++c.rep->iterations;
       IterationRecord rec{c.rep->iterations, c.evaluations, t, gnorm, pgnorm, c.h->deviation().max_rel};
       c.rep->history.push_back(rec);
+      if (c.track_deviation && rec.deviation_max_rel < c.best_deviation) {
+        c.best_deviation = rec.deviation_max_rel;
+        c.best_deviation_p = x;
+        c.best_deviation_state = c.h->model().state();
+        c.best_deviation_iteration = rec.iteration;
+      }
       if (c.options->on_iteration) c.options->on_iteration(rec);
       c.rep->stop_reason = c.monitor->add(t.total, rec.deviation_max_rel, pgnorm);
       if (!c.rep->stop_reason.empty()) {
@@ -306,6 +342,13 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     ctx.stage_max_iterations = plan[stage].max_iterations;
     const int stage_evaluations0 = ctx.evaluations;
     if (stage > 0) enter_stage(stage);
+    ctx.track_deviation = plan[stage].kind == StageKind::FitPower;
+    if (ctx.track_deviation) {  // the stage's start is a candidate too
+      ctx.best_deviation = hopt.deviation().max_rel;
+      ctx.best_deviation_p = best_p;
+      ctx.best_deviation_state = hopt.model().state();
+      ctx.best_deviation_iteration = rep.iterations;
+    }
     for (int run = 0;; ++run) {
       const int iterations_before = rep.iterations;
       const double best_before = best_J;
@@ -349,6 +392,21 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       spdlog::info("optimize: NLopt stopped with {} after {} iterations; restart {} from the best point",
                    rep.status, rep.iterations, rep.restarts);
     }
+    if (ctx.track_deviation && ctx.best_deviation_iteration != rep.iterations) {
+      // Measured on the dome: with 10 more iterations the minimax J fell 3 % further while the
+      // max deviation rose from 0.200 to 0.217 %; the design a builder wants is the closest one.
+      hopt.set_tracked_state(ctx.best_deviation_p, ctx.best_deviation_state);
+      const ObjectiveTerms t = hopt.evaluate(ctx.best_deviation_p, &why);
+      if (!std::isfinite(t.total))
+        throw SolverError("optimize: re-solving the fit-power stage's closest heights failed: " + why);
+      hopt.remember_best();
+      best_p = ctx.best_deviation_p;
+      best_J = t.total;
+      rep.stop_reason +=
+          str_cat("; the result is iteration ", ctx.best_deviation_iteration,
+                  "'s heights, the stage's lowest max deviation (", 100 * ctx.best_deviation, " %)");
+    }
+    ctx.track_deviation = false;
     close_stage(plan[stage]);
   }
   rep.evaluations = ctx.evaluations;

@@ -62,6 +62,10 @@ void OptimizationOptions::validate() const {
                                 coarse_tolerance > equilibrium.gradient_tolerance && coarse_tolerance < 1),
       "optimize: the coarse tolerance must be 0 (off) or lie between the equilibrium tolerance (",
       equilibrium.gradient_tolerance, ") and 1, got ", coarse_tolerance);
+  UMBRELLA_REQUIRE(lead_in_window >= 0 && lead_in_window <= 100000,
+                   "optimize: the lead-in window must lie in [0, 100000], got ", lead_in_window);
+  UMBRELLA_REQUIRE(fit_power_window >= 0 && fit_power_window <= 100000,
+                   "optimize: the fit-power window must lie in [0, 100000], got ", fit_power_window);
   UMBRELLA_REQUIRE(polish_iterations >= 1 && polish_iterations <= 100000,
                    "optimize: the polish stage needs at least 1 iteration, got ", polish_iterations);
   UMBRELLA_REQUIRE(std::isfinite(fit_power_reference) && fit_power_reference > 0 && fit_power_reference < 1,

@@ -49,6 +49,8 @@ design::OptimizationOptions optimization_options(Kwargs& kw) {
   opt.fit_power_weight = kw.get<double>("fit_power_weight", opt.fit_power_weight);
   opt.coarse_tolerance = kw.get<double>("coarse_tolerance", opt.coarse_tolerance);
   opt.polish_iterations = kw.get<int>("polish_iterations", opt.polish_iterations);
+  opt.lead_in_window = kw.get<int>("lead_in_window", opt.lead_in_window);
+  opt.fit_power_window = kw.get<int>("fit_power_window", opt.fit_power_window);
   return opt;
 }
 
@@ -149,8 +151,9 @@ void bind_optimize(py::module_& m) {
       "converge_window (10; 0: off), converge_objective (0.03), converge_deviation (0.01) (the stopping "
       "rule: the report's status CONVERGED and stop_reason), ftol, xtol, "
       "equilibrium_iterations, max_height_step, attraction_schedule, fit_power (2: off; 4..32: a last stage "
-      "for the maximum deviation) and fit_power_weight (1e8), coarse_tolerance (0: off; multi-fidelity) "
-      "and polish_iterations (3), subdivisions (Design start); "
+      "for the maximum deviation) and fit_power_weight (1e8), lead_in_window (5) and fit_power_window (6) "
+      "(the stages before it and it stop once the best max deviation is flat over that many iterations), "
+      "coarse_tolerance (0: off; multi-fidelity) and polish_iterations (3), subdivisions (Design start); "
       "callback(record) once per accepted iteration. Returns (Design, report dict). The optimised design "
       "is not validated here: deploy it (as run's validate stage does).");
 }

@@ -737,9 +737,14 @@ TEST(RunCli, BadInputExitsWith2AndNamesTheProblem) {
   std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"fit_power": 3}})";
   EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
   EXPECT_NE(slurp(tmp.file("log"))
-                .find("optimize.fit_power/fit_power_weight/coarse_tolerance/polish_iterations: optimize: the "
-                      "fit power must be 2 "
-                      "(off) or lie in [4, 32], got 3"),
+                .find("optimize.fit_power/fit_power_weight/lead_in_window/fit_power_window/coarse_tolerance/"
+                      "polish_iterations: optimize: the fit power must be 2 (off) or lie in [4, 32], got 3"),
+            std::string::npos)
+      << slurp(tmp.file("log"));
+
+  std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"lead_in_window": -1}})";
+  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
+  EXPECT_NE(slurp(tmp.file("log")).find("optimize: the lead-in window must lie in [0, 100000], got -1"),
             std::string::npos)
       << slurp(tmp.file("log"));
 

@@ -49,6 +49,28 @@ TEST(ConvergenceMonitor, SteadyProgressOfJKeepsGoing) {
             10);
 }
 
+// The rule of the fit-power stage and its lead-in (objective_change >= 1): a flat best deviation
+// stops the stage though J still falls 2 % per iteration, which the default rule would follow.
+TEST(ConvergenceMonitor, DeviationOnlyRuleStopsWhileJStillFalls) {
+  ConvergenceRule rule;
+  rule.window = 5;
+  rule.objective_change = 1.0;
+  auto J = [](int k) { return std::pow(0.98, k); };
+  auto dev = [](int k) { return k < 3 ? 0.003 - 1e-4 * k : 0.0028; };
+  std::string why;
+  EXPECT_EQ(stop_index(rule, 100, J, dev, &why), 7);  // flat from iterate 2 on: 2 + 5
+  EXPECT_NE(
+      why.find("over the last 5 iterations the best max deviation improved by 0.00 % (< 1 %; J fell by"),
+      std::string::npos)
+      << why;
+  ConvergenceRule default_rule;
+  EXPECT_EQ(stop_index(default_rule, 100, J, dev), -1);
+  // J halving within the window still counts as progress.
+  EXPECT_EQ(stop_index(
+                rule, 100, [](int k) { return std::pow(0.8, k); }, dev),
+            -1);
+}
+
 TEST(ConvergenceMonitor, ImprovingShapeKeepsGoingWhileJIsFlat) {
   ConvergenceRule rule;
   // The best max deviation improves 0.5 % per iteration (4.9 % over ten): the shape still improves.

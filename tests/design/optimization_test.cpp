@@ -421,6 +421,47 @@ TEST(HeightOptimizer, FitPowerStageLowersTheMaximumDeviation) {
   EXPECT_THROW(bad.validate(), InvalidInput);
 }
 
+// Issue 22's fastest route to the max deviation: a coarse least-squares lead-in (|g| < 1e-4, stopped
+// once its best max deviation is flat over 5 iterations), then the fit-power stage at the full
+// tolerance with no polish, which returns its closest iterate rather than its lowest minimax J.
+TEST(HeightOptimizer, CoarseLeadInThenFitPowerStageAtFullToleranceKeepsItsClosestIterate) {
+  OptimizationOptions o;
+  o.fit_weight = 1e7;
+  o.fit_power = 12;
+  o.fit_power_weight = 1e9;
+  o.coarse_tolerance = 1e-4;
+  HeightOptimizer opt(deployed_dome(), o);
+  const OptimizationReport r = run_height_optimization(opt, o);
+  ASSERT_EQ(r.stages.size(), 2u);  // no polish: the fit-power stage is the full-tolerance one
+  EXPECT_EQ(r.stages[0].name, "first");
+  EXPECT_EQ(r.stages[0].equilibrium_tolerance, 1e-4);
+  EXPECT_NE(r.stages[0].stop_reason.find("the best max deviation improved by"), std::string::npos)
+      << r.stages[0].stop_reason;
+  EXPECT_EQ(r.stages[1].name, "fit_power");
+  EXPECT_EQ(r.stages[1].equilibrium_tolerance, o.equilibrium.gradient_tolerance);
+  EXPECT_EQ(opt.equilibrium_tolerance(), o.equilibrium.gradient_tolerance);
+  // The result is the stage's closest accepted iterate, re-solved at the full tolerance.
+  double closest = r.fit_power_stage_start_deviation;
+  for (const auto& h : r.history)
+    if (h.iteration > r.fit_power_stage_iteration) closest = std::min(closest, h.deviation_max_rel);
+  std::printf(
+      "dome (5 edges), coarse lead-in %d iterations, fit-power stage %d: max deviation %.4f %% -> %.4f %%\n",
+      r.stages[0].iterations, r.stages[1].iterations, 100 * r.fit_power_stage_start_deviation,
+      100 * r.deviation_after.max_rel);
+  EXPECT_NEAR(r.deviation_after.max_rel, closest, 1e-3 * closest);
+  EXPECT_LT(r.deviation_after.max_rel, 0.95 * r.fit_power_stage_start_deviation);
+  const simulate::DeploymentReport val = deployed_from_rest(r);
+  ASSERT_TRUE(val.converged) << val.reason;
+  std::printf("validated from rest: max deviation %.4f %%\n", 100 * val.deviation.max_rel);
+  EXPECT_LT(val.deviation.max_rel, 0.97 * r.fit_power_stage_start_deviation);
+  OptimizationOptions bad = o;
+  bad.lead_in_window = -1;
+  EXPECT_THROW(bad.validate(), InvalidInput);
+  bad = o;
+  bad.fit_power_window = -2;
+  EXPECT_THROW(bad.validate(), InvalidInput);
+}
+
 // Issue 22's multi-fidelity: the first stage's equilibria solved to |g| < 1e-5 only, then a polish
 // of at most 3 iterations at 1e-8. Against the same optimisation at 1e-8 throughout: fewer Newton
 // iterations per equilibrium solve in the coarse stage, a design as good from rest.
@@ -597,6 +638,14 @@ TEST(OptimizeCli, BadObjectiveAndWeightsAreBadInput) {
   r = run_cli("optimize " + in + " -o " + out + " --fit-power-weight 1e9");
   EXPECT_EQ(r.first, 2) << r.second;
   EXPECT_NE(r.second.find("--fit-power-weight needs --fit-power"), std::string::npos) << r.second;
+  r = run_cli("optimize " + in + " -o " + out + " --lead-in-window 3");
+  EXPECT_EQ(r.first, 2) << r.second;
+  EXPECT_NE(r.second.find("--lead-in-window needs --fit-power"), std::string::npos) << r.second;
+  r = run_cli("optimize " + in + " -o " + out +
+              " --fit-power 12 --coarse-tolerance 1e-4 --polish-iterations 2");
+  EXPECT_EQ(r.first, 2) << r.second;
+  EXPECT_NE(r.second.find("--polish-iterations has no effect with --fit-power"), std::string::npos)
+      << r.second;
   EXPECT_FALSE(std::filesystem::exists(out));
   std::filesystem::remove_all(dir);
 }

@@ -9,6 +9,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "umbrella/core/error.hpp"
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/studies/optimize_study.hpp"
@@ -51,6 +52,33 @@ TEST(OptimizeBench, CheapModelRowIsValidatedOnTheStudysModelAndTheFrontIsMarked)
   const std::string md = slurp(tmp.path() / "optimize.md");
   EXPECT_NE(md.find("| front |"), std::string::npos);
   EXPECT_NE(md.find("| fit+energy at 5 edges/segment | "), std::string::npos);
+}
+
+// The accuracy study's optimisation front (bench accuracy --optimization-front): each point is an
+// optimisation validated from rest on the study's model; the front is the non-dominated subset.
+TEST(OptimizeBench, OptimizationFrontPointsAreValidatedFromRestAndNonDominated) {
+  const core::Design dome = design::import_reference_file(UMBRELLA_DATA_DIR "/hemisphere_5t.json.gz");
+  EXPECT_THROW(studies::optimization_front(dome, 6, {"fit+energy+force"}), InvalidInput);  // not fit + energy
+  const auto front = studies::optimization_front(
+      dome, 6, {"fit+energy", "fit+energy beta=1e7 + max-dev stage, coarse 1e-4"});
+  ASSERT_EQ(front.size(), 2u);
+  int on = 0;
+  for (const auto& p : front) {
+    ASSERT_TRUE(p.error.empty()) << p.config << ": " << p.error;
+    EXPECT_TRUE(p.validated) << p.config;
+    EXPECT_GT(p.iterations, 0);
+    EXPECT_TRUE(std::isfinite(p.deployments) && p.deployments > 0) << p.config;
+    EXPECT_TRUE(p.deviation_from_rest > 0 && p.deviation_from_rest < 0.0134) << p.config;  // below the input
+    on += p.on_front;
+  }
+  EXPECT_GE(on, 1);
+  // A point off the front is beaten on both axes by the other one.
+  for (std::size_t a = 0; a < 2; ++a)
+    if (!front[a].on_front) {
+      const auto& b = front[1 - a];
+      EXPECT_TRUE(b.deployments <= front[a].deployments &&
+                  b.deviation_from_rest <= front[a].deviation_from_rest);
+    }
 }
 
 }  // namespace

@@ -12,6 +12,7 @@
 #include "umbrella/io/html_report.hpp"
 #include "umbrella/io/json_io.hpp"
 #include "umbrella/simulate/deployment.hpp"
+#include "umbrella/studies/optimize_study.hpp"
 
 namespace umbrella::studies {
 namespace {
@@ -303,6 +304,49 @@ StudyStatus run_accuracy_study(const AccuracyStudyOptions& o, const core::Design
   md << "\nThe default is " << (default_on_front ? "on" : "NOT on")
      << " the measured Pareto front (error against time, lower left is better).\n";
   const std::string base = (fs::path(o.out) / "accuracy").string();
+  nlohmann::json front_list = nlohmann::json::array();
+  if (o.optimization_front) {
+    const Config& def = configs.front();
+    const std::vector<OptimizationFrontPoint> front =
+        optimization_front(d, def.subdivisions, o.optimization_only);
+    std::ostringstream fcsv;
+    fcsv << "# the design optimisation's speed/accuracy front; deviations relative to the target bbox "
+            "diagonal ("
+         << diag
+         << " mm), times s, deployments = CPU time over one from-rest deployment of the optimised design\n"
+         << "config,error,iterations,seconds,deployments,validated,deviation_from_rest_max_rel,on_front\n";
+    md << "\n## The design optimisation's speed/accuracy front\n\nEach row optimises the heights (fit + "
+          "energy, two heights, L-BFGS; `bench optimize`'s configurations) from the default deployment ("
+       << def.subdivisions
+       << " edges per segment), then deploys the optimised design from rest on that model (tolerance 1e-8, "
+          "final check) and measures its max deviation. Cost: the optimisation's time over that "
+          "deployment's, "
+          "CPU seconds in this process. *Front*: no other row is both cheaper and closer.\n\n"
+       << "| configuration | its | time (s) | × deployment | max deviation from rest | front |\n"
+       << "|---|---|---|---|---|---|\n";
+    for (const auto& p : front) {
+      fcsv << '"' << p.config << "\",\"" << p.error << "\"," << p.iterations << ',' << p.seconds << ','
+           << p.deployments << ',' << (p.validated ? 1 : 0) << ',' << p.deviation_from_rest << ','
+           << (p.on_front ? 1 : 0) << '\n';
+      if (p.error.empty())
+        md << "| " << p.config << " | " << p.iterations << " | " << num(p.seconds) << " | "
+           << num(p.deployments) << " | "
+           << (p.validated ? num(100 * p.deviation_from_rest, 4) + " %" : "not converged") << " | "
+           << (p.on_front ? "yes" : "") << " |\n";
+      else
+        md << "| " << p.config << " | error: " << p.error << " | | | | |\n";
+      front_list.push_back({{"config", p.config},
+                            {"error", p.error},
+                            {"iterations", p.iterations},
+                            {"seconds", p.seconds},
+                            {"deployments", p.deployments},
+                            {"validated", p.validated},
+                            {"deviation_from_rest_max_rel", p.deviation_from_rest},
+                            {"on_front", p.on_front}});
+    }
+    core::write_file_atomically((fs::path(o.out) / "optimization-front.csv").string(),
+                                [&](std::ostream& os) { os << fcsv.str(); });
+  }
   core::write_file_atomically(base + ".csv", [&](std::ostream& os) { os << csv.str(); });
   core::write_file_atomically(base + ".md", [&](std::ostream& os) { os << md.str(); });
   const std::string svg = pareto_svg(rows, "speed vs accuracy: " + fs::path(o.design).filename().string());
@@ -319,7 +363,8 @@ StudyStatus run_accuracy_study(const AccuracyStudyOptions& o, const core::Design
                                     {"seconds", reference.seconds},
                                     {"deviation_max_rel", reference.deviation_max}}},
                                   {"default_on_front", default_on_front},
-                                  {"rows", list}});
+                                  {"rows", list},
+                                  {"optimization_front", front_list}});
   spdlog::info("wrote {}.csv/.svg/.md/.json; default {} the Pareto front", base,
                default_on_front ? "on" : "not on");
   return StudyStatus::Ok;

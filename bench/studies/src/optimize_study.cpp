@@ -58,7 +58,10 @@ std::vector<OptimizeConfig> all_configs() {
       {"fit+energy beta=1e7 + max-dev stage, coarse 1e-4", false, false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-4},
       // The cheap model: 5 edges per segment (the minimum), validated at the study's 10.
       {"fit+energy at 5 edges/segment", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 0, 5},
-      {"fit+energy at 5 edges/segment, coarse 1e-4", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-4, 5}};
+      {"fit+energy at 5 edges/segment, coarse 1e-4", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-4, 5},
+      // Every saving at once: the cheap model, coarse equilibria and the max-deviation stage.
+      {"fit+energy beta=1e7 + max-dev stage at 5 edges/segment, coarse 1e-4", false, false, A::Lbfgs, "", 1e7,
+       12, 1e9, 1e-4, 5}};
 }
 
 struct OptimizeRow {
@@ -143,6 +146,25 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
   return row;
 }
 
+// The speed/accuracy front of the fit + energy rows (issue 22: the user's trade): a row is on it
+// when no other row is both cheaper (CPU, × deployment) and closer from rest. The force rows
+// trade the fit for the plates' tension, so they are not compared with these.
+std::vector<bool> speed_accuracy_front(const std::vector<OptimizeRow>& rows) {
+  auto cost = [](const OptimizeRow& r) { return r.total_cpu_s / r.deployment_cpu_s; };
+  auto comparable = [](const OptimizeRow& r) { return r.error.empty() && r.validated && !r.config.force; };
+  std::vector<bool> on_front(rows.size(), false);
+  for (std::size_t a = 0; a < rows.size(); ++a) {
+    if (!comparable(rows[a])) continue;
+    bool dominated = false;
+    for (std::size_t b = 0; b < rows.size() && !dominated; ++b)
+      dominated = b != a && comparable(rows[b]) && cost(rows[b]) <= cost(rows[a]) &&
+                  rows[b].validated_max_rel <= rows[a].validated_max_rel &&
+                  (cost(rows[b]) < cost(rows[a]) || rows[b].validated_max_rel < rows[a].validated_max_rel);
+    on_front[a] = !dominated;
+  }
+  return on_front;
+}
+
 // The conditions of a measurement, for the report: UTC date, threads, 1-minute load average.
 std::string utc_now() {
   const std::time_t t = std::time(nullptr);
@@ -220,21 +242,7 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
   const double t0 = rows.empty() || !rows.front().error.empty() ? NAN : rows.front().total_s;
   const double load_end = load_average();
 
-  // The speed/accuracy front of the fit + energy rows (issue 22: the user's trade): a row is on it
-  // when no other row is both cheaper (CPU, × deployment) and closer from rest. The force rows
-  // trade the fit for the plates' tension, so they are not compared with these.
-  auto cost = [](const OptimizeRow& r) { return r.total_cpu_s / r.deployment_cpu_s; };
-  auto comparable = [](const OptimizeRow& r) { return r.error.empty() && r.validated && !r.config.force; };
-  std::vector<bool> on_front(rows.size(), false);
-  for (std::size_t a = 0; a < rows.size(); ++a) {
-    if (!comparable(rows[a])) continue;
-    bool dominated = false;
-    for (std::size_t b = 0; b < rows.size() && !dominated; ++b)
-      dominated = b != a && comparable(rows[b]) && cost(rows[b]) <= cost(rows[a]) &&
-                  rows[b].validated_max_rel <= rows[a].validated_max_rel &&
-                  (cost(rows[b]) < cost(rows[a]) || rows[b].validated_max_rel < rows[a].validated_max_rel);
-    on_front[a] = !dominated;
-  }
+  const std::vector<bool> on_front = speed_accuracy_front(rows);
   std::ostringstream csv, md;
   csv << "# umbrella-fab bench optimize; units: deviations relative to the target bounding-box diagonal, "
          "forces N, times s; time_ratio against the first row (same process)\n"
@@ -275,7 +283,8 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
         "(released) | max dev (from rest) | plates in tension (released / from rest) | front | authors "
         "|\n|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|\n";
   nlohmann::json list = nlohmann::json::array();
-  for (const auto& r : rows) {
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const OptimizeRow& r = rows[i];
     const auto& c = r.config;
     const auto& rep = r.report;
     const bool ok = r.error.empty();
@@ -287,8 +296,8 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
         << ',' << rep.before.total << ',' << rep.after.total << ',' << rep.deviation_after.max_rel << ','
         << r.validated_max_rel << ',' << r.validated_mean_rel << ',' << r.plates.tensile_count << ','
         << r.plates.min_compressive_force << ',' << r.released_max_rel << ','
-        << r.released_plates.tensile_count << ',' << (on_front[&r - rows.data()] ? 1 : 0) << ','
-        << csv_quote(r.error) << '\n';
+        << r.released_plates.tensile_count << ',' << (on_front[i] ? 1 : 0) << ',' << csv_quote(r.error)
+        << '\n';
     if (ok)
       md << "| " << c.name << " | " << rep.status << " | " << rep.iterations << " | " << rep.evaluations
          << " | " << rep.newton_iterations << " | " << bench_number(r.total_s) << " ("
@@ -298,7 +307,7 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
          << " | " << (r.released ? bench_number(100 * r.released_max_rel, 4) + " %" : "not converged")
          << " | " << (r.validated ? bench_number(100 * r.validated_max_rel, 4) + " %" : "not converged")
          << " | " << r.released_plates.tensile_count << " / " << r.plates.tensile_count << " | "
-         << (on_front[&r - rows.data()] ? "yes" : "") << " | " << c.authors << " |\n";
+         << (on_front[i] ? "yes" : "") << " | " << c.authors << " |\n";
     else
       md << "| " << c.name << " | error: " << md_escape(r.error) << " | | | | | | | | | | | | | " << c.authors
          << " |\n";
@@ -309,7 +318,7 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
          {"single_height", c.single_height},
          {"optimised_at_edges_per_segment",
           c.subdivisions > 0 ? c.subdivisions : dep.model.edges_per_segment},
-         {"on_speed_accuracy_front", on_front[&r - rows.data()]},
+         {"on_speed_accuracy_front", on_front[i]},
          {"error", r.error},
          {"report", ok ? design::optimization_report_to_json(rep) : nlohmann::json(nullptr)},
          {"time_ratio", ok && std::isfinite(t0) ? nlohmann::json(r.total_s / t0) : nlohmann::json(nullptr)},
@@ -382,6 +391,47 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
   for (const auto& r : rows)
     if (!r.error.empty()) return StudyStatus::NotConverged;
   return StudyStatus::Ok;
+}
+
+std::vector<OptimizationFrontPoint> optimization_front(const core::Design& d, int subdivisions,
+                                                       const std::vector<std::string>& only) {
+  for (const auto& name : only) {
+    bool known = false;
+    for (const auto& c : all_configs())
+      known |= c.name == name && !c.force && !c.single_height &&
+               c.algorithm == design::OptimizationAlgorithm::Lbfgs;
+    UMBRELLA_REQUIRE(known, "optimisation front: unknown configuration \"", name,
+                     "\" (the fit + energy L-BFGS configurations of bench optimize)");
+  }
+  simulate::DeploymentOptions dep;
+  dep.model.edges_per_segment = subdivisions;
+  simulate::Model deployed(d, dep.model);
+  const simulate::DeploymentReport before = simulate::deploy(deployed, dep);
+  if (!before.converged)
+    throw SolverError(str_cat("optimisation front: the input does not deploy: ", before.reason));
+  std::vector<OptimizeRow> rows;
+  for (const auto& c : all_configs()) {
+    if (c.force || c.single_height || c.algorithm != design::OptimizationAlgorithm::Lbfgs) continue;
+    if (!only.empty() && std::find(only.begin(), only.end(), c.name) == only.end()) continue;
+    spdlog::info("optimisation front: {}", c.name);
+    rows.push_back(run_config(c, d, deployed, dep, 100, design::ConvergenceRule{}.window));
+  }
+  const std::vector<bool> on_front = speed_accuracy_front(rows);
+  std::vector<OptimizationFrontPoint> out;
+  for (std::size_t i = 0; i < rows.size(); ++i) {
+    const OptimizeRow& r = rows[i];
+    OptimizationFrontPoint p;
+    p.config = r.config.name;
+    p.error = r.error;
+    p.validated = r.error.empty() && r.validated;
+    p.iterations = r.report.iterations;
+    p.seconds = r.total_s;
+    p.deployments = r.deployment_cpu_s > 0 ? r.total_cpu_s / r.deployment_cpu_s : NAN;
+    p.deviation_from_rest = r.validated_max_rel;
+    p.on_front = on_front[i];
+    out.push_back(p);
+  }
+  return out;
 }
 
 }  // namespace umbrella::studies

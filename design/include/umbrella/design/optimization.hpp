@@ -65,7 +65,7 @@ struct IterationRecord {
 /// max_iterations stays the cap; the report says which rule stopped (OptimizationReport::stop_reason).
 struct ConvergenceRule {
   int window = 10;                 ///< accepted iterations; 0 switches the rule off
-  double objective_change = 0.03;  ///< relative decrease of J over the window
+  double objective_change = 0.03;  ///< relative decrease of J over the window (>= 1: the deviation alone)
   double deviation_change = 0.01;  ///< relative improvement of the best max deviation over the window
   double gradient_ratio = 1e-3;    ///< projected gradient norm relative to the stage's first
   void validate() const;
@@ -108,13 +108,26 @@ struct OptimizationOptions {
   /// fit_power 2: no such stage (the authors' objective); otherwise p in [4, 32].
   double fit_power = 2.0;
   double fit_power_weight = 1e8;
+  /// With a fit-power stage, the least-squares stages before it only lead the design into the
+  /// minimax stage's basin: they stop once their best max deviation has improved by less than
+  /// `convergence.deviation_change` over this many accepted iterations while J fell by less than
+  /// 10 % in them (on the dome J creeps down in the energy term for 40 more iterations at a flat
+  /// deviation, and the minimax stage recovers the deviation in a few). 0: they stop by
+  /// `convergence` like any stage.
+  int lead_in_window = 5;
+  /// The fit-power stage's J is a smooth surrogate of the max deviation, so the stage stops by the
+  /// best max deviation alone, over this many accepted iterations, and (NLopt's methods) returns
+  /// its accepted iterate with the lowest max deviation, its start included, rather than the
+  /// lowest J: on the dome 10 more iterations lowered J by 3 % and raised the max deviation from
+  /// 0.200 to 0.217 %. newton-cg returns its lowest J. 0: by `convergence`.
+  int fit_power_window = 6;
   /// r_ref as a fraction of l0: points at that distance weigh as in least squares.
   double fit_power_reference = 2e-3;
-  /// Multi-fidelity (issue 22, the user's speed/accuracy trade): > 0 solves the equilibria of every
-  /// stage (first, attraction schedule, fit power) only to this |g| (1e-5: half the Newton
-  /// iterations per evaluation on the dome; the adjoint gradient is then that much less exact),
-  /// followed by a last, polish stage of at most `polish_iterations` accepted iterations at
-  /// `equilibrium.gradient_tolerance`. 0: off.
+  /// Multi-fidelity (issue 22, the user's speed/accuracy trade): > 0 solves the equilibria of the
+  /// least-squares stages (first, attraction schedule) only to this |g| (1e-5: half the Newton
+  /// iterations per evaluation on the dome; the adjoint gradient is then that much less exact).
+  /// The last stage runs at `equilibrium.gradient_tolerance`: the fit-power stage when there is
+  /// one, otherwise a polish stage of at most `polish_iterations` accepted iterations. 0: off.
   double coarse_tolerance = 0;
   int polish_iterations = 3;
   /// Attraction weight and jp of the simulation scene during optimisation (authors: 1e-3, 0.1).

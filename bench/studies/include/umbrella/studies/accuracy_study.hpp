@@ -7,6 +7,7 @@
 // configuration run in the same process. Outputs: accuracy.csv, accuracy.svg (error against
 // time, log-log, Pareto front marked), accuracy.md and accuracy.json.
 #include <string>
+#include <vector>
 
 #include "umbrella/core/design.hpp"
 #include "umbrella/studies/study.hpp"
@@ -19,6 +20,11 @@ struct AccuracyStudyOptions {
   int finest = 16;                  ///< edges per segment of the reference solution
   double finest_tolerance = 1e-10;  ///< Newton tolerance of the reference solution
   bool quick = false;               ///< fewer configurations (for large designs)
+  /// Also the design optimisation's speed/accuracy front (issue 22; optimize_study.hpp's
+  /// optimization_front on the default model): written to optimization-front.csv and into
+  /// accuracy.md and accuracy.json. Each point is a whole optimisation: minutes on the dome.
+  bool optimization_front = false;
+  std::vector<std::string> optimization_only;  ///< its configurations (empty: all of them)
 };
 
 /// Throws SolverError when the reference solution does not converge.

@@ -26,4 +26,24 @@ struct OptimizeStudyOptions {
 /// NotConverged when the input does not deploy or a configuration fails.
 StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design& d);
 
+/// One point of the optimisation's speed/accuracy trade (issue 22): a configuration's cost, in
+/// seconds and in deployments of the same optimised design measured right after it in the same
+/// process (CPU seconds, the steadier ratio), and the max deviation of the optimised design
+/// deployed from rest on the study's model (its edges per segment, tolerance 1e-8, final check).
+struct OptimizationFrontPoint {
+  std::string config;
+  std::string error;       ///< empty when it ran
+  bool validated = false;  ///< the from-rest deployment converged
+  int iterations = 0;
+  double seconds = 0, deployments = 0, deviation_from_rest = 0;
+  bool on_front = false;  ///< no other validated point is both cheaper and closer
+};
+
+/// The two-height, fit + energy configurations of bench optimize that use L-BFGS (least squares
+/// or the max-deviation stage; full model, coarse equilibria, the cheap rod model), run on `d`
+/// deployed at `subdivisions` edges per segment, and their front. `only` restricts them (names
+/// as in bench optimize). Throws SolverError when `d` does not deploy.
+std::vector<OptimizationFrontPoint> optimization_front(const core::Design& d, int subdivisions,
+                                                       const std::vector<std::string>& only = {});
+
 }  // namespace umbrella::studies
