@@ -233,7 +233,7 @@ void register_optimize(CLI::App& app, Action& action) {
       ->capture_default_str();
   sub->add_option("--fit-power", o->fit_power,
                   "a last stage for the maximum deviation: the fit's distances to the power p (a smooth "
-                  "minimax, 4..32; 8 on the dome) from the least-squares stages' best heights; 2: no such "
+                  "minimax, 4..32; 12 on the dome) from the least-squares stages' best heights; 2: no such "
                   "stage (the authors' objective)")
       ->check(CLI::Range(2.0, 32.0))
       ->capture_default_str();
