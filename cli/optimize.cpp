@@ -4,6 +4,7 @@
 
 #include <chrono>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <sstream>
 
@@ -131,6 +132,7 @@ void register_optimize(CLI::App& app, Action& action) {
     std::vector<double> attraction_schedule;
     double fit_power = 2, fit_power_weight = 1e8;
     int lead_in_window = 5, fit_power_window = 6;
+    int lead_in_subdivisions = 0;
     double coarse_tolerance = 0;
     int polish_iterations = 3;
     double ftol = 1e-7, xtol = 1e-7;
@@ -252,6 +254,13 @@ void register_optimize(CLI::App& app, Action& action) {
                   "--converge-deviation over this many iterations (0: by the --converge-* rule)")
       ->check(CLI::Range(0, 100000))
       ->capture_default_str();
+  sub->add_option(
+         "--lead-in-subdivisions", o->lead_in_subdivisions,
+         "multi-fidelity on a cheaper rod model: the least-squares stages on this many edges per "
+         "segment (5..--subdivisions - 1; the deployed state carried over, no deployment of its own), "
+         "then the last stage (--fit-power, or the --coarse-tolerance polish) on the full model; 0: off")
+      ->check(CLI::Range(0, 200))
+      ->capture_default_str();
   sub->add_flag(
       "--reachable", o->reachable,
       "optimise the state reached from rest (issue 18): after the optimisation, rounds of "
@@ -320,6 +329,11 @@ void register_optimize(CLI::App& app, Action& action) {
       for (const char* flag : {"--lead-in-window", "--fit-power-window"})
         UMBRELLA_REQUIRE(o->fit_power != 2 || sub->count(flag) == 0, flag, " needs --fit-power");
       opt.lead_in_window = o->lead_in_window;
+      UMBRELLA_REQUIRE(o->lead_in_subdivisions == 0 || o->fit_power != 2 || o->coarse_tolerance > 0,
+                       "--lead-in-subdivisions needs a last stage on the full model: --fit-power or "
+                       "--coarse-tolerance");
+      UMBRELLA_REQUIRE(o->lead_in_subdivisions == 0 || !o->reachable,
+                       "--lead-in-subdivisions and --reachable do not combine");
       opt.fit_power_window = o->fit_power_window;
       UMBRELLA_REQUIRE(o->coarse_tolerance > 0 || sub->count("--polish-iterations") == 0,
                        "--polish-iterations needs --coarse-tolerance");
@@ -354,12 +368,24 @@ void register_optimize(CLI::App& app, Action& action) {
       const simulate::Model& model = start.model;
       const auto plates_before = simulate::plate_forces(model);
 
-      design::HeightOptimizer hopt(model, opt);
-      spdlog::info(
-          "optimising {} heights ({}, objective {}, β = {:g}, γ = {:g}, ι = {:g}, force threshold {:.3g} N)",
-          hopt.num_variables(), o->algorithm, o->objective, opt.fit_weight, opt.energy_weight,
-          opt.force_weight, hopt.force_threshold() * std::pow(model.length_scale(), 2));
-      const design::OptimizationReport rep = design::run_height_optimization(hopt, opt);
+      std::unique_ptr<design::HeightOptimizer> owned;
+      design::OptimizationReport rep;
+      if (o->lead_in_subdivisions > 0) {
+        spdlog::info(
+            "optimising the heights ({}, objective {}): the lead-in on {} edges per segment, the last "
+            "stage on {}",
+            o->algorithm, o->objective, o->lead_in_subdivisions, model.options().edges_per_segment);
+        rep = design::run_multilevel_optimization(model, opt, o->lead_in_subdivisions, &owned);
+      } else {
+        owned = std::make_unique<design::HeightOptimizer>(model, opt);
+        spdlog::info(
+            "optimising {} heights ({}, objective {}, β = {:g}, γ = {:g}, ι = {:g}, force threshold {:.3g} "
+            "N)",
+            owned->num_variables(), o->algorithm, o->objective, opt.fit_weight, opt.energy_weight,
+            opt.force_weight, owned->force_threshold() * std::pow(model.length_scale(), 2));
+        rep = design::run_height_optimization(*owned, opt);
+      }
+      design::HeightOptimizer& hopt = *owned;
       spdlog::info("optimiser status {} after {} iterations / {} evaluations ({} rejected), {:.1f} s: {}",
                    rep.status, rep.iterations, rep.evaluations, rep.rejected_evaluations, rep.wall_time_s,
                    rep.stop_reason);

@@ -96,6 +96,14 @@ int run_pipeline(const RunOptions& o) {
     fit_stage.polish_iterations = c["optimize"]["polish_iterations"].get<int>();
     fit_stage.lead_in_window = c["optimize"]["lead_in_window"].get<int>();
     fit_stage.fit_power_window = c["optimize"]["fit_power_window"].get<int>();
+    const int lead_in_subdivisions = c["optimize"]["lead_in_subdivisions"].get<int>();
+    UMBRELLA_REQUIRE(lead_in_subdivisions == 0 || (lead_in_subdivisions >= 5 && lead_in_subdivisions <= 200),
+                     "optimize.lead_in_subdivisions must be 0 (off) or lie in [5, 200], got ",
+                     lead_in_subdivisions);
+    UMBRELLA_REQUIRE(
+        lead_in_subdivisions == 0 || fit_stage.fit_power != 2 || fit_stage.coarse_tolerance > 0,
+        "optimize.lead_in_subdivisions needs a last stage on the full model: optimize.fit_power or "
+        "optimize.coarse_tolerance");
     try {
       fit_stage.validate();
     } catch (const InvalidInput& e) {

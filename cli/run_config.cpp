@@ -66,6 +66,10 @@ nlohmann::json default_config() {
             // tolerance.
             {"coarse_tolerance", 0.0},
             {"polish_iterations", 3},
+            // Multi-fidelity on a cheaper rod model (optimize --lead-in-subdivisions): the
+            // least-squares stages on this many edges per segment, the last stage on the full
+            // model; 0: off.
+            {"lead_in_subdivisions", 0},
             // Optimise the state reached from rest (optimize --reachable, issue 18): rounds of
             // reachable_every iterations (reachable_algorithm), each followed by a plan from rest
             // with insertion orders and reachable_supports posts (empty: none); the optimiser goes

@@ -2,6 +2,7 @@
 #include <spdlog/spdlog.h>
 
 #include <cstdio>
+#include <memory>
 #include <optional>
 
 #include "deployed_input.hpp"
@@ -79,8 +80,18 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   opt.validate();
   const bool reachable = oc["reachable"].get<bool>();
   const design::ReachableOptions ro = reachable ? reachable_options(oc) : design::ReachableOptions{};
-  design::HeightOptimizer hopt(model, opt);
-  const design::OptimizationReport rep = design::run_height_optimization(hopt, opt);
+  const int lead_in_subdivisions = oc["lead_in_subdivisions"].get<int>();
+  UMBRELLA_REQUIRE(lead_in_subdivisions == 0 || !reachable,
+                   "optimize.lead_in_subdivisions and optimize.reachable do not combine");
+  std::unique_ptr<design::HeightOptimizer> owned;
+  design::OptimizationReport rep;
+  if (lead_in_subdivisions > 0) {
+    rep = design::run_multilevel_optimization(model, opt, lead_in_subdivisions, &owned);
+  } else {
+    owned = std::make_unique<design::HeightOptimizer>(model, opt);
+    rep = design::run_height_optimization(*owned, opt);
+  }
+  design::HeightOptimizer& hopt = *owned;
   bar.finish(
       str_cat("NLopt ", rep.status, ", ", rep.iterations, " iterations, ", rep.evaluations, " equilibria"));
   if (rep.rejected_evaluations > 0)
@@ -122,6 +133,7 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"polish_iterations", opt.polish_iterations},
       {"lead_in_window", opt.lead_in_window},
       {"fit_power_window", opt.fit_power_window},
+      {"lead_in_subdivisions", lead_in_subdivisions},
       {"max_iterations", opt.max_iterations},
       {"start", start}};
   j.update(design::optimization_report_to_json(rep));

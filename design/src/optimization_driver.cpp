@@ -172,6 +172,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   // The fit-power stage decides the result, so with coarse_tolerance it runs at the full tolerance
   // and takes the polish's place.
   if (coarse && !power) plan.push_back({StageKind::Polish, 0, options.polish_iterations});
+  const bool has_final = plan.back().kind == StageKind::FitPower || plan.back().kind == StageKind::Polish;
+  if (options.stages == OptimizationStages::LeadIn && has_final) plan.pop_back();
+  if (options.stages == OptimizationStages::Final) plan.erase(plan.begin(), plan.end() - 1);
   const double full_tolerance = hopt.equilibrium_tolerance();
   auto stage_mark = [&]() {
     StageSummary s;
@@ -192,6 +195,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
                                               : "attraction";
     s.attraction = st.kind == StageKind::Attraction ? st.attraction : hopt.simulation_attraction();
     s.equilibrium_tolerance = hopt.equilibrium_tolerance();
+    s.edges_per_segment = hopt.model().options().edges_per_segment;
     s.iterations = now.iterations - mark.iterations;
     s.newton_iterations = now.newton_iterations - mark.newton_iterations;
     s.equilibrium_solves = now.equilibrium_solves - mark.equilibrium_solves;
@@ -201,12 +205,15 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     s.status = rep.status;
     s.stop_reason = rep.stop_reason.empty() ? stop_reason_of_status(rep.status, options) : rep.stop_reason;
     if (st.kind == StageKind::Polish && rep.status == "MAX_ITERATIONS") {
-      // The polish's cap is its designed end: the run's status is the coarse stage's.
+      // The polish's cap is its designed end: the run's status is the coarse stage's (a polish
+      // alone, OptimizationStages::Final, has none before it).
       s.stop_reason = str_cat("polished for ", st.max_iterations,
                               " iterations at the full equilibrium tolerance (polish_iterations)");
-      const StageSummary& before = rep.stages.back();  // the last coarse stage
-      if (before.status == "CONVERGED") rep.status = before.status;
-      rep.stop_reason = str_cat(before.stop_reason, "; then ", s.stop_reason);
+      if (!rep.stages.empty()) {
+        const StageSummary& before = rep.stages.back();  // the last coarse stage
+        if (before.status == "CONVERGED") rep.status = before.status;
+        rep.stop_reason = str_cat(before.stop_reason, "; then ", s.stop_reason);
+      }
     }
     rep.stages.push_back(s);
     mark = now;
@@ -251,7 +258,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     // measured on the reference saddle, the result stayed at the first attraction, 1e-3, and its
     // released state was 4.76 % where the tracked one read 2.28 %).
     for (std::size_t stage = 0; stage < plan.size(); ++stage) {
-      if (stage > 0) enter_stage(stage);
+      if (stage > 0 || plan[0].kind != StageKind::First) enter_stage(stage);
       rep.stop_reason.clear();
       OptimizationOptions staged = options;
       staged.max_iterations = rep.iterations + plan[stage].max_iterations;  // budgets apply per stage
@@ -341,7 +348,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     ctx.stage_iterations0 = rep.iterations;
     ctx.stage_max_iterations = plan[stage].max_iterations;
     const int stage_evaluations0 = ctx.evaluations;
-    if (stage > 0) enter_stage(stage);
+    if (stage > 0 || plan[0].kind != StageKind::First) enter_stage(stage);
     ctx.track_deviation = plan[stage].kind == StageKind::FitPower;
     if (ctx.track_deviation) {  // the stage's start is a candidate too
       ctx.best_deviation = hopt.deviation().max_rel;

@@ -112,6 +112,7 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
                       {"stop_reason", s.stop_reason},
                       {"attraction", s.attraction},
                       {"equilibrium_tolerance", s.equilibrium_tolerance},
+                      {"edges_per_segment", s.edges_per_segment},
                       {"iterations", s.iterations},
                       {"newton_iterations", s.newton_iterations},
                       {"equilibrium_solves", s.equilibrium_solves},

@@ -106,6 +106,7 @@ py::tuple optimize(const py::object& input, const py::kwargs& kwargs) {
   design::OptimizationOptions opt = optimization_options(kw);
   const bool subdivisions_given = kw.has("subdivisions");
   const int subdivisions = kw.get<int>("subdivisions", 10);
+  const int lead_in_subdivisions = kw.get<int>("lead_in_subdivisions", 0);
   const auto progress = std::make_shared<Callback>(kw.raw("callback"));
   kw.finish();
   opt.on_iteration = [progress](const design::IterationRecord& r) {
@@ -117,9 +118,15 @@ py::tuple optimize(const py::object& input, const py::kwargs& kwargs) {
   double threshold_n = 0;
   {
     py::gil_scoped_release nogil;
-    design::HeightOptimizer hopt(*start.model, opt);
-    threshold_n = hopt.force_threshold() * std::pow(start.model->length_scale(), 2);
-    rep = design::run_height_optimization(hopt, opt);
+    if (lead_in_subdivisions > 0) {
+      std::unique_ptr<design::HeightOptimizer> last;
+      rep = design::run_multilevel_optimization(*start.model, opt, lead_in_subdivisions, &last);
+      threshold_n = last->force_threshold() * std::pow(start.model->length_scale(), 2);
+    } else {
+      design::HeightOptimizer hopt(*start.model, opt);
+      threshold_n = hopt.force_threshold() * std::pow(start.model->length_scale(), 2);
+      rep = design::run_height_optimization(hopt, opt);
+    }
   }
   nlohmann::json j = {
       {"format", "umbrella-fab/optimize-report"},
@@ -153,7 +160,9 @@ void bind_optimize(py::module_& m) {
       "equilibrium_iterations, max_height_step, attraction_schedule, fit_power (2: off; 4..32: a last stage "
       "for the maximum deviation) and fit_power_weight (1e8), lead_in_window (5) and fit_power_window (6) "
       "(the stages before it and it stop once the best max deviation is flat over that many iterations), "
-      "coarse_tolerance (0: off; multi-fidelity) and polish_iterations (3), subdivisions (Design start); "
+      "coarse_tolerance (0: off; multi-fidelity) and polish_iterations (3), lead_in_subdivisions (0: off; "
+      "the least-squares stages on a cheaper rod model, the last stage on the full one), subdivisions "
+      "(Design start); "
       "callback(record) once per accepted iteration. Returns (Design, report dict). The optimised design "
       "is not validated here: deploy it (as run's validate stage does).");
 }

@@ -80,6 +80,8 @@ def test_optimize_bad_input(dome, dome_deployed):
         uf.optimize(dome_deployed, fit_power=3)
     with pytest.raises(ValueError, match="lead-in window"):
         uf.optimize(dome_deployed, fit_power=12, lead_in_window=-1)
+    with pytest.raises(ValueError, match="needs a final stage on the full one"):
+        uf.optimize(dome_deployed, lead_in_subdivisions=5)
 
 
 def test_optimize_max_deviation_stage_is_reported(dome_deployed):

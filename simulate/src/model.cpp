@@ -3,6 +3,7 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 
 #include "model_terminals.hpp"
 #include "umbrella/core/error.hpp"
@@ -189,6 +190,117 @@ void Model::set_state_from(const ModelState& s, double source_length_scale) {
     x_.segment<3>(js.dof) *= k;  // position (then ω and α: angles)
     for (std::size_t t = 0; t < js.terminals.size(); ++t) x_[js.dof + 7 + static_cast<int>(t)] *= k;
   }
+}
+
+namespace {
+// A polyline with its cumulative arclength, for resampling a rod's centreline.
+struct Polyline {
+  const std::vector<Vec3>& v;
+  std::vector<double> s;  // arclength at each vertex
+  explicit Polyline(const std::vector<Vec3>& vertices) : v(vertices), s(vertices.size(), 0.0) {
+    for (std::size_t i = 1; i < v.size(); ++i) s[i] = s[i - 1] + (v[i] - v[i - 1]).norm();
+  }
+  // The edge containing arclength t (clamped) and the point there.
+  std::size_t edge_at(double t) const {
+    const auto it = std::upper_bound(s.begin(), s.end(), t);
+    const std::size_t i = it == s.begin() ? 0 : static_cast<std::size_t>(it - s.begin()) - 1;
+    return std::min(i, v.size() - 2);
+  }
+  // The point at arclength t on the cubic Hermite (Catmull-Rom) curve through the vertices: a
+  // straight interpolation would leave a kink at every source vertex, bending energy that a finer
+  // discretisation does not have (+22 % from 10 to 16 edges on the dome, +8 % with the cubic).
+  Vec3 point_at(double t) const {
+    const std::size_t e = edge_at(t);
+    const double len = s[e + 1] - s[e];
+    const double u = len > 0 ? std::clamp((t - s[e]) / len, 0.0, 1.0) : 0.0;
+    auto tangent = [&](std::size_t i) -> Vec3 {  // per unit arclength, scaled to this edge below
+      const std::size_t lo = i == 0 ? 0 : i - 1, hi = std::min(i + 1, v.size() - 1);
+      const double ds = s[hi] - s[lo];
+      return ds > 0 ? Vec3((v[hi] - v[lo]) / ds) : Vec3::Zero();
+    };
+    const Vec3 m0 = len * tangent(e), m1 = len * tangent(e + 1);
+    const double u2 = u * u, u3 = u2 * u;
+    return (2 * u3 - 3 * u2 + 1) * v[e] + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * v[e + 1] +
+           (u3 - u2) * m1;
+  }
+  // Arclength of the point of the polyline closest to p.
+  double arclength_of(const Vec3& p) const {
+    double best = std::numeric_limits<double>::infinity(), at = 0;
+    for (std::size_t e = 0; e + 1 < v.size(); ++e) {
+      const Vec3 d = v[e + 1] - v[e];
+      const double len2 = d.squaredNorm();
+      const double u = len2 > 0 ? std::clamp((p - v[e]).dot(d) / len2, 0.0, 1.0) : 0.0;
+      const double dist = (v[e] + u * d - p).squaredNorm();
+      if (dist < best) {
+        best = dist;
+        at = s[e] + u * (s[e + 1] - s[e]);
+      }
+    }
+    return at;
+  }
+};
+}  // namespace
+
+void Model::set_state_from_model(const Model& src) {
+  UMBRELLA_REQUIRE(src.joints_.size() == joints_.size() && src.segments_.size() == segments_.size() &&
+                       src.terminals_.size() == terminals_.size(),
+                   "state transfer: the source model is of another design (", src.joints_.size(), " joints, ",
+                   src.segments_.size(), " segments; this one ", joints_.size(), ", ", segments_.size(), ")");
+  for (std::size_t j = 0; j < joints_.size(); ++j)
+    UMBRELLA_REQUIRE(src.joints_[j].terminals.size() == joints_[j].terminals.size(), "state transfer: joint ",
+                     j, " has another number of rods in the source model");
+  const double k = src.length_scale_ / length_scale_;  // source units → ours
+  const RodGeometry g = src.rod_geometry();            // the source's pending ω and θ included
+  // Joints: position, frame with the pending rotation folded in, opening angle; ω = 0.
+  for (std::size_t j = 0; j < joints_.size(); ++j) {
+    const JointState& sj = src.joints_[j];
+    JointState& dj = joints_[j];
+    x_.segment<3>(dj.dof) = k * src.x_.segment<3>(sj.dof);
+    const Vec3 w = src.x_.segment<3>(sj.dof + 3);
+    dj.frame = sj.frame;
+    if (w.squaredNorm() > 0)
+      for (int c = 0; c < 3; ++c) dj.frame.col(c) = rotate_vec(w, sj.frame.col(c));
+    x_.segment<3>(dj.dof + 3).setZero();
+    x_[dj.dof + 6] = src.x_[sj.dof + 6];
+  }
+  // Terminal edges keep their strain: length × (our rest edge / the source's).
+  for (std::size_t t = 0; t < terminals_.size(); ++t) {
+    const double ratio = segments_[terminals_[t].segment].rest_edge_length /
+                         src.segments_[src.terminals_[t].segment].rest_edge_length;
+    x_[terminals_[t].length_dof] = src.x_[src.terminals_[t].length_dof] * k * ratio;
+  }
+  // Interior vertices along the source centreline, evenly spaced between our terminal edges
+  // (their inner ends are placed by the joints above).
+  for (std::size_t s = 0; s < segments_.size(); ++s) {
+    SegmentState& st = segments_[s];
+    const int n = st.edges;
+    std::vector<Vec3> scaled = g.vertices[s];
+    for (auto& p : scaled) p *= k;
+    const Polyline line(scaled);
+    const auto a = terminal_value(*this, terminals_[st.terminal[0]], x_);
+    const auto b = terminal_value(*this, terminals_[st.terminal[1]], x_);
+    const double s1 = line.arclength_of(to_vec(a.xb)), s2 = line.arclength_of(to_vec(b.xa));
+    std::vector<Vec3> V(n + 1);
+    V[0] = to_vec(a.xa);
+    V[1] = to_vec(a.xb);
+    V[n - 1] = to_vec(b.xa);
+    V[n] = to_vec(b.xb);
+    for (int v = 2; v <= n - 2; ++v) {
+      V[v] = line.point_at(s1 + (s2 - s1) * (v - 1) / (n - 2));
+      x_.segment<3>(st.dof + 3 * (v - 2)) = V[v];
+    }
+    // Interior edges: the source director at the edge's midpoint, made normal to our tangent.
+    for (int e = 1; e <= n - 2; ++e) {
+      const Vec3 t = (V[e + 1] - V[e]).normalized();
+      const std::size_t se = line.edge_at(line.arclength_of(0.5 * (V[e] + V[e + 1])));
+      Vec3 d1 = g.d1[s][se] - g.d1[s][se].dot(t) * t;
+      if (d1.squaredNorm() < 1e-20) d1 = t.unitOrthogonal();
+      st.ref_tangent[e] = t;
+      st.ref_director[e] = d1.normalized();
+      x_[st.dof + 3 * (n - 3) + e - 1] = 0.0;
+    }
+  }
+  reset_parametrization();  // the terminal edges' reference frames
 }
 
 void Model::apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t) {

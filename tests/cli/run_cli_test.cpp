@@ -748,6 +748,12 @@ TEST(RunCli, BadInputExitsWith2AndNamesTheProblem) {
             std::string::npos)
       << slurp(tmp.file("log"));
 
+  std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"lead_in_subdivisions": 5}})";
+  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
+  EXPECT_NE(slurp(tmp.file("log")).find("optimize.lead_in_subdivisions needs a last stage on the full model"),
+            std::string::npos)
+      << slurp(tmp.file("log"));
+
   EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --objective fit,stress", tmp.file("log")), 2);
   EXPECT_NE(slurp(tmp.file("log")).find("--objective: \"stress\" is not one of fit, energy, force"),
             std::string::npos)

@@ -462,6 +462,54 @@ TEST(HeightOptimizer, CoarseLeadInThenFitPowerStageAtFullToleranceKeepsItsCloses
   EXPECT_THROW(bad.validate(), InvalidInput);
 }
 
+// Issue 22's multi-fidelity on a cheaper rod model: the lead-in on 5 edges per segment, the
+// max-deviation stage on 8 (the test dome carried up to 8 edges stands for the full model): the
+// report's stages say which model each ran on, the iterations continue, the final stage improves
+// on the lead-in's deviation, and the design deploys from rest on the full model.
+TEST(HeightOptimizer, MultilevelRunsTheLeadInOnTheCheapModelAndTheFinalStageOnTheFull) {
+  simulate::ModelOptions mo;
+  mo.edges_per_segment = 8;
+  simulate::Model full(dome(), mo);
+  full.set_state_from_model(deployed_dome());
+  OptimizationOptions o;
+  o.fit_weight = 1e7;
+  o.fit_power = 12;
+  o.fit_power_weight = 1e9;
+  o.coarse_tolerance = 1e-4;
+  std::unique_ptr<HeightOptimizer> last;
+  const OptimizationReport r = run_multilevel_optimization(full, o, 5, &last);
+  ASSERT_EQ(r.stages.size(), 2u);
+  EXPECT_EQ(r.stages[0].name, "first");
+  EXPECT_EQ(r.stages[0].edges_per_segment, 5);
+  EXPECT_EQ(r.stages[0].equilibrium_tolerance, 1e-4);
+  EXPECT_EQ(r.stages[1].name, "fit_power");
+  EXPECT_EQ(r.stages[1].edges_per_segment, 8);
+  EXPECT_EQ(r.stages[1].equilibrium_tolerance, o.equilibrium.gradient_tolerance);
+  ASSERT_TRUE(last);
+  EXPECT_EQ(last->model().options().edges_per_segment, 8);
+  EXPECT_EQ(r.iterations, r.stages[0].iterations + r.stages[1].iterations);
+  for (std::size_t k = 1; k < r.history.size(); ++k)
+    EXPECT_GT(r.history[k].iteration, r.history[k - 1].iteration);
+  EXPECT_EQ(r.fit_power_stage_iteration, r.stages[0].iterations);
+  std::printf(
+      "multilevel: lead-in %d iterations at 5 edges, fit-power stage %d at 8: %.4f %% -> %.4f %%, %.1f s\n",
+      r.stages[0].iterations, r.stages[1].iterations, 100 * r.fit_power_stage_start_deviation,
+      100 * r.deviation_after.max_rel, r.wall_time_s);
+  EXPECT_LT(r.deviation_after.max_rel, r.fit_power_stage_start_deviation);
+  simulate::DeploymentOptions dep;
+  dep.model = mo;
+  simulate::Model check(design_with_heights(dome(), r.top_mm, r.bottom_mm), dep.model);
+  const simulate::DeploymentReport val = simulate::deploy(check, dep);
+  ASSERT_TRUE(val.converged) << val.reason;
+  std::printf("validated from rest at 8 edges: max deviation %.4f %%\n", 100 * val.deviation.max_rel);
+  EXPECT_LT(val.deviation.max_rel, 0.0023);  // the least-squares optimum is 0.24 % from rest
+  // Bad settings are refused before any solve.
+  OptimizationOptions no_final;
+  EXPECT_THROW(run_multilevel_optimization(full, no_final, 5), InvalidInput);
+  EXPECT_THROW(run_multilevel_optimization(full, o, 8), InvalidInput);
+  EXPECT_THROW(run_multilevel_optimization(full, o, 4), InvalidInput);
+}
+
 // Issue 22's multi-fidelity: the first stage's equilibria solved to |g| < 1e-5 only, then a polish
 // of at most 3 iterations at 1e-8. Against the same optimisation at 1e-8 throughout: fewer Newton
 // iterations per equilibrium solve in the coarse stage, a design as good from rest.
@@ -638,6 +686,10 @@ TEST(OptimizeCli, BadObjectiveAndWeightsAreBadInput) {
   r = run_cli("optimize " + in + " -o " + out + " --fit-power-weight 1e9");
   EXPECT_EQ(r.first, 2) << r.second;
   EXPECT_NE(r.second.find("--fit-power-weight needs --fit-power"), std::string::npos) << r.second;
+  r = run_cli("optimize " + in + " -o " + out + " --lead-in-subdivisions 5");
+  EXPECT_EQ(r.first, 2) << r.second;
+  EXPECT_NE(r.second.find("--lead-in-subdivisions needs a last stage on the full model"), std::string::npos)
+      << r.second;
   r = run_cli("optimize " + in + " -o " + out + " --lead-in-window 3");
   EXPECT_EQ(r.first, 2) << r.second;
   EXPECT_NE(r.second.find("--lead-in-window needs --fit-power"), std::string::npos) << r.second;

@@ -7,6 +7,7 @@
 #include <ctime>
 #include <filesystem>
 #include <iomanip>
+#include <memory>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -34,6 +35,9 @@ struct OptimizeConfig {
   /// > 0: optimise on a cheaper rod model with this many edges per segment (deployed at it, inside
   /// the timed cost), validated from rest at the study's --subdivisions like every row.
   int subdivisions = 0;
+  /// > 0: run_multilevel_optimization: the lead-in on this many edges per segment (the deployed
+  /// state carried down), the final stage on the study's model (carried up).
+  int lead_in_subdivisions = 0;
 };
 
 std::vector<OptimizeConfig> all_configs() {
@@ -61,7 +65,12 @@ std::vector<OptimizeConfig> all_configs() {
       {"fit+energy at 5 edges/segment, coarse 1e-4", false, false, A::Lbfgs, "", 1e6, 2, 1e8, 1e-4, 5},
       // Every saving at once: the cheap model, coarse equilibria and the max-deviation stage.
       {"fit+energy beta=1e7 + max-dev stage at 5 edges/segment, coarse 1e-4", false, false, A::Lbfgs, "", 1e7,
-       12, 1e9, 1e-4, 5}};
+       12, 1e9, 1e-4, 5},
+      // The lead-in on the cheap model, the max-deviation stage on the full one (state transfers).
+      {"fit+energy beta=1e7, lead-in at 5 edges/segment coarse 1e-4, max-dev stage at the study's", false,
+       false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-4, 0, 5},
+      {"fit+energy, lead-in at 5 edges/segment coarse 1e-4, polish at the study's", false, false, A::Lbfgs,
+       "", 1e6, 2, 1e8, 1e-4, 0, 5}};
 }
 
 struct OptimizeRow {
@@ -116,9 +125,15 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
       if (!r.converged)
         throw SolverError(str_cat("the design does not deploy at ", c.subdivisions, " edges: ", r.reason));
     }
-    design::HeightOptimizer hopt(cheap ? *cheap : deployed, opt);
-    row.setup_s = seconds_since(t0);
-    row.report = design::run_height_optimization(hopt, opt);
+    std::unique_ptr<design::HeightOptimizer> owned;
+    if (c.lead_in_subdivisions > 0) {
+      row.report = design::run_multilevel_optimization(deployed, opt, c.lead_in_subdivisions, &owned);
+    } else {
+      owned = std::make_unique<design::HeightOptimizer>(cheap ? *cheap : deployed, opt);
+      row.setup_s = seconds_since(t0);
+      row.report = design::run_height_optimization(*owned, opt);
+    }
+    design::HeightOptimizer& hopt = *owned;
     row.total_s = seconds_since(t0);
     row.total_cpu_s = cpu_seconds_since(c0);
     row.profile = hopt.profile();

@@ -31,6 +31,16 @@ namespace umbrella::design {
 /// NLopt's gradient algorithms, and our bound-constrained trust-region Newton-CG with exact
 /// Hessian-vector products (NLopt has no Hessian interface).
 enum class OptimizationAlgorithm { Lbfgs, Mma, Slsqp, TNewton, NewtonCg };
+
+/// Which of an optimisation's stages run (OptimizationOptions::stages). A run splits into the
+/// lead-in (the least-squares stages: the first and the attraction schedule's) and the final
+/// stage (the fit-power stage, or with coarse_tolerance the polish): run_multilevel_optimization
+/// runs the lead-in on a cheaper rod model and the final stage on the full one.
+enum class OptimizationStages {
+  All,
+  LeadIn,  ///< the least-squares stages only (with the lead-in rule when fit_power is set)
+  Final    ///< the final stage only (the fit-power stage, else the polish, else the first stage)
+};
 const char* to_string(OptimizationAlgorithm a);
 /// "lbfgs", "mma", "slsqp", "tnewton", "newton-cg"; throws InvalidInput naming the value otherwise.
 OptimizationAlgorithm optimization_algorithm_from_string(const std::string& s);
@@ -123,6 +133,7 @@ struct OptimizationOptions {
   int fit_power_window = 6;
   /// r_ref as a fraction of l0: points at that distance weigh as in least squares.
   double fit_power_reference = 2e-3;
+  OptimizationStages stages = OptimizationStages::All;
   /// Multi-fidelity (issue 22, the user's speed/accuracy trade): > 0 solves the equilibria of the
   /// least-squares stages (first, attraction schedule) only to this |g| (1e-5: half the Newton
   /// iterations per evaluation on the dome; the adjoint gradient is then that much less exact).
@@ -271,6 +282,7 @@ struct StageSummary {
                      ///< ran coarse)
   std::string status, stop_reason;  ///< how the stage ended
   double attraction = 0, equilibrium_tolerance = 0;
+  int edges_per_segment = 0;  ///< of the rod model it ran on (run_multilevel_optimization: two)
   int iterations = 0, newton_iterations = 0, equilibrium_solves = 0;
   double time_s = 0;
   double best_total = 0;         ///< best J at its end (in that stage's form)
@@ -313,6 +325,21 @@ OptimizationReport run_height_optimization(HeightOptimizer& opt, const Optimizat
 /// options.attraction_schedule.
 OptimizationReport run_height_optimization(HeightOptimizer& opt, const OptimizationOptions& options,
                                            const Eigen::VectorXd& start);
+
+/// Issue 22's multi-fidelity on a cheaper rod model: the lead-in (OptimizationStages::LeadIn) on a
+/// model of the same design with `cheap_edges_per_segment` edges per segment, started from
+/// `deployed`'s state carried down (Model::set_state_from_model: no deployment of its own), then
+/// the final stage (OptimizationStages::Final: the fit-power stage, or the polish) on a model like
+/// `deployed`'s with the lead-in's heights, from the cheap optimum's equilibrium carried up. The
+/// report covers both in order (stages, with their edges per segment; iterations; history; costs,
+/// the transfers and the second optimiser's setup included in wall_time_s); `before` is the cheap
+/// model's start, `after` and the heights the full model's. Throws InvalidInput when options have
+/// no final stage (neither fit_power nor coarse_tolerance) or the cheap model is not cheaper.
+/// `final_optimizer` (optional) receives the full model's optimiser at its best equilibrium.
+OptimizationReport run_multilevel_optimization(const simulate::Model& deployed,
+                                               const OptimizationOptions& options,
+                                               int cheap_edges_per_segment,
+                                               std::unique_ptr<HeightOptimizer>* final_optimizer = nullptr);
 
 /// The authors' validation of an optimised design (method-notes §3.6): from the optimiser's
 /// current (final) equilibrium, actuators at w = 1, the attraction released with the central

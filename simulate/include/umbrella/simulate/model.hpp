@@ -147,6 +147,14 @@ class Model {
   /// `source_length_scale` mm (another design's heights change the rest bounding box, the unit):
   /// positions and edge lengths are converted, angles kept.
   void set_state_from(const ModelState& s, double source_length_scale);
+  /// The configuration of `src`, a model of the same design with other edges per segment (issue
+  /// 22: continue on the full model from an optimum of the cheap one). Joints (positions, frames,
+  /// opening angles) are copied; terminal edges keep their stretch (length × ℓ̄_this / ℓ̄_src); the
+  /// interior vertices are spaced evenly in arclength along the source centreline between the
+  /// terminal edges, and each interior edge takes the source's material director at its midpoint
+  /// (twist 0 against it). A state near the source's equilibrium, not an equilibrium of this
+  /// discretisation: re-solve it (a few Newton steps). Throws InvalidInput for another design.
+  void set_state_from_model(const Model& src);
   /// Moves the whole structure rigidly: x ↦ R x + t (joints, frames, rods, reference frames).
   void apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t);
   /// Sets α on every hinge (symmetry breaking before deployment, method-notes §2.3).
