@@ -710,49 +710,29 @@ TEST(RunCli, BadInputExitsWith2AndNamesTheProblem) {
   EXPECT_EQ(run_cli("run '" + tmp.file("missing.obj") + "' -o '" + out + "'", tmp.file("log")), 2);
   EXPECT_NE(slurp(tmp.file("log")).find("missing.obj"), std::string::npos);
 
+  // A run config that is refused (exit 2) before any work, with `message` in the log.
   const std::string cfg = tmp.file("bad.json");
-  std::ofstream(cfg) << R"({"design": {"cels": 3}})";
-  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
-  EXPECT_NE(slurp(tmp.file("log")).find("design.cels"), std::string::npos) << slurp(tmp.file("log"));
-
-  std::ofstream(cfg, std::ios::trunc) << R"({"deploy": {"subdivisions": "ten"}})";
-  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
-  EXPECT_NE(slurp(tmp.file("log")).find("deploy.subdivisions"), std::string::npos) << slurp(tmp.file("log"));
-
-  std::ofstream(cfg, std::ios::trunc) << R"({"deploy": {"tolerance": -1}})";
-  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
-
-  std::ofstream(cfg, std::ios::trunc) << R"({"deploy": {"continuation": "quick"}})";
-  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
-  EXPECT_NE(slurp(tmp.file("log")).find("deploy.continuation must be \"authors\" or \"fast\", got \"quick\""),
-            std::string::npos)
-      << slurp(tmp.file("log"));
-
-  std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"attraction_schedule": [1e-3, 0]}})";
-  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
-  EXPECT_NE(slurp(tmp.file("log")).find("optimize.attraction_schedule[1]: expected a number > 0, got 0"),
-            std::string::npos)
-      << slurp(tmp.file("log"));
-
-  std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"fit_power": 3}})";
-  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
-  EXPECT_NE(slurp(tmp.file("log"))
-                .find("optimize.fit_power/fit_power_weight/lead_in_window/fit_power_window/coarse_tolerance/"
-                      "polish_iterations: optimize: the fit power must be 2 (off) or lie in [4, 32], got 3"),
-            std::string::npos)
-      << slurp(tmp.file("log"));
-
-  std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"lead_in_window": -1}})";
-  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
-  EXPECT_NE(slurp(tmp.file("log")).find("optimize: the lead-in window must lie in [0, 100000], got -1"),
-            std::string::npos)
-      << slurp(tmp.file("log"));
-
-  std::ofstream(cfg, std::ios::trunc) << R"({"optimize": {"lead_in_subdivisions": 5}})";
-  EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2);
-  EXPECT_NE(slurp(tmp.file("log")).find("optimize.lead_in_subdivisions needs a last stage on the full model"),
-            std::string::npos)
-      << slurp(tmp.file("log"));
+  auto expect_refused = [&](const std::string& config, const std::string& message) {
+    std::ofstream(cfg, std::ios::trunc) << config;
+    EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --config '" + cfg + "'", tmp.file("log")), 2)
+        << config;
+    EXPECT_NE(slurp(tmp.file("log")).find(message), std::string::npos) << config << "\n"
+                                                                       << slurp(tmp.file("log"));
+  };
+  expect_refused(R"({"design": {"cels": 3}})", "design.cels");
+  expect_refused(R"({"deploy": {"subdivisions": "ten"}})", "deploy.subdivisions");
+  expect_refused(R"({"deploy": {"tolerance": -1}})", "deploy.tolerance must be in (0, 1)");
+  expect_refused(R"({"deploy": {"continuation": "quick"}})",
+                 "deploy.continuation must be \"authors\" or \"fast\", got \"quick\"");
+  expect_refused(R"({"optimize": {"attraction_schedule": [1e-3, 0]}})",
+                 "optimize.attraction_schedule[1]: expected a number > 0, got 0");
+  expect_refused(R"({"optimize": {"fit_power": 3}})",
+                 "optimize.fit_power/fit_power_weight/lead_in_window/fit_power_window/coarse_tolerance/"
+                 "polish_iterations: optimize: the fit power must be 2 (off) or lie in [4, 32], got 3");
+  expect_refused(R"({"optimize": {"lead_in_window": -1}})",
+                 "optimize: the lead-in window must lie in [0, 100000], got -1");
+  expect_refused(R"({"optimize": {"lead_in_subdivisions": 5}})",
+                 "optimize.lead_in_subdivisions needs a last stage on the full model");
 
   EXPECT_EQ(run_cli("run '" + kTarget + "' -o '" + out + "' --objective fit,stress", tmp.file("log")), 2);
   EXPECT_NE(slurp(tmp.file("log")).find("--objective: \"stress\" is not one of fit, energy, force"),

@@ -1,5 +1,8 @@
 #pragma once
-// Expensive states shared by the tests of this binary (computed once per process).
+// Expensive states shared by the tests of this binary (computed once per process), and helpers.
+#include <algorithm>
+#include <vector>
+
 #include "umbrella/design/reference_import.hpp"
 #include "umbrella/simulate/deployment.hpp"
 
@@ -23,6 +26,14 @@ inline const Deployed& deployed_dome() {
     return Deployed{m, r};
   }();
   return s;
+}
+
+/// The largest distance between the same joint of two models of one design, mm.
+inline double largest_joint_distance(const Model& a, const Model& b) {
+  const std::vector<Vec3> ja = joint_positions_mm(a), jb = joint_positions_mm(b);
+  double worst = 0;
+  for (std::size_t j = 0; j < ja.size(); ++j) worst = std::max(worst, (ja[j] - jb[j]).norm());
+  return worst;
 }
 
 }  // namespace umbrella::simulate::test_states

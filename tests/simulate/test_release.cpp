@@ -11,12 +11,7 @@
 namespace umbrella::simulate {
 namespace {
 
-double largest_joint_distance(const Model& a, const Model& b) {
-  const auto ja = joint_positions_mm(a), jb = joint_positions_mm(b);
-  double worst = 0;
-  for (std::size_t j = 0; j < ja.size(); ++j) worst = std::max(worst, (ja[j] - jb[j]).norm());
-  return worst;
-}
+using test_states::largest_joint_distance;
 
 const NewtonReport& final_check(const DeploymentReport& r) {
   return r.rounds.back();

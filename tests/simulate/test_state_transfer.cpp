@@ -13,12 +13,7 @@
 namespace umbrella::simulate {
 namespace {
 
-double max_joint_distance_mm(const Model& a, const Model& b) {
-  const auto pa = joint_positions_mm(a), pb = joint_positions_mm(b);
-  double worst = 0;
-  for (std::size_t j = 0; j < pa.size(); ++j) worst = std::max(worst, (pa[j] - pb[j]).norm());
-  return worst;
-}
+using test_states::largest_joint_distance;
 
 // The last round of a deployment and its final check, from the model's current state.
 DeploymentReport resolve_in_place(Model& m) {
@@ -37,7 +32,7 @@ TEST_P(StateTransfer, DeployedDomeKeepsItsJointsAndResolvesInAFewSteps) {
   mo.edges_per_segment = GetParam();
   Model m(test_states::dome_design(), mo);
   m.set_state_from_model(src.model);
-  EXPECT_LT(max_joint_distance_mm(m, src.model), 1e-9 * diag);
+  EXPECT_LT(largest_joint_distance(m, src.model), 1e-9 * diag);
   // Near an equilibrium already: its elastic energy is the source's to within the discretisation.
   const double e_src = src.model.elastic_energy(), e = m.elastic_energy();
   std::printf("%d edges: elastic energy %.6e after the transfer (source %.6e)\n", GetParam(), e, e_src);
@@ -48,10 +43,10 @@ TEST_P(StateTransfer, DeployedDomeKeepsItsJointsAndResolvesInAFewSteps) {
       "%d edges: re-solved in %d Newton iterations (a deployment from rest: %d); joints moved %.3e "
       "of the diagonal\n",
       GetParam(), r.newton_iterations, src.report.newton_iterations,
-      max_joint_distance_mm(m, src.model) / diag);
+      largest_joint_distance(m, src.model) / diag);
   EXPECT_LT(r.newton_iterations, src.report.newton_iterations / 3);
   // The same shape: within the discretisation error of 5 against 10 edges (1.2e-4, docs/study/dome).
-  EXPECT_LT(max_joint_distance_mm(m, src.model), 3e-4 * diag);
+  EXPECT_LT(largest_joint_distance(m, src.model), 3e-4 * diag);
 }
 
 INSTANTIATE_TEST_SUITE_P(EdgesPerSegment, StateTransfer, ::testing::Values(5, 16));
