@@ -105,7 +105,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   double best_J = rep.before.total;
   // With a fit-power stage, the least-squares stages before it stop once their best max deviation
   // is flat over a short window while J falls by less than 10 % in it (a lead-in cut off while J
-  // still fell 27 % in 5 iterations left the 5-edge dome 0.233 % from rest instead of 0.194 %), and
+  // still fell 27 % in 5 iterations left the 5-edge dome 0.233 % from rest instead of 0.198 %), and
   // the fit-power stage by its best max deviation alone (OptimizationOptions::lead_in_window,
   // fit_power_window).
   const bool power = options.fit_power != 2.0;
@@ -156,8 +156,8 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   // - with coarse_tolerance, whose looser |g| every stage before it solves its equilibria to, the
   //   polish at the full tolerance (at most polish_iterations): the cheap model first, the full
   //   one last. A fit-power stage is that last stage itself: it runs at the full tolerance, and
-  //   no polish follows (on the dome: 0.193 % from rest in 1.6 deployments, against 0.191 % in
-  //   1.9 with a coarse fit-power stage and a polish).
+  //   no polish follows (on the dome: 0.1965 % from rest in 1.7 deployments, against 0.191-0.193 %
+  //   in 1.9-2.1 with a coarse fit-power stage and a polish).
   enum class StageKind { First, Polish, Attraction, FitPower };
   struct Stage {
     StageKind kind;
