@@ -88,8 +88,22 @@ OptimizationReport run_multilevel_optimization(const simulate::Model& deployed,
   full.set_state_from_model(cheap_optimizer.model());
   OptimizationOptions last = options;
   last.stages = OptimizationStages::Final;
-  auto full_optimizer = std::make_unique<HeightOptimizer>(full, last);
-  append_final_stage(all, run_height_optimization(*full_optimizer, last));
+  // The final stage continues in the lead-in's last scene (the attraction schedule's last weight),
+  // not at the first one's: measured on the reference saddle with --attraction-schedule 1e-5,1e-7,
+  // a polish back at 1e-3 optimised another equilibrium than the lead-in's.
+  last.simulation_attraction = cheap_optimizer.simulation_attraction();
+  last.attraction_schedule.clear();
+  std::unique_ptr<HeightOptimizer> full_optimizer;
+  try {
+    full_optimizer = std::make_unique<HeightOptimizer>(full, last);
+    append_final_stage(all, run_height_optimization(*full_optimizer, last));
+  } catch (const SolverError& e) {
+    // Say which level failed: e.g. the reference saddle's full model at attraction 1e-7, where the
+    // rigid motions held only by that attraction read as a mechanism.
+    throw SolverError(str_cat("optimize: the final stage on the full model (", full_edges,
+                              " edges per segment, attraction ", last.simulation_attraction,
+                              ", after the lead-in on ", cheap_edges_per_segment, "): ", e.what()));
+  }
   all.wall_time_s = seconds();
   if (final_optimizer) *final_optimizer = std::move(full_optimizer);
   return all;

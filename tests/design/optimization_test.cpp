@@ -476,25 +476,33 @@ TEST(HeightOptimizer, MultilevelRunsTheLeadInOnTheCheapModelAndTheFinalStageOnTh
   o.fit_power = 12;
   o.fit_power_weight = 1e9;
   o.coarse_tolerance = 1e-4;
+  o.attraction_schedule = {1e-4};  // the final stage goes on in the lead-in's last scene
   std::unique_ptr<HeightOptimizer> last;
   const OptimizationReport r = run_multilevel_optimization(full, o, 5, &last);
-  ASSERT_EQ(r.stages.size(), 2u);
+  ASSERT_EQ(r.stages.size(), 3u);
   EXPECT_EQ(r.stages[0].name, "first");
-  EXPECT_EQ(r.stages[0].edges_per_segment, 5);
-  EXPECT_EQ(r.stages[0].equilibrium_tolerance, 1e-4);
-  EXPECT_EQ(r.stages[1].name, "fit_power");
-  EXPECT_EQ(r.stages[1].edges_per_segment, 8);
-  EXPECT_EQ(r.stages[1].equilibrium_tolerance, o.equilibrium.gradient_tolerance);
+  EXPECT_EQ(r.stages[1].name, "attraction");
+  for (int k : {0, 1}) {
+    EXPECT_EQ(r.stages[k].edges_per_segment, 5);
+    EXPECT_EQ(r.stages[k].equilibrium_tolerance, 1e-4);
+  }
+  EXPECT_EQ(r.stages[1].attraction, 1e-4);
+  EXPECT_EQ(r.stages[2].name, "fit_power");
+  EXPECT_EQ(r.stages[2].edges_per_segment, 8);
+  EXPECT_EQ(r.stages[2].attraction, 1e-4);
+  EXPECT_EQ(r.stages[2].equilibrium_tolerance, o.equilibrium.gradient_tolerance);
   ASSERT_TRUE(last);
   EXPECT_EQ(last->model().options().edges_per_segment, 8);
-  EXPECT_EQ(r.iterations, r.stages[0].iterations + r.stages[1].iterations);
+  EXPECT_EQ(last->simulation_attraction(), 1e-4);
+  EXPECT_EQ(r.iterations, r.stages[0].iterations + r.stages[1].iterations + r.stages[2].iterations);
   for (std::size_t k = 1; k < r.history.size(); ++k)
     EXPECT_GT(r.history[k].iteration, r.history[k - 1].iteration);
-  EXPECT_EQ(r.fit_power_stage_iteration, r.stages[0].iterations);
+  EXPECT_EQ(r.fit_power_stage_iteration, r.stages[0].iterations + r.stages[1].iterations);
   std::printf(
-      "multilevel: lead-in %d iterations at 5 edges, fit-power stage %d at 8: %.4f %% -> %.4f %%, %.1f s\n",
-      r.stages[0].iterations, r.stages[1].iterations, 100 * r.fit_power_stage_start_deviation,
-      100 * r.deviation_after.max_rel, r.wall_time_s);
+      "multilevel: lead-in %d + %d iterations at 5 edges, fit-power stage %d at 8: %.4f %% -> %.4f %%, %.1f "
+      "s\n",
+      r.stages[0].iterations, r.stages[1].iterations, r.stages[2].iterations,
+      100 * r.fit_power_stage_start_deviation, 100 * r.deviation_after.max_rel, r.wall_time_s);
   EXPECT_LT(r.deviation_after.max_rel, r.fit_power_stage_start_deviation);
   simulate::DeploymentOptions dep;
   dep.model = mo;
