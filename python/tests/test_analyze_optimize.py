@@ -94,6 +94,16 @@ def test_optimize_max_deviation_stage_is_reported(dome_deployed):
     assert 0 < stage["deviation_max_rel_start"] < 0.02
 
 
+def test_optimize_lead_in_on_a_cheaper_rod_model(dome):
+    # Issue 22: the least-squares stage on 5 edges per segment, the polish on the deployed model's 6.
+    deployed = uf.deploy(dome, subdivisions=6, tolerance=1e-6)
+    _, report = uf.optimize(deployed, max_iterations=2, coarse_tolerance=1e-4, lead_in_subdivisions=5)
+    assert [s["name"] for s in report["stages"]] == ["first", "polish"]
+    assert [s["edges_per_segment"] for s in report["stages"]] == [5, 6]
+    assert report["iterations"] == sum(s["iterations"] for s in report["stages"])
+    assert 0 < report["deviation_after"]["max_rel"] < 0.0134  # below the input's 1.34 %
+
+
 def test_plan_of_the_dome_is_every_spacer_at_once(dome_deployed):
     # Issue 18: the plan from the flat assembly to the deployed dome (bowed the target's way, all
     # spacers at once), the state it ends in, and bad arguments refused before any solve.
