@@ -156,7 +156,10 @@ void register_optimize(CLI::App& app, Action& action) {
       "  umbrella-fab optimize dome.json -o dome_opt.json --report report.json\n"
       "  umbrella-fab optimize dome.json -o opt.json --single-height --algorithm mma --max-iters 50\n"
       "  umbrella-fab optimize dome.json -o opt.json --objective fit --weights fit=1e6\n"
-      "  umbrella-fab optimize deployed-10.json -o opt10.json   # at the state's spacing factor\n");
+      "  umbrella-fab optimize deployed-10.json -o opt10.json   # at the state's spacing factor\n"
+      "  # the max deviation, fast:\n"
+      "  umbrella-fab optimize dome.json -o opt.json --weights fit=1e7 --fit-power 12 \\\n"
+      "      --fit-power-weight 1e9 --coarse-tolerance 1e-4 --lead-in-subdivisions 5\n");
   sub->add_option("design", o->input,
                   "design file (deployed here first), or a deployed state: the optimisation starts from it "
                   "and its scene's spacing factor")
