@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <functional>
 #include <limits>
 #include <nlopt.hpp>
 #include <tuple>
@@ -253,6 +254,44 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
                                                                   : options.convergence);
     monitor.add(t.total, hopt.deviation().max_rel, std::numeric_limits<double>::quiet_NaN());
   };
+  // The fit-power stage's accepted iterate with the lowest max deviation (its J is only the means
+  // to that): heights, equilibrium and iteration, the stage's start included; at the stage's end
+  // the optimiser returns to it. Measured on the dome: with 10 more iterations the minimax J fell
+  // 3 % further while the max deviation rose from 0.200 to 0.217 %; the design a builder wants is
+  // the closest one.
+  struct Closest {
+    double deviation = std::numeric_limits<double>::infinity();
+    VectorXd p;
+    simulate::ModelState state;
+    int iteration = -1;
+  };
+  auto closest_at_start = [&]() {
+    Closest c;
+    c.deviation = hopt.deviation().max_rel;
+    c.p = best_p;
+    c.state = hopt.model().state();
+    c.iteration = rep.iterations;
+    return c;
+  };
+  auto note_if_closer = [&](Closest& c, const VectorXd& p_now, double deviation, int iteration) {
+    if (deviation >= c.deviation) return;
+    c.deviation = deviation;
+    c.p = p_now;
+    c.state = hopt.model().state();
+    c.iteration = iteration;
+  };
+  auto return_to_closest = [&](const Closest& c) {
+    if (c.iteration < 0 || c.iteration == rep.iterations) return;  // the last iterate is the closest
+    hopt.set_tracked_state(c.p, c.state);
+    const ObjectiveTerms t = hopt.evaluate(c.p, &why);
+    if (!std::isfinite(t.total))
+      throw SolverError("optimize: re-solving the fit-power stage's closest heights failed: " + why);
+    hopt.remember_best();
+    best_p = c.p;
+    best_J = t.total;
+    rep.stop_reason += str_cat("; the result is iteration ", c.iteration,
+                               "'s heights, the stage's lowest max deviation (", 100 * c.deviation, " %)");
+  };
   if (options.algorithm == OptimizationAlgorithm::NewtonCg) {
     // The schedule applies to Newton-CG as to NLopt's methods (it was silently ignored before:
     // measured on the reference saddle, the result stayed at the first attraction, 1e-3, and its
@@ -262,9 +301,17 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       rep.stop_reason.clear();
       OptimizationOptions staged = options;
       staged.max_iterations = rep.iterations + plan[stage].max_iterations;  // budgets apply per stage
+      const bool power_stage = plan[stage].kind == StageKind::FitPower;
+      Closest closest = power_stage ? closest_at_start() : Closest{};
+      if (power_stage)
+        staged.on_iteration = [&](const IterationRecord& r) {
+          note_if_closer(closest, hopt.parameters(), r.deviation_max_rel, r.iteration);
+          if (options.on_iteration) options.on_iteration(r);
+        };
       double J = best_J;
       run_newton_cg(hopt, staged, rep, best_p, J, g, monitor);
       best_J = J;
+      if (power_stage) return_to_closest(closest);
       close_stage(plan[stage]);
     }
     return finish();
@@ -286,13 +333,8 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     int evaluations = 1;
     int stage_iterations0 = 0;  // budgets apply per stage
     int stage_max_iterations = 0;
-    // The fit-power stage's accepted iterate with the lowest max deviation (its J is only the
-    // means to that): heights, equilibrium and where it came.
-    bool track_deviation = false;
-    double best_deviation = std::numeric_limits<double>::infinity();
-    VectorXd best_deviation_p = VectorXd();
-    simulate::ModelState best_deviation_state = simulate::ModelState();
-    int best_deviation_iteration = -1;
+    Closest* closest = nullptr;  // the fit-power stage's closest iterate (nullptr: other stages)
+    std::function<void(Closest&, const VectorXd&, double, int)> note_if_closer = nullptr;
   } ctx{&hopt, nullptr, &options, &rep, &best_p, &best_J, &hit_max_iterations, &monitor, &lower};
   auto objective = [](const std::vector<double>& xv, std::vector<double>& grad, void* data) -> double {
     auto& c = *static_cast<Ctx*>(data);
@@ -322,12 +364,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       ++c.rep->iterations;
       IterationRecord rec{c.rep->iterations, c.evaluations, t, gnorm, pgnorm, c.h->deviation().max_rel};
       c.rep->history.push_back(rec);
-      if (c.track_deviation && rec.deviation_max_rel < c.best_deviation) {
-        c.best_deviation = rec.deviation_max_rel;
-        c.best_deviation_p = x;
-        c.best_deviation_state = c.h->model().state();
-        c.best_deviation_iteration = rec.iteration;
-      }
+      if (c.closest) c.note_if_closer(*c.closest, x, rec.deviation_max_rel, rec.iteration);
       if (c.options->on_iteration) c.options->on_iteration(rec);
       c.rep->stop_reason = c.monitor->add(t.total, rec.deviation_max_rel, pgnorm);
       if (!c.rep->stop_reason.empty()) {
@@ -349,12 +386,11 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     ctx.stage_max_iterations = plan[stage].max_iterations;
     const int stage_evaluations0 = ctx.evaluations;
     if (stage > 0 || plan[0].kind != StageKind::First) enter_stage(stage);
-    ctx.track_deviation = plan[stage].kind == StageKind::FitPower;
-    if (ctx.track_deviation) {  // the stage's start is a candidate too
-      ctx.best_deviation = hopt.deviation().max_rel;
-      ctx.best_deviation_p = best_p;
-      ctx.best_deviation_state = hopt.model().state();
-      ctx.best_deviation_iteration = rep.iterations;
+    Closest closest;
+    if (plan[stage].kind == StageKind::FitPower) {
+      closest = closest_at_start();
+      ctx.closest = &closest;
+      ctx.note_if_closer = note_if_closer;
     }
     for (int run = 0;; ++run) {
       const int iterations_before = rep.iterations;
@@ -399,21 +435,8 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       spdlog::info("optimize: NLopt stopped with {} after {} iterations; restart {} from the best point",
                    rep.status, rep.iterations, rep.restarts);
     }
-    if (ctx.track_deviation && ctx.best_deviation_iteration != rep.iterations) {
-      // Measured on the dome: with 10 more iterations the minimax J fell 3 % further while the
-      // max deviation rose from 0.200 to 0.217 %; the design a builder wants is the closest one.
-      hopt.set_tracked_state(ctx.best_deviation_p, ctx.best_deviation_state);
-      const ObjectiveTerms t = hopt.evaluate(ctx.best_deviation_p, &why);
-      if (!std::isfinite(t.total))
-        throw SolverError("optimize: re-solving the fit-power stage's closest heights failed: " + why);
-      hopt.remember_best();
-      best_p = ctx.best_deviation_p;
-      best_J = t.total;
-      rep.stop_reason +=
-          str_cat("; the result is iteration ", ctx.best_deviation_iteration,
-                  "'s heights, the stage's lowest max deviation (", 100 * ctx.best_deviation, " %)");
-    }
-    ctx.track_deviation = false;
+    if (ctx.closest) return_to_closest(closest);
+    ctx.closest = nullptr;
     close_stage(plan[stage]);
   }
   rep.evaluations = ctx.evaluations;

@@ -462,6 +462,30 @@ TEST(HeightOptimizer, CoarseLeadInThenFitPowerStageAtFullToleranceKeepsItsCloses
   EXPECT_THROW(bad.validate(), InvalidInput);
 }
 
+// Newton-CG returns the fit-power stage's closest iterate too (the NLopt methods' rule).
+TEST(HeightOptimizer, NewtonCgFitPowerStageKeepsItsClosestIterate) {
+  OptimizationOptions o;
+  o.algorithm = OptimizationAlgorithm::NewtonCg;
+  o.fit_weight = 1e7;
+  o.fit_power = 12;
+  o.fit_power_weight = 1e9;
+  // Per stage. Measured: the stage's 9th and last iterate is 0.212 %, its 8th 0.190 %, which the
+  // optimiser must return.
+  o.max_iterations = 12;
+  HeightOptimizer opt(deployed_dome(), o);
+  const OptimizationReport r = run_height_optimization(opt, o);
+  ASSERT_EQ(r.stages.size(), 2u);
+  ASSERT_EQ(r.stages[1].name, "fit_power");
+  double closest = r.fit_power_stage_start_deviation;
+  for (const auto& h : r.history)
+    if (h.iteration > r.fit_power_stage_iteration) closest = std::min(closest, h.deviation_max_rel);
+  std::printf("newton-cg: fit-power stage %d iterations, %.4f %% -> %.4f %% (closest %.4f %%)\n",
+              r.stages[1].iterations, 100 * r.fit_power_stage_start_deviation,
+              100 * r.deviation_after.max_rel, 100 * closest);
+  EXPECT_GT(r.stages[1].iterations, 0);
+  EXPECT_NEAR(r.deviation_after.max_rel, closest, 1e-3 * closest);
+}
+
 // Issue 22's multi-fidelity on a cheaper rod model: the lead-in on 5 edges per segment, the
 // max-deviation stage on 8 (the test dome carried up to 8 edges stands for the full model): the
 // report's stages say which model each ran on, the iterations continue, the final stage improves

@@ -126,10 +126,10 @@ struct OptimizationOptions {
   /// `convergence` like any stage.
   int lead_in_window = 5;
   /// The fit-power stage's J is a smooth surrogate of the max deviation, so the stage stops by the
-  /// best max deviation alone, over this many accepted iterations, and (NLopt's methods) returns
-  /// its accepted iterate with the lowest max deviation, its start included, rather than the
-  /// lowest J: on the dome 10 more iterations lowered J by 3 % and raised the max deviation from
-  /// 0.200 to 0.217 %. newton-cg returns its lowest J. 0: by `convergence`.
+  /// best max deviation alone, over this many accepted iterations, and returns its accepted
+  /// iterate with the lowest max deviation, its start included, rather than the lowest J (every
+  /// algorithm): on the dome 10 more iterations lowered J by 3 % and raised the max deviation from
+  /// 0.200 to 0.217 %. 0: by `convergence`.
   int fit_power_window = 6;
   /// r_ref as a fraction of l0: points at that distance weigh as in least squares.
   double fit_power_reference = 2e-3;
