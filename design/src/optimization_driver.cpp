@@ -6,7 +6,6 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
-#include <functional>
 #include <limits>
 #include <nlopt.hpp>
 #include <tuple>
@@ -169,7 +168,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   const bool coarse = options.coarse_tolerance > 0;
   for (double w : options.attraction_schedule)
     plan.push_back({StageKind::Attraction, w, options.max_iterations});
-  if (options.fit_power != 2.0) plan.push_back({StageKind::FitPower, 0, options.max_iterations});
+  if (power) plan.push_back({StageKind::FitPower, 0, options.max_iterations});
   // The fit-power stage decides the result, so with coarse_tolerance it runs at the full tolerance
   // and takes the polish's place.
   if (coarse && !power) plan.push_back({StageKind::Polish, 0, options.polish_iterations});
@@ -264,22 +263,22 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     VectorXd p;
     simulate::ModelState state;
     int iteration = -1;
+    // Keeps the optimiser's current (accepted) equilibrium at heights p_now when it is closer.
+    void note(const HeightOptimizer& h, const VectorXd& p_now, double dev, int it) {
+      if (dev >= deviation) return;
+      deviation = dev;
+      p = p_now;
+      state = h.model().state();
+      iteration = it;
+    }
   };
   auto closest_at_start = [&]() {
     Closest c;
-    c.deviation = hopt.deviation().max_rel;
-    c.p = best_p;
-    c.state = hopt.model().state();
-    c.iteration = rep.iterations;
+    c.note(hopt, best_p, hopt.deviation().max_rel, rep.iterations);
     return c;
   };
-  auto note_if_closer = [&](Closest& c, const VectorXd& p_now, double deviation, int iteration) {
-    if (deviation >= c.deviation) return;
-    c.deviation = deviation;
-    c.p = p_now;
-    c.state = hopt.model().state();
-    c.iteration = iteration;
-  };
+  // Every stage but a leading first one starts by entering it (a new scene or objective).
+  auto enters = [&](std::size_t stage) { return stage > 0 || plan.front().kind != StageKind::First; };
   auto return_to_closest = [&](const Closest& c) {
     if (c.iteration < 0 || c.iteration == rep.iterations) return;  // the last iterate is the closest
     hopt.set_tracked_state(c.p, c.state);
@@ -297,7 +296,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     // measured on the reference saddle, the result stayed at the first attraction, 1e-3, and its
     // released state was 4.76 % where the tracked one read 2.28 %).
     for (std::size_t stage = 0; stage < plan.size(); ++stage) {
-      if (stage > 0 || plan[0].kind != StageKind::First) enter_stage(stage);
+      if (enters(stage)) enter_stage(stage);
       rep.stop_reason.clear();
       OptimizationOptions staged = options;
       staged.max_iterations = rep.iterations + plan[stage].max_iterations;  // budgets apply per stage
@@ -305,7 +304,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       Closest closest = power_stage ? closest_at_start() : Closest{};
       if (power_stage)
         staged.on_iteration = [&](const IterationRecord& r) {
-          note_if_closer(closest, hopt.parameters(), r.deviation_max_rel, r.iteration);
+          closest.note(hopt, hopt.parameters(), r.deviation_max_rel, r.iteration);
           if (options.on_iteration) options.on_iteration(r);
         };
       double J = best_J;
@@ -334,7 +333,6 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     int stage_iterations0 = 0;  // budgets apply per stage
     int stage_max_iterations = 0;
     Closest* closest = nullptr;  // the fit-power stage's closest iterate (nullptr: other stages)
-    std::function<void(Closest&, const VectorXd&, double, int)> note_if_closer = nullptr;
   } ctx{&hopt, nullptr, &options, &rep, &best_p, &best_J, &hit_max_iterations, &monitor, &lower};
   auto objective = [](const std::vector<double>& xv, std::vector<double>& grad, void* data) -> double {
     auto& c = *static_cast<Ctx*>(data);
@@ -364,7 +362,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
       ++c.rep->iterations;
       IterationRecord rec{c.rep->iterations, c.evaluations, t, gnorm, pgnorm, c.h->deviation().max_rel};
       c.rep->history.push_back(rec);
-      if (c.closest) c.note_if_closer(*c.closest, x, rec.deviation_max_rel, rec.iteration);
+      if (c.closest) c.closest->note(*c.h, x, rec.deviation_max_rel, rec.iteration);
       if (c.options->on_iteration) c.options->on_iteration(rec);
       c.rep->stop_reason = c.monitor->add(t.total, rec.deviation_max_rel, pgnorm);
       if (!c.rep->stop_reason.empty()) {
@@ -385,12 +383,11 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     ctx.stage_iterations0 = rep.iterations;
     ctx.stage_max_iterations = plan[stage].max_iterations;
     const int stage_evaluations0 = ctx.evaluations;
-    if (stage > 0 || plan[0].kind != StageKind::First) enter_stage(stage);
+    if (enters(stage)) enter_stage(stage);
     Closest closest;
     if (plan[stage].kind == StageKind::FitPower) {
       closest = closest_at_start();
       ctx.closest = &closest;
-      ctx.note_if_closer = note_if_closer;
     }
     for (int run = 0;; ++run) {
       const int iterations_before = rep.iterations;

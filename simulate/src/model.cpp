@@ -251,17 +251,14 @@ void Model::set_state_from_model(const Model& src) {
                      j, " has another number of rods in the source model");
   const double k = src.length_scale_ / length_scale_;  // source units → ours
   const RodGeometry g = src.rod_geometry();            // the source's pending ω and θ included
-  // Joints: position, frame with the pending rotation folded in, opening angle; ω = 0.
+  // Joints: position, frame and its pending rotation ω (folded in by the reset at the end), opening
+  // angle.
   for (std::size_t j = 0; j < joints_.size(); ++j) {
     const JointState& sj = src.joints_[j];
     JointState& dj = joints_[j];
     x_.segment<3>(dj.dof) = k * src.x_.segment<3>(sj.dof);
-    const Vec3 w = src.x_.segment<3>(sj.dof + 3);
     dj.frame = sj.frame;
-    if (w.squaredNorm() > 0)
-      for (int c = 0; c < 3; ++c) dj.frame.col(c) = rotate_vec(w, sj.frame.col(c));
-    x_.segment<3>(dj.dof + 3).setZero();
-    x_[dj.dof + 6] = src.x_[sj.dof + 6];
+    x_.segment<4>(dj.dof + 3) = src.x_.segment<4>(sj.dof + 3);  // ω, α
   }
   // Terminal edges keep their strain: length × (our rest edge / the source's).
   for (std::size_t t = 0; t < terminals_.size(); ++t) {
@@ -279,20 +276,22 @@ void Model::set_state_from_model(const Model& src) {
     const Polyline line(scaled);
     const auto a = terminal_value(*this, terminals_[st.terminal[0]], x_);
     const auto b = terminal_value(*this, terminals_[st.terminal[1]], x_);
+    // Vertex v (1..n-1) at arclength s1 + (s2 - s1)(v - 1)/(n - 2) of the source centreline.
     const double s1 = line.arclength_of(to_vec(a.xb)), s2 = line.arclength_of(to_vec(b.xa));
+    auto arclength = [&](double v) { return s1 + (s2 - s1) * (v - 1) / (n - 2); };
     std::vector<Vec3> V(n + 1);
     V[0] = to_vec(a.xa);
     V[1] = to_vec(a.xb);
     V[n - 1] = to_vec(b.xa);
     V[n] = to_vec(b.xb);
     for (int v = 2; v <= n - 2; ++v) {
-      V[v] = line.point_at(s1 + (s2 - s1) * (v - 1) / (n - 2));
+      V[v] = line.point_at(arclength(v));
       x_.segment<3>(st.dof + 3 * (v - 2)) = V[v];
     }
     // Interior edges: the source director at the edge's midpoint, made normal to our tangent.
     for (int e = 1; e <= n - 2; ++e) {
       const Vec3 t = (V[e + 1] - V[e]).normalized();
-      const std::size_t se = line.edge_at(line.arclength_of(0.5 * (V[e] + V[e + 1])));
+      const std::size_t se = line.edge_at(arclength(e + 0.5));
       Vec3 d1 = g.d1[s][se] - g.d1[s][se].dot(t) * t;
       if (d1.squaredNorm() < 1e-20) d1 = t.unitOrthogonal();
       st.ref_tangent[e] = t;
@@ -300,7 +299,7 @@ void Model::set_state_from_model(const Model& src) {
       x_[st.dof + 3 * (n - 3) + e - 1] = 0.0;
     }
   }
-  reset_parametrization();  // the terminal edges' reference frames
+  reset_parametrization();  // folds ω into the frames; the terminal edges' reference frames
 }
 
 void Model::apply_rigid_motion(const Eigen::Matrix3d& R, const Vec3& t) {

@@ -325,8 +325,8 @@ StudyStatus run_accuracy_study(const AccuracyStudyOptions& o, const core::Design
        << "| configuration | its | time (s) | × deployment | max deviation from rest | front |\n"
        << "|---|---|---|---|---|---|\n";
     for (const auto& p : front) {
-      fcsv << '"' << p.config << "\",\"" << p.error << "\"," << p.iterations << ',' << p.seconds << ','
-           << p.deployments << ',' << (p.validated ? 1 : 0) << ',' << p.deviation_from_rest << ','
+      fcsv << csv_quote(p.config) << ',' << csv_quote(p.error) << ',' << p.iterations << ',' << p.seconds
+           << ',' << p.deployments << ',' << (p.validated ? 1 : 0) << ',' << p.deviation_from_rest << ','
            << (p.on_front ? 1 : 0) << '\n';
       if (p.error.empty())
         md << "| " << p.config << " | " << p.iterations << " | " << num(p.seconds) << " | "
@@ -334,7 +334,7 @@ StudyStatus run_accuracy_study(const AccuracyStudyOptions& o, const core::Design
            << (p.validated ? num(100 * p.deviation_from_rest, 4) + " %" : "not converged") << " | "
            << (p.on_front ? "yes" : "") << " |\n";
       else
-        md << "| " << p.config << " | error: " << p.error << " | | | | |\n";
+        md << "| " << p.config << " | error: " << md_escape(p.error) << " | | | | |\n";
       front_list.push_back({{"config", p.config},
                             {"error", p.error},
                             {"iterations", p.iterations},

@@ -408,13 +408,16 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
   return StudyStatus::Ok;
 }
 
+// The configurations of the optimisation front: two heights, fit + energy, L-BFGS.
+static bool on_optimization_front(const OptimizeConfig& c) {
+  return !c.force && !c.single_height && c.algorithm == design::OptimizationAlgorithm::Lbfgs;
+}
+
 std::vector<OptimizationFrontPoint> optimization_front(const core::Design& d, int subdivisions,
                                                        const std::vector<std::string>& only) {
   for (const auto& name : only) {
     bool known = false;
-    for (const auto& c : all_configs())
-      known |= c.name == name && !c.force && !c.single_height &&
-               c.algorithm == design::OptimizationAlgorithm::Lbfgs;
+    for (const auto& c : all_configs()) known |= c.name == name && on_optimization_front(c);
     UMBRELLA_REQUIRE(known, "optimisation front: unknown configuration \"", name,
                      "\" (the fit + energy L-BFGS configurations of bench optimize)");
   }
@@ -426,7 +429,7 @@ std::vector<OptimizationFrontPoint> optimization_front(const core::Design& d, in
     throw SolverError(str_cat("optimisation front: the input does not deploy: ", before.reason));
   std::vector<OptimizeRow> rows;
   for (const auto& c : all_configs()) {
-    if (c.force || c.single_height || c.algorithm != design::OptimizationAlgorithm::Lbfgs) continue;
+    if (!on_optimization_front(c)) continue;
     if (!only.empty() && std::find(only.begin(), only.end(), c.name) == only.end()) continue;
     spdlog::info("optimisation front: {}", c.name);
     rows.push_back(run_config(c, d, deployed, dep, 100, design::ConvergenceRule{}.window));
