@@ -338,6 +338,7 @@ void register_optimize(CLI::App& app, Action& action) {
       UMBRELLA_REQUIRE(o->lead_in_subdivisions == 0 || !o->reachable,
                        "--lead-in-subdivisions and --reachable do not combine");
       opt.fit_power_window = o->fit_power_window;
+      opt.lead_in_subdivisions = o->lead_in_subdivisions;
       UMBRELLA_REQUIRE(o->coarse_tolerance > 0 || sub->count("--polish-iterations") == 0,
                        "--polish-iterations needs --coarse-tolerance");
       UMBRELLA_REQUIRE(o->fit_power == 2 || sub->count("--polish-iterations") == 0,
@@ -372,22 +373,7 @@ void register_optimize(CLI::App& app, Action& action) {
       const auto plates_before = simulate::plate_forces(model);
 
       std::unique_ptr<design::HeightOptimizer> owned;
-      design::OptimizationReport rep;
-      if (o->lead_in_subdivisions > 0) {
-        spdlog::info(
-            "optimising the heights ({}, objective {}): the lead-in on {} edges per segment, the last "
-            "stage on {}",
-            o->algorithm, o->objective, o->lead_in_subdivisions, model.options().edges_per_segment);
-        rep = design::run_multilevel_optimization(model, opt, o->lead_in_subdivisions, &owned);
-      } else {
-        owned = std::make_unique<design::HeightOptimizer>(model, opt);
-        spdlog::info(
-            "optimising {} heights ({}, objective {}, β = {:g}, γ = {:g}, ι = {:g}, force threshold {:.3g} "
-            "N)",
-            owned->num_variables(), o->algorithm, o->objective, opt.fit_weight, opt.energy_weight,
-            opt.force_weight, owned->force_threshold() * std::pow(model.length_scale(), 2));
-        rep = design::run_height_optimization(*owned, opt);
-      }
+      const design::OptimizationReport rep = design::optimize_heights(model, opt, &owned);
       design::HeightOptimizer& hopt = *owned;
       spdlog::info("optimiser status {} after {} iterations / {} evaluations ({} rejected), {:.1f} s: {}",
                    rep.status, rep.iterations, rep.evaluations, rep.rejected_evaluations, rep.wall_time_s,

@@ -66,6 +66,7 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   opt.polish_iterations = oc["polish_iterations"].get<int>();
   opt.lead_in_window = oc["lead_in_window"].get<int>();
   opt.fit_power_window = oc["fit_power_window"].get<int>();
+  opt.lead_in_subdivisions = oc["lead_in_subdivisions"].get<int>();
   opt.algorithm = design::optimization_algorithm_from_string(oc["algorithm"]);
   opt.max_iterations = oc[o.quick ? "quick_max_iterations" : "max_iterations"].get<int>();
   Progress bar("optimize");
@@ -80,17 +81,10 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   opt.validate();
   const bool reachable = oc["reachable"].get<bool>();
   const design::ReachableOptions ro = reachable ? reachable_options(oc) : design::ReachableOptions{};
-  const int lead_in_subdivisions = oc["lead_in_subdivisions"].get<int>();
-  UMBRELLA_REQUIRE(lead_in_subdivisions == 0 || !reachable,
+  UMBRELLA_REQUIRE(opt.lead_in_subdivisions == 0 || !reachable,
                    "optimize.lead_in_subdivisions and optimize.reachable do not combine");
   std::unique_ptr<design::HeightOptimizer> owned;
-  design::OptimizationReport rep;
-  if (lead_in_subdivisions > 0) {
-    rep = design::run_multilevel_optimization(model, opt, lead_in_subdivisions, &owned);
-  } else {
-    owned = std::make_unique<design::HeightOptimizer>(model, opt);
-    rep = design::run_height_optimization(*owned, opt);
-  }
+  const design::OptimizationReport rep = design::optimize_heights(model, opt, &owned);
   design::HeightOptimizer& hopt = *owned;
   bar.finish(
       str_cat("NLopt ", rep.status, ", ", rep.iterations, " iterations, ", rep.evaluations, " equilibria"));
@@ -133,7 +127,7 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"polish_iterations", opt.polish_iterations},
       {"lead_in_window", opt.lead_in_window},
       {"fit_power_window", opt.fit_power_window},
-      {"lead_in_subdivisions", lead_in_subdivisions},
+      {"lead_in_subdivisions", opt.lead_in_subdivisions},
       {"max_iterations", opt.max_iterations},
       {"start", start}};
   j.update(design::optimization_report_to_json(rep));

@@ -4,6 +4,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 
 #include "umbrella/core/error.hpp"
 #include "umbrella/design/optimization.hpp"
@@ -20,7 +21,10 @@ void append_final_stage(OptimizationReport& all, const OptimizationReport& last)
     r.iteration += offset;
     all.history.push_back(r);
   }
-  all.stages.insert(all.stages.end(), last.stages.begin(), last.stages.end());
+  for (StageSummary s : last.stages) {
+    s.first_iteration += offset;
+    all.stages.push_back(s);
+  }
   all.iterations += last.iterations;
   all.evaluations += last.evaluations;
   all.newton_iterations += last.newton_iterations;
@@ -29,11 +33,6 @@ void append_final_stage(OptimizationReport& all, const OptimizationReport& last)
                                last.rejection_reasons.end());
   all.restarts += last.restarts;
   all.hessian_vector_products += last.hessian_vector_products;
-  if (last.fit_power_stage_iteration >= 0) {
-    all.fit_power_stage_start = last.fit_power_stage_start;
-    all.fit_power_stage_start_deviation = last.fit_power_stage_start_deviation;
-    all.fit_power_stage_iteration = last.fit_power_stage_iteration + offset;
-  }
   // A polish ends at its cap by design: the run's status stays the lead-in's.
   const bool polish_at_its_cap =
       last.stages.size() == 1 && last.stages[0].name == "polish" && last.status == "MAX_ITERATIONS";
@@ -54,30 +53,31 @@ void append_final_stage(OptimizationReport& all, const OptimizationReport& last)
 
 OptimizationReport run_multilevel_optimization(const simulate::Model& deployed,
                                                const OptimizationOptions& options,
-                                               int cheap_edges_per_segment,
                                                std::unique_ptr<HeightOptimizer>* final_optimizer) {
   options.validate();
-  UMBRELLA_REQUIRE(options.fit_power != 2.0 || options.coarse_tolerance > 0,
-                   "optimize: a cheaper rod model needs a final stage on the full one: --fit-power or "
-                   "--coarse-tolerance");
-  UMBRELLA_REQUIRE(options.stages == OptimizationStages::All,
-                   "optimize: the multilevel optimisation chooses its stages itself");
+  const int cheap_edges_per_segment = options.lead_in_subdivisions;
   const int full_edges = deployed.options().edges_per_segment;
   UMBRELLA_REQUIRE(
       cheap_edges_per_segment >= 5 && cheap_edges_per_segment < full_edges,
-      "optimize: the cheaper rod model needs 5 or more edges per segment and fewer than the full "
-      "model's ",
+      "optimize: the cheaper rod model of the lead-in needs 5 or more edges per segment and fewer "
+      "than the full model's ",
       full_edges, ", got ", cheap_edges_per_segment);
-  const auto t0 = std::chrono::steady_clock::now();
-  auto seconds = [&] { return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count(); };
+  using Clock = std::chrono::steady_clock;
+  auto seconds_since = [](Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+  };
+  const auto t_setup = Clock::now();
 
   simulate::ModelOptions cheap_options = deployed.options();
   cheap_options.edges_per_segment = cheap_edges_per_segment;
   simulate::Model cheap(deployed.design(), cheap_options);
   cheap.set_state_from_model(deployed);
   OptimizationOptions lead_in = options;
+  lead_in.lead_in_subdivisions = 0;  // each level is a plain optimisation
   lead_in.stages = OptimizationStages::LeadIn;
   HeightOptimizer cheap_optimizer(cheap, lead_in);
+  const double setup_s = seconds_since(t_setup);
+  const auto t0 = Clock::now();
   OptimizationReport all = run_height_optimization(cheap_optimizer, lead_in);
   spdlog::info(
       "optimize: lead-in on {} edges per segment: {} iterations, deviation max {:.4f} %; the final "
@@ -87,6 +87,7 @@ OptimizationReport run_multilevel_optimization(const simulate::Model& deployed,
   simulate::Model full(design_with_heights(deployed.design(), all.top_mm, all.bottom_mm), deployed.options());
   full.set_state_from_model(cheap_optimizer.model());
   OptimizationOptions last = options;
+  last.lead_in_subdivisions = 0;
   last.stages = OptimizationStages::Final;
   // The final stage continues in the lead-in's last scene (the attraction schedule's last weight),
   // not at the first one's: measured on the reference saddle with --attraction-schedule 1e-5,1e-7,
@@ -104,9 +105,32 @@ OptimizationReport run_multilevel_optimization(const simulate::Model& deployed,
                               " edges per segment, attraction ", last.simulation_attraction,
                               ", after the lead-in on ", cheap_edges_per_segment, "): ", e.what()));
   }
-  all.wall_time_s = seconds();
+  all.setup_time_s = setup_s;
+  all.wall_time_s = seconds_since(t0);
   if (final_optimizer) *final_optimizer = std::move(full_optimizer);
   return all;
+}
+
+OptimizationReport optimize_heights(const simulate::Model& deployed, const OptimizationOptions& options,
+                                    std::unique_ptr<HeightOptimizer>* optimizer) {
+  options.validate();
+  if (options.lead_in_subdivisions > 0) {
+    spdlog::info("optimize: the heights ({}): the lead-in on {} edges per segment, the last stage on {}",
+                 to_string(options.algorithm), options.lead_in_subdivisions,
+                 deployed.options().edges_per_segment);
+    return run_multilevel_optimization(deployed, options, optimizer);
+  }
+  const auto t_setup = std::chrono::steady_clock::now();
+  auto owned = std::make_unique<HeightOptimizer>(deployed, options);
+  const double setup_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_setup).count();
+  spdlog::info("optimize: {} heights ({}, β = {:g}, γ = {:g}, ι = {:g}, force threshold {:.3g} N)",
+               owned->num_variables(), to_string(options.algorithm), options.fit_weight,
+               options.energy_weight, options.force_weight,
+               owned->force_threshold() * std::pow(deployed.length_scale(), 2));
+  OptimizationReport rep = run_height_optimization(*owned, options);
+  rep.setup_time_s = setup_s;
+  if (optimizer) *optimizer = std::move(owned);
+  return rep;
 }
 
 }  // namespace umbrella::design

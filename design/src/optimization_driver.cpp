@@ -185,6 +185,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     return s;
   };
   StageSummary mark = stage_mark();
+  // Where the running stage started (a leading first stage: the run's start).
+  mark.start = rep.before;
+  mark.start_deviation_max_rel = rep.history.front().deviation_max_rel;
   // Closes the stage that ran since `mark` (its cost and where it left the design).
   auto close_stage = [&](const Stage& st) {
     const StageSummary now = stage_mark();
@@ -196,6 +199,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     s.attraction = st.kind == StageKind::Attraction ? st.attraction : hopt.simulation_attraction();
     s.equilibrium_tolerance = hopt.equilibrium_tolerance();
     s.edges_per_segment = hopt.model().options().edges_per_segment;
+    s.first_iteration = mark.iterations;
+    s.start = mark.start;
+    s.start_deviation_max_rel = mark.start_deviation_max_rel;
     s.iterations = now.iterations - mark.iterations;
     s.newton_iterations = now.newton_iterations - mark.newton_iterations;
     s.equilibrium_solves = now.equilibrium_solves - mark.equilibrium_solves;
@@ -235,10 +241,9 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     hopt.remember_best();
     best_J = t.total;
     g = hopt.gradient();
+    mark.start = t;
+    mark.start_deviation_max_rel = hopt.deviation().max_rel;
     if (power_stage) {
-      rep.fit_power_stage_start = t;
-      rep.fit_power_stage_iteration = rep.iterations;
-      rep.fit_power_stage_start_deviation = hopt.deviation().max_rel;
       spdlog::info("optimize: fit power {:g} (weight {:g}): J {:.6e}, deviation max {:.4f} %",
                    options.fit_power, options.fit_power_weight, t.total, 100 * hopt.deviation().max_rel);
     } else if (st.kind == StageKind::Polish) {

@@ -66,6 +66,14 @@ void OptimizationOptions::validate() const {
                    "optimize: the lead-in window must lie in [0, 100000], got ", lead_in_window);
   UMBRELLA_REQUIRE(fit_power_window >= 0 && fit_power_window <= 100000,
                    "optimize: the fit-power window must lie in [0, 100000], got ", fit_power_window);
+  UMBRELLA_REQUIRE(lead_in_subdivisions == 0 || (lead_in_subdivisions >= 5 && lead_in_subdivisions <= 200),
+                   "optimize: the lead-in's edges per segment must be 0 (off) or lie in [5, 200], got ",
+                   lead_in_subdivisions);
+  UMBRELLA_REQUIRE(lead_in_subdivisions == 0 || fit_power != 2.0 || coarse_tolerance > 0,
+                   "optimize: a cheaper rod model for the lead-in needs a final stage on the full one: "
+                   "--fit-power or --coarse-tolerance");
+  UMBRELLA_REQUIRE(lead_in_subdivisions == 0 || stages == OptimizationStages::All,
+                   "optimize: the multilevel optimisation chooses its stages itself");
   UMBRELLA_REQUIRE(polish_iterations >= 1 && polish_iterations <= 100000,
                    "optimize: the polish stage needs at least 1 iteration, got ", polish_iterations);
   UMBRELLA_REQUIRE(std::isfinite(fit_power_reference) && fit_power_reference > 0 && fit_power_reference < 1,

@@ -59,6 +59,12 @@ PlateSummary summarize_plate_forces(const std::vector<simulate::PlateForce>& f) 
   return s;
 }
 
+const StageSummary* OptimizationReport::stage(const std::string& name) const {
+  for (const auto& s : stages)
+    if (s.name == name) return &s;
+  return nullptr;
+}
+
 nlohmann::json deviation_to_json(const simulate::Deviation& d) {
   return {{"max_rel", d.max_rel}, {"mean_rel", d.mean_rel}, {"bbox_diagonal_mm", d.bbox_diagonal_mm}};
 }
@@ -113,6 +119,9 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
                       {"attraction", s.attraction},
                       {"equilibrium_tolerance", s.equilibrium_tolerance},
                       {"edges_per_segment", s.edges_per_segment},
+                      {"from_iteration", s.first_iteration},
+                      {"objective_start", terms_to_json(s.start)},
+                      {"deviation_max_rel_start", s.start_deviation_max_rel},
                       {"iterations", s.iterations},
                       {"newton_iterations", s.newton_iterations},
                       {"equilibrium_solves", s.equilibrium_solves},
@@ -120,11 +129,7 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
                       {"best_objective", s.best_total},
                       {"deviation_max_rel", s.deviation_max_rel}});
   out["stages"] = stages;
-  // The fit-power stage's J is in its own (minimax) form: objective_after is too.
-  if (r.fit_power_stage_iteration >= 0)
-    out["fit_power_stage"] = {{"from_iteration", r.fit_power_stage_iteration},
-                              {"objective_start", terms_to_json(r.fit_power_stage_start)},
-                              {"deviation_max_rel_start", r.fit_power_stage_start_deviation}};
+  out["setup_time_s"] = r.setup_time_s;
   return out;
 }
 

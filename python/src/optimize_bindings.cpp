@@ -51,6 +51,7 @@ design::OptimizationOptions optimization_options(Kwargs& kw) {
   opt.polish_iterations = kw.get<int>("polish_iterations", opt.polish_iterations);
   opt.lead_in_window = kw.get<int>("lead_in_window", opt.lead_in_window);
   opt.fit_power_window = kw.get<int>("fit_power_window", opt.fit_power_window);
+  opt.lead_in_subdivisions = kw.get<int>("lead_in_subdivisions", opt.lead_in_subdivisions);
   return opt;
 }
 
@@ -106,7 +107,6 @@ py::tuple optimize(const py::object& input, const py::kwargs& kwargs) {
   design::OptimizationOptions opt = optimization_options(kw);
   const bool subdivisions_given = kw.has("subdivisions");
   const int subdivisions = kw.get<int>("subdivisions", 10);
-  const int lead_in_subdivisions = kw.get<int>("lead_in_subdivisions", 0);
   const auto progress = std::make_shared<Callback>(kw.raw("callback"));
   kw.finish();
   opt.on_iteration = [progress](const design::IterationRecord& r) {
@@ -118,15 +118,9 @@ py::tuple optimize(const py::object& input, const py::kwargs& kwargs) {
   double threshold_n = 0;
   {
     py::gil_scoped_release nogil;
-    if (lead_in_subdivisions > 0) {
-      std::unique_ptr<design::HeightOptimizer> last;
-      rep = design::run_multilevel_optimization(*start.model, opt, lead_in_subdivisions, &last);
-      threshold_n = last->force_threshold() * std::pow(start.model->length_scale(), 2);
-    } else {
-      design::HeightOptimizer hopt(*start.model, opt);
-      threshold_n = hopt.force_threshold() * std::pow(start.model->length_scale(), 2);
-      rep = design::run_height_optimization(hopt, opt);
-    }
+    std::unique_ptr<design::HeightOptimizer> hopt;
+    rep = design::optimize_heights(*start.model, opt, &hopt);
+    threshold_n = hopt->force_threshold() * std::pow(start.model->length_scale(), 2);
   }
   nlohmann::json j = {
       {"format", "umbrella-fab/optimize-report"},

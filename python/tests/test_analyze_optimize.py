@@ -87,7 +87,7 @@ def test_optimize_bad_input(dome, dome_deployed):
 def test_optimize_max_deviation_stage_is_reported(dome_deployed):
     # Issue 22: a last stage with the fit's distances to the power 8; one iteration per stage.
     _, report = uf.optimize(dome_deployed, max_iterations=1, fit_power=8, fit_power_weight=1e8)
-    stage = report["fit_power_stage"]
+    (stage,) = [s for s in report["stages"] if s["name"] == "fit_power"]
     assert stage["from_iteration"] == 1
     assert report["iterations"] == 2
     assert stage["objective_start"]["total"] > 0

@@ -396,22 +396,33 @@ TEST(HeightOptimizer, FitPowerStageLowersTheMaximumDeviation) {
   o.fit_power_weight = 1e9;
   HeightOptimizer opt(deployed_dome(), o);
   const OptimizationReport r = run_height_optimization(opt, o);
+  const StageSummary* power = r.stage("fit_power");
+  ASSERT_NE(power, nullptr);
   std::printf(
       "dome (5 edges/segment), fit power 12 from iteration %d: %s after %d iterations, %.1f s; max "
       "deviation %.4f %% -> %.4f %%\n",
-      r.fit_power_stage_iteration, r.status.c_str(), r.iterations, r.wall_time_s,
-      100 * r.fit_power_stage_start_deviation, 100 * r.deviation_after.max_rel);
-  ASSERT_GT(r.fit_power_stage_iteration, 0);
-  EXPECT_GT(r.iterations, r.fit_power_stage_iteration);  // the stage made progress
+      power->first_iteration, r.status.c_str(), r.iterations, r.wall_time_s,
+      100 * power->start_deviation_max_rel, 100 * r.deviation_after.max_rel);
+  ASSERT_GT(power->first_iteration, 0);
+  EXPECT_EQ(power->first_iteration, r.stages[0].iterations);
+  EXPECT_GT(r.iterations, power->first_iteration);  // the stage made progress
   EXPECT_EQ(opt.fit_power(), 12);
-  EXPECT_LT(r.deviation_after.max_rel, 0.95 * r.fit_power_stage_start_deviation);
+  // Its start is the least-squares stage's result, J there in the minimax form.
+  EXPECT_NEAR(power->start_deviation_max_rel, r.stages[0].deviation_max_rel,
+              1e-4 * r.stages[0].deviation_max_rel);
+  EXPECT_NE(power->start.total, r.stages[0].best_total);
+  EXPECT_GE(power->start.total, power->best_total);
+  EXPECT_LT(r.deviation_after.max_rel, 0.95 * power->start_deviation_max_rel);
   const auto json = optimization_report_to_json(r);
-  ASSERT_TRUE(json.contains("fit_power_stage"));
-  EXPECT_EQ(json["fit_power_stage"]["from_iteration"].get<int>(), r.fit_power_stage_iteration);
+  ASSERT_EQ(json["stages"].size(), 2u);
+  EXPECT_EQ(json["stages"][1]["from_iteration"].get<int>(), power->first_iteration);
+  EXPECT_EQ(json["stages"][1]["deviation_max_rel_start"].get<double>(), power->start_deviation_max_rel);
+  EXPECT_EQ(json["stages"][0]["from_iteration"].get<int>(), 0);
+  EXPECT_EQ(json["stages"][0]["objective_start"]["total"].get<double>(), r.before.total);
   const simulate::DeploymentReport val = deployed_from_rest(r);
   ASSERT_TRUE(val.converged) << val.reason;
   std::printf("validated from rest: max deviation %.4f %%\n", 100 * val.deviation.max_rel);
-  EXPECT_LT(val.deviation.max_rel, 0.97 * r.fit_power_stage_start_deviation);
+  EXPECT_LT(val.deviation.max_rel, 0.97 * power->start_deviation_max_rel);
   // Bad settings are refused before any solve.
   OptimizationOptions bad;
   bad.fit_power = 3;
@@ -441,19 +452,20 @@ TEST(HeightOptimizer, CoarseLeadInThenFitPowerStageAtFullToleranceKeepsItsCloses
   EXPECT_EQ(r.stages[1].equilibrium_tolerance, o.equilibrium.gradient_tolerance);
   EXPECT_EQ(opt.equilibrium_tolerance(), o.equilibrium.gradient_tolerance);
   // The result is the stage's closest accepted iterate, re-solved at the full tolerance.
-  double closest = r.fit_power_stage_start_deviation;
+  const StageSummary& power = r.stages[1];
+  double closest = power.start_deviation_max_rel;
   for (const auto& h : r.history)
-    if (h.iteration > r.fit_power_stage_iteration) closest = std::min(closest, h.deviation_max_rel);
+    if (h.iteration > power.first_iteration) closest = std::min(closest, h.deviation_max_rel);
   std::printf(
       "dome (5 edges), coarse lead-in %d iterations, fit-power stage %d: max deviation %.4f %% -> %.4f %%\n",
-      r.stages[0].iterations, r.stages[1].iterations, 100 * r.fit_power_stage_start_deviation,
+      r.stages[0].iterations, r.stages[1].iterations, 100 * power.start_deviation_max_rel,
       100 * r.deviation_after.max_rel);
   EXPECT_NEAR(r.deviation_after.max_rel, closest, 1e-3 * closest);
-  EXPECT_LT(r.deviation_after.max_rel, 0.95 * r.fit_power_stage_start_deviation);
+  EXPECT_LT(r.deviation_after.max_rel, 0.95 * power.start_deviation_max_rel);
   const simulate::DeploymentReport val = deployed_from_rest(r);
   ASSERT_TRUE(val.converged) << val.reason;
   std::printf("validated from rest: max deviation %.4f %%\n", 100 * val.deviation.max_rel);
-  EXPECT_LT(val.deviation.max_rel, 0.97 * r.fit_power_stage_start_deviation);
+  EXPECT_LT(val.deviation.max_rel, 0.97 * power.start_deviation_max_rel);
   OptimizationOptions bad = o;
   bad.lead_in_window = -1;
   EXPECT_THROW(bad.validate(), InvalidInput);
@@ -476,12 +488,13 @@ TEST(HeightOptimizer, NewtonCgFitPowerStageKeepsItsClosestIterate) {
   const OptimizationReport r = run_height_optimization(opt, o);
   ASSERT_EQ(r.stages.size(), 2u);
   ASSERT_EQ(r.stages[1].name, "fit_power");
-  double closest = r.fit_power_stage_start_deviation;
+  const StageSummary& power = r.stages[1];
+  double closest = power.start_deviation_max_rel;
   for (const auto& h : r.history)
-    if (h.iteration > r.fit_power_stage_iteration) closest = std::min(closest, h.deviation_max_rel);
+    if (h.iteration > power.first_iteration) closest = std::min(closest, h.deviation_max_rel);
   std::printf("newton-cg: fit-power stage %d iterations, %.4f %% -> %.4f %% (closest %.4f %%)\n",
-              r.stages[1].iterations, 100 * r.fit_power_stage_start_deviation,
-              100 * r.deviation_after.max_rel, 100 * closest);
+              r.stages[1].iterations, 100 * power.start_deviation_max_rel, 100 * r.deviation_after.max_rel,
+              100 * closest);
   EXPECT_GT(r.stages[1].iterations, 0);
   EXPECT_NEAR(r.deviation_after.max_rel, closest, 1e-3 * closest);
 }
@@ -502,7 +515,8 @@ TEST(HeightOptimizer, MultilevelRunsTheLeadInOnTheCheapModelAndTheFinalStageOnTh
   o.coarse_tolerance = 1e-4;
   o.attraction_schedule = {1e-4};  // the final stage goes on in the lead-in's last scene
   std::unique_ptr<HeightOptimizer> last;
-  const OptimizationReport r = run_multilevel_optimization(full, o, 5, &last);
+  o.lead_in_subdivisions = 5;
+  const OptimizationReport r = optimize_heights(full, o, &last);
   ASSERT_EQ(r.stages.size(), 3u);
   EXPECT_EQ(r.stages[0].name, "first");
   EXPECT_EQ(r.stages[1].name, "attraction");
@@ -521,13 +535,15 @@ TEST(HeightOptimizer, MultilevelRunsTheLeadInOnTheCheapModelAndTheFinalStageOnTh
   EXPECT_EQ(r.iterations, r.stages[0].iterations + r.stages[1].iterations + r.stages[2].iterations);
   for (std::size_t k = 1; k < r.history.size(); ++k)
     EXPECT_GT(r.history[k].iteration, r.history[k - 1].iteration);
-  EXPECT_EQ(r.fit_power_stage_iteration, r.stages[0].iterations + r.stages[1].iterations);
+  const StageSummary& power = r.stages[2];
+  EXPECT_EQ(power.first_iteration, r.stages[0].iterations + r.stages[1].iterations);
+  EXPECT_EQ(r.stages[1].first_iteration, r.stages[0].iterations);
   std::printf(
       "multilevel: lead-in %d + %d iterations at 5 edges, fit-power stage %d at 8: %.4f %% -> %.4f %%, %.1f "
       "s\n",
       r.stages[0].iterations, r.stages[1].iterations, r.stages[2].iterations,
-      100 * r.fit_power_stage_start_deviation, 100 * r.deviation_after.max_rel, r.wall_time_s);
-  EXPECT_LT(r.deviation_after.max_rel, r.fit_power_stage_start_deviation);
+      100 * power.start_deviation_max_rel, 100 * r.deviation_after.max_rel, r.wall_time_s);
+  EXPECT_LT(r.deviation_after.max_rel, power.start_deviation_max_rel);
   simulate::DeploymentOptions dep;
   dep.model = mo;
   simulate::Model check(design_with_heights(dome(), r.top_mm, r.bottom_mm), dep.model);
@@ -537,9 +553,16 @@ TEST(HeightOptimizer, MultilevelRunsTheLeadInOnTheCheapModelAndTheFinalStageOnTh
   EXPECT_LT(val.deviation.max_rel, 0.0023);  // the least-squares optimum is 0.24 % from rest
   // Bad settings are refused before any solve.
   OptimizationOptions no_final;
-  EXPECT_THROW(run_multilevel_optimization(full, no_final, 5), InvalidInput);
-  EXPECT_THROW(run_multilevel_optimization(full, o, 8), InvalidInput);
-  EXPECT_THROW(run_multilevel_optimization(full, o, 4), InvalidInput);
+  no_final.lead_in_subdivisions = 5;
+  EXPECT_THROW(optimize_heights(full, no_final), InvalidInput);
+  for (int edges : {8, 4, 201}) {
+    OptimizationOptions bad = o;
+    bad.lead_in_subdivisions = edges;
+    EXPECT_THROW(optimize_heights(full, bad), InvalidInput) << edges;
+  }
+  OptimizationOptions staged = o;
+  staged.stages = OptimizationStages::LeadIn;
+  EXPECT_THROW(optimize_heights(full, staged), InvalidInput);
 }
 
 // Issue 22's multi-fidelity: the first stage's equilibria solved to |g| < 1e-5 only, then a polish

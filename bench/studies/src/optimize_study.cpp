@@ -80,7 +80,7 @@ struct OptimizeRow {
   std::string validation_reason;
   double validated_max_rel = 0, validated_mean_rel = 0;
   design::PlateSummary plates;
-  double setup_s = 0;       ///< HeightOptimizer construction: the re-solve in the optimisation scene
+  double setup_s = 0;       ///< the cheaper model's deployment (if any) and the optimiser's construction
   double total_s = 0;       ///< setup + run_height_optimization: the optimisation's whole cost
   double deployment_s = 0;  ///< the validation: the optimised design deployed from rest, same run
   /// The same two costs in CPU seconds of the process: with one thread they do not grow with the
@@ -112,6 +112,7 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
   opt.algorithm = c.algorithm;
   opt.max_iterations = max_iterations;
   opt.convergence.window = convergence_window;
+  opt.lead_in_subdivisions = c.lead_in_subdivisions;
   try {
     const auto t0 = Clock::now();
     const std::clock_t c0 = std::clock();
@@ -125,14 +126,10 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
       if (!r.converged)
         throw SolverError(str_cat("the design does not deploy at ", c.subdivisions, " edges: ", r.reason));
     }
+    const double cheap_deployment_s = seconds_since(t0);
     std::unique_ptr<design::HeightOptimizer> owned;
-    if (c.lead_in_subdivisions > 0) {
-      row.report = design::run_multilevel_optimization(deployed, opt, c.lead_in_subdivisions, &owned);
-    } else {
-      owned = std::make_unique<design::HeightOptimizer>(cheap ? *cheap : deployed, opt);
-      row.setup_s = seconds_since(t0);
-      row.report = design::run_height_optimization(*owned, opt);
-    }
+    row.report = design::optimize_heights(cheap ? *cheap : deployed, opt, &owned);
+    row.setup_s = cheap_deployment_s + row.report.setup_time_s;
     design::HeightOptimizer& hopt = *owned;
     row.total_s = seconds_since(t0);
     row.total_cpu_s = cpu_seconds_since(c0);
@@ -333,6 +330,7 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
          {"single_height", c.single_height},
          {"optimised_at_edges_per_segment",
           c.subdivisions > 0 ? c.subdivisions : dep.model.edges_per_segment},
+         {"lead_in_at_edges_per_segment", c.lead_in_subdivisions},
          {"on_speed_accuracy_front", on_front[i]},
          {"error", r.error},
          {"report", ok ? design::optimization_report_to_json(rep) : nlohmann::json(nullptr)},

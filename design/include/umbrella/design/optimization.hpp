@@ -134,6 +134,13 @@ struct OptimizationOptions {
   /// r_ref as a fraction of l0: points at that distance weigh as in least squares.
   double fit_power_reference = 2e-3;
   OptimizationStages stages = OptimizationStages::All;
+  /// Multi-fidelity on a cheaper rod model (issue 22): > 0 runs the lead-in (the least-squares
+  /// stages) on a model of the same design with this many edges per segment, in [5, 200] and fewer
+  /// than the deployed model's, and the final stage (fit_power's, or coarse_tolerance's polish, one
+  /// of which is required) on the full model (optimize_heights, run_multilevel_optimization). On
+  /// the 114-umbrella dome with 5 of 10 edges: 0.085 % from rest in 0.99 deployments, against
+  /// 0.0775 % in 1.65 on the full model throughout. 0: off.
+  int lead_in_subdivisions = 0;
   /// Multi-fidelity (issue 22, the user's speed/accuracy trade): > 0 solves the equilibria of the
   /// least-squares stages (first, attraction schedule) only to this |g| (1e-5: half the Newton
   /// iterations per evaluation on the dome; the adjoint gradient is then that much less exact).
@@ -283,6 +290,12 @@ struct StageSummary {
   std::string status, stop_reason;  ///< how the stage ended
   double attraction = 0, equilibrium_tolerance = 0;
   int edges_per_segment = 0;  ///< of the rod model it ran on (run_multilevel_optimization: two)
+  /// Where it started: the accepted iterations of the run before it, J there in the stage's own
+  /// form (the fit-power stage's minimax J is not comparable with the least-squares stages') and
+  /// the max deviation there (for the fit-power stage: what the least-squares stages reached).
+  int first_iteration = 0;
+  ObjectiveTerms start;
+  double start_deviation_max_rel = 0;
   int iterations = 0, newton_iterations = 0, equilibrium_solves = 0;
   double time_s = 0;
   double best_total = 0;         ///< best J at its end (in that stage's form)
@@ -302,19 +315,20 @@ struct OptimizationReport {
   int hessian_vector_products = 0;  ///< newton-cg only
   std::vector<std::string> rejection_reasons;
   ObjectiveTerms before, after;
-  /// The fit-power stage (OptimizationOptions::fit_power): J at its start in its own form, the
-  /// max deviation there (the least-squares stages' result) and the accepted iterations before
-  /// it (-1: no such stage).
-  ObjectiveTerms fit_power_stage_start;
-  double fit_power_stage_start_deviation = 0;
-  int fit_power_stage_iteration = -1;
   double gradient_norm_before = 0, gradient_norm_after = 0;
+  /// optimize_heights: the optimiser's construction (the re-solve of the deployed state in the
+  /// optimisation scene; with a cheaper lead-in model, that model's, after the state transfer),
+  /// not part of wall_time_s, which counts the stages (with a lead-in model, the second
+  /// optimiser's construction too: it is the change of level).
+  double setup_time_s = 0;
   double wall_time_s = 0;
   simulate::Deviation deviation_before;   ///< validated deployment of the input design
   simulate::Deviation deviation_after;    ///< optimisation equilibrium at the final heights
   std::vector<double> top_mm, bottom_mm;  ///< final heights
   std::vector<IterationRecord> history;
   std::vector<StageSummary> stages;  ///< in the order they ran
+  /// The first stage of that name ("first", "attraction", "fit_power", "polish"), or nullptr.
+  const StageSummary* stage(const std::string& name) const;
 };
 
 /// Runs NLopt on an optimizer from p0 (defaults to initial_parameters()). The optimizer is left
@@ -326,8 +340,16 @@ OptimizationReport run_height_optimization(HeightOptimizer& opt, const Optimizat
 OptimizationReport run_height_optimization(HeightOptimizer& opt, const OptimizationOptions& options,
                                            const Eigen::VectorXd& start);
 
+/// The optimisation `options` describe, from a deployed model: on a HeightOptimizer of `deployed`
+/// (run_height_optimization), or with options.lead_in_subdivisions > 0 the lead-in on that cheaper
+/// rod model first (run_multilevel_optimization). What the CLI, the run stage, Python and the
+/// benchmarks call. `optimizer` (optional) receives the optimiser of `deployed`'s model at its best
+/// equilibrium (for the validation and the outputs).
+OptimizationReport optimize_heights(const simulate::Model& deployed, const OptimizationOptions& options,
+                                    std::unique_ptr<HeightOptimizer>* optimizer = nullptr);
+
 /// Issue 22's multi-fidelity on a cheaper rod model: the lead-in (OptimizationStages::LeadIn) on a
-/// model of the same design with `cheap_edges_per_segment` edges per segment, started from
+/// model of the same design with options.lead_in_subdivisions edges per segment, started from
 /// `deployed`'s state carried down (Model::set_state_from_model: no deployment of its own), then
 /// the final stage (OptimizationStages::Final: the fit-power stage, or the polish) on a model like
 /// `deployed`'s with the lead-in's heights, from the cheap optimum's equilibrium carried up. The
@@ -338,7 +360,6 @@ OptimizationReport run_height_optimization(HeightOptimizer& opt, const Optimizat
 /// `final_optimizer` (optional) receives the full model's optimiser at its best equilibrium.
 OptimizationReport run_multilevel_optimization(const simulate::Model& deployed,
                                                const OptimizationOptions& options,
-                                               int cheap_edges_per_segment,
                                                std::unique_ptr<HeightOptimizer>* final_optimizer = nullptr);
 
 /// The authors' validation of an optimised design (method-notes §3.6): from the optimiser's
