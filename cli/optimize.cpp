@@ -129,6 +129,7 @@ void register_optimize(CLI::App& app, Action& action) {
     bool single_height = false;
     int max_iterations = 100, subdivisions = 10, equilibrium_iterations = 50;
     double max_height_step = 0.25;
+    bool fixed_height_step = false;
     std::vector<double> attraction_schedule;
     double fit_power = 2, fit_power_weight = 1e8;
     int lead_in_window = 5, fit_power_window = 6;
@@ -218,9 +219,12 @@ void register_optimize(CLI::App& app, Action& action) {
       ->capture_default_str();
   sub->add_option("--max-height-step", o->max_height_step,
                   "trial heights farther than this × min_height from the last accepted ones are rejected "
-                  "without a solve (0: no limit)")
+                  "without a solve (0: no limit); after a failed re-solve the limit shrinks to a quarter of "
+                  "the failed step and doubles back after easy re-solves")
       ->check(CLI::Range(0.0, 100.0))
       ->capture_default_str();
+  sub->add_flag("--fixed-height-step", o->fixed_height_step,
+                "keep --max-height-step fixed instead of shrinking it after failed re-solves");
   sub->add_option("--attraction-schedule", o->attraction_schedule,
                   "further simulation attraction weights after 1e-3, one stage each from the previous best "
                   "heights (authors: 1e-4,1e-5,1e-6,1e-7)")
@@ -322,6 +326,7 @@ void register_optimize(CLI::App& app, Action& action) {
       opt.relative_parameter_tolerance = o->xtol;
       opt.equilibrium.max_iterations = o->equilibrium_iterations;
       opt.max_height_step = o->max_height_step;
+      opt.adapt_height_step = !o->fixed_height_step;
       opt.attraction_schedule = o->attraction_schedule;
       UMBRELLA_REQUIRE(o->fit_power == 2 || o->fit_power >= 4,
                        "--fit-power must be 2 (off) or lie in [4, 32], got ", o->fit_power);
@@ -375,9 +380,11 @@ void register_optimize(CLI::App& app, Action& action) {
       std::unique_ptr<design::HeightOptimizer> owned;
       const design::OptimizationReport rep = design::optimize_heights(model, opt, &owned);
       design::HeightOptimizer& hopt = *owned;
-      spdlog::info("optimiser status {} after {} iterations / {} evaluations ({} rejected), {:.1f} s: {}",
-                   rep.status, rep.iterations, rep.evaluations, rep.rejected_evaluations, rep.wall_time_s,
-                   rep.stop_reason);
+      spdlog::info(
+          "optimiser status {} after {} iterations / {} evaluations ({} rejected: {} failed re-solves, {} "
+          "beyond the height-step limit), {:.1f} s: {}",
+          rep.status, rep.iterations, rep.evaluations, rep.rejected_evaluations, rep.failed_equilibria,
+          rep.step_limit_rejections, rep.wall_time_s, rep.stop_reason);
 
       std::optional<design::ReachableReport> reach;
       if (o->reachable)

@@ -89,9 +89,10 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   bar.finish(
       str_cat("NLopt ", rep.status, ", ", rep.iterations, " iterations, ", rep.evaluations, " equilibria"));
   if (rep.rejected_evaluations > 0)
-    spdlog::warn("[optimize] {} equilibrium solve(s) failed and were rejected (first: {})",
-                 rep.rejected_evaluations,
-                 rep.rejection_reasons.empty() ? "?" : rep.rejection_reasons.front());
+    spdlog::warn(
+        "[optimize] {} trial(s) rejected: {} failed re-solve(s), {} beyond the height-step limit (first: {})",
+        rep.rejected_evaluations, rep.failed_equilibria, rep.step_limit_rejections,
+        rep.rejection_reasons.empty() ? "?" : rep.rejection_reasons.front());
   const simulate::DeploymentOptions dep = deployment_options(c["deploy"]);
   std::optional<design::ReachableReport> reach;
   if (reachable) {

@@ -9,6 +9,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <limits>
 #include <tuple>
 
 #include "umbrella/core/error.hpp"
@@ -94,6 +95,15 @@ struct HeightOptimizer::Impl {
   simulate::Triplets hessian_triplets;
   int predictions_used = 0, predictions_tried = 0;
   int solves = 0, newton_iterations = 0;
+  double step_scale = 1;  ///< of max_height_step (OptimizationOptions::adapt_height_step)
+  /// The |g| tolerance the accepted (and the best) equilibrium was solved to.
+  double accepted_tolerance = std::numeric_limits<double>::infinity();
+  double best_tolerance = std::numeric_limits<double>::infinity();
+  /// The height-step limit in model units (+∞ without one).
+  double step_limit() const {
+    if (opt.max_height_step <= 0) return std::numeric_limits<double>::infinity();
+    return step_scale * opt.max_height_step * model.design().params.min_height / model.length_scale();
+  }
   EvaluationProfile profile;
 
   explicit Impl(const simulate::Model& m) : model(m) {}
@@ -377,6 +387,7 @@ HeightOptimizer::HeightOptimizer(const simulate::Model& deployed, const Optimiza
         str_cat("optimize: the initial equilibrium of the optimisation scene failed: ", r.reason));
   m.reset_parametrization();
   I.accepted = m.state();
+  I.accepted_tolerance = first.gradient_tolerance;
   I.accepted_rest = I.rest_lengths();
   I.U0 = m.elastic_energy();
   UMBRELLA_REQUIRE(I.U0 > 0, "optimize: the deployed elastic energy is zero (is the model deployed?)");
@@ -405,6 +416,9 @@ VectorXd HeightOptimizer::initial_parameters() const {
 }
 VectorXd HeightOptimizer::lower_bounds() const {
   return impl_->lower;
+}
+double HeightOptimizer::height_step_limit_mm() const {
+  return impl_->step_limit() * impl_->model.length_scale();
 }
 const simulate::Model& HeightOptimizer::model() const {
   return impl_->model;
@@ -482,16 +496,34 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
   if (!p.allFinite()) return reject("non-finite heights");
   const VectorXd L = segment_rest_lengths(p);
   if (L.minCoeff() <= 0) return reject("an arm rest length would be <= 0");
-  if (I.opt.max_height_step > 0 && I.accepted_p.size() == p.size()) {
-    const double step = (p - I.accepted_p).lpNorm<Eigen::Infinity>();
-    const double limit = I.opt.max_height_step * I.model.design().params.min_height / I.model.length_scale();
-    if (step > limit)
-      return reject(str_cat("trial step of ", step * I.model.length_scale(), " mm exceeds the limit of ",
-                            limit * I.model.length_scale(), " mm (max_height_step)"));
+  const bool has_step = I.accepted_p.size() == p.size();
+  const double step = has_step ? (p - I.accepted_p).lpNorm<Eigen::Infinity>() : 0.0;
+  // A trial at the limit itself is solved (NLopt's backtracking lands on a quarter of a failed step).
+  if (has_step && step > I.step_limit() * (1 + 1e-9)) {
+    ++I.profile.step_limit_rejections;
+    return reject(str_cat("trial step of ", step * I.model.length_scale(), " mm exceeds the limit of ",
+                          I.step_limit() * I.model.length_scale(), " mm (max_height_step",
+                          I.step_scale < 1 ? ", reduced after a failed re-solve" : "", ")"));
+  }
+  ++I.profile.evaluations;
+  if (has_step && step == 0 && I.accepted_tolerance <= I.opt.equilibrium.gradient_tolerance) {
+    // The accepted equilibrium's own heights (the best ones re-evaluated at a stage's start or the
+    // run's end): its state, without a re-solve. Measured on the reference saddle at attraction
+    // 1e-5: a state accepted as stationary to round-off (|g| 5.9e-7) crept along its soft mode for
+    // 200 iterations when re-solved, and the run ended in a failure after its work was done.
+    I.model.set_state(I.accepted);
+    I.apply_rest_lengths(I.accepted_rest);
+    ObjectiveTerms t;
+    {
+      ScopedTimer timer(I.profile.terms_s);
+      t = I.terms();
+    }
+    if (!std::isfinite(t.total)) return reject("objective is not finite at the equilibrium");
+    if (reason) reason->clear();
+    return t;
   }
   // Warm start from the last accepted equilibrium, moved by the first-order prediction of the
   // equilibrium change (method-notes §3.5) when that lowers the energy.
-  ++I.profile.evaluations;
   I.model.set_state(I.accepted);
   I.apply_rest_lengths(L);
   {
@@ -514,7 +546,18 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
       "optimize: evaluation {}: {} Newton iterations, {:.3f} s ({}), prediction {}/{} used, |g| {:.2e}",
       I.profile.evaluations, r.iterations, r.time_total_s, r.reason, I.predictions_used, I.predictions_tried,
       fmt::join(r.gradient_history, " "));
-  if (!r.converged) return reject("equilibrium failed: " + r.reason);
+  if (I.opt.adapt_height_step && has_step && I.opt.max_height_step > 0) {
+    // A trust region on the equilibrium's basin (OptimizationOptions::adapt_height_step).
+    const double full_limit = I.step_limit() / I.step_scale;
+    if (!r.converged)
+      I.step_scale = std::max(1.0 / 64, std::min(I.step_scale, step / full_limit) / 4);
+    else if (4 * r.iterations <= I.opt.equilibrium.max_iterations)
+      I.step_scale = std::min(1.0, 2 * I.step_scale);
+  }
+  if (!r.converged) {
+    ++I.profile.failed_solves;
+    return reject("equilibrium failed: " + r.reason);
+  }
   I.model.reset_parametrization();
   ObjectiveTerms t;
   {
@@ -525,6 +568,7 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
   I.accepted = I.model.state();
   I.accepted_rest = L;
   I.accepted_p = p;
+  I.accepted_tolerance = I.opt.equilibrium.gradient_tolerance;
   ++I.accepted_version;
   I.note_newton_factor();
   if (reason) reason->clear();
@@ -535,6 +579,7 @@ void HeightOptimizer::remember_best() {
   impl_->best = impl_->accepted;
   impl_->best_rest = impl_->accepted_rest;
   impl_->best_p = impl_->accepted_p;
+  impl_->best_tolerance = impl_->accepted_tolerance;
 }
 
 void HeightOptimizer::set_simulation_attraction(double weight) {
@@ -555,6 +600,7 @@ void HeightOptimizer::set_simulation_attraction(double weight) {
     throw SolverError(str_cat("optimize: re-solving with attraction ", weight, " failed: ", r.reason));
   I.model.reset_parametrization();
   I.accepted = I.model.state();
+  I.accepted_tolerance = newton.gradient_tolerance;
   ++I.accepted_version;
   I.note_newton_factor();
   remember_best();
@@ -613,6 +659,7 @@ void HeightOptimizer::set_tracked_state(const VectorXd& p, const simulate::Model
   I.accepted = I.model.state();
   I.accepted_rest = L;
   I.accepted_p = p;
+  I.accepted_tolerance = newton.gradient_tolerance;
   ++I.accepted_version;
   I.note_newton_factor();
   remember_best();
@@ -624,6 +671,7 @@ void HeightOptimizer::restore_best() {
   I.accepted = I.best;
   I.accepted_rest = I.best_rest;
   I.accepted_p = I.best_p;
+  I.accepted_tolerance = I.best_tolerance;
   ++I.accepted_version;
   I.model.set_state(I.accepted);
   I.apply_rest_lengths(I.accepted_rest);

@@ -29,6 +29,8 @@ void append_final_stage(OptimizationReport& all, const OptimizationReport& last)
   all.evaluations += last.evaluations;
   all.newton_iterations += last.newton_iterations;
   all.rejected_evaluations += last.rejected_evaluations;
+  all.failed_equilibria += last.failed_equilibria;
+  all.step_limit_rejections += last.step_limit_rejections;
   all.rejection_reasons.insert(all.rejection_reasons.end(), last.rejection_reasons.begin(),
                                last.rejection_reasons.end());
   all.restarts += last.restarts;

@@ -94,6 +94,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
   const VectorXd lower = hopt.lower_bounds();
   VectorXd p = start;
   const int newton0 = hopt.newton_iterations();
+  const int failed0 = hopt.profile().failed_solves, step_rejections0 = hopt.profile().step_limit_rejections;
 
   std::string why;
   rep.before = hopt.evaluate(p, &why);
@@ -143,6 +144,8 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     rep.deviation_after = hopt.deviation();
     std::tie(rep.top_mm, rep.bottom_mm) = hopt.heights_mm(best_p);
     rep.newton_iterations = hopt.newton_iterations() - newton0;
+    rep.failed_equilibria = hopt.profile().failed_solves - failed0;
+    rep.step_limit_rejections = hopt.profile().step_limit_rejections - step_rejections0;
     if (rep.stop_reason.empty()) rep.stop_reason = stop_reason_of_status(rep.status, options);
     rep.wall_time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     return rep;

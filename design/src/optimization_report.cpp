@@ -98,6 +98,8 @@ nlohmann::json optimization_report_to_json(const OptimizationReport& r) {
                         {"iterations", r.iterations},
                         {"evaluations", r.evaluations},
                         {"rejected_evaluations", r.rejected_evaluations},
+                        {"failed_equilibria", r.failed_equilibria},
+                        {"step_limit_rejections", r.step_limit_rejections},
                         {"restarts", r.restarts},
                         {"hessian_vector_products", r.hessian_vector_products},
                         {"rejection_reasons", r.rejection_reasons},

@@ -44,6 +44,7 @@ design::OptimizationOptions optimization_options(Kwargs& kw) {
   opt.relative_parameter_tolerance = kw.get<double>("xtol", opt.relative_parameter_tolerance);
   opt.equilibrium.max_iterations = kw.get<int>("equilibrium_iterations", opt.equilibrium.max_iterations);
   opt.max_height_step = kw.get<double>("max_height_step", opt.max_height_step);
+  opt.adapt_height_step = kw.get<bool>("adapt_height_step", opt.adapt_height_step);
   opt.attraction_schedule = kw.get<std::vector<double>>("attraction_schedule", {});
   opt.fit_power = kw.get<double>("fit_power", opt.fit_power);
   opt.fit_power_weight = kw.get<double>("fit_power_weight", opt.fit_power_weight);
@@ -151,7 +152,8 @@ void bind_optimize(py::module_& m) {
       "single_height, algorithm (lbfgs, mma, slsqp, tnewton, newton-cg), max_iterations (100: the cap), "
       "converge_window (10; 0: off), converge_objective (0.03), converge_deviation (0.01) (the stopping "
       "rule: the report's status CONVERGED and stop_reason), ftol, xtol, "
-      "equilibrium_iterations, max_height_step, attraction_schedule, fit_power (2: off; 4..32: a last stage "
+      "equilibrium_iterations, max_height_step, adapt_height_step (True), attraction_schedule, fit_power (2: "
+      "off; 4..32: a last stage "
       "for the maximum deviation) and fit_power_weight (1e8), lead_in_window (5) and fit_power_window (6) "
       "(the stages before it and it stop once the best max deviation is flat over that many iterations), "
       "coarse_tolerance (0: off; multi-fidelity) and polish_iterations (3), lead_in_subdivisions (0: off; "

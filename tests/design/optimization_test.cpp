@@ -686,6 +686,56 @@ TEST(HeightOptimizer, SingleHeightKeepsTopEqualToBottom) {
   EXPECT_TRUE(changed);
 }
 
+// Issue 22's trust region on the equilibrium's basin (OptimizationOptions::adapt_height_step): a
+// failed re-solve shrinks the height-step limit to a quarter of the failed step, a trial beyond
+// it is rejected without a solve, and easy re-solves double the limit back up to max_height_step.
+TEST(HeightOptimizer, FailedResolveShrinksTheHeightStepLimitAndEasyOnesRestoreIt) {
+  for (const bool adapt : {true, false}) {
+    OptimizationOptions o;
+    o.adapt_height_step = adapt;
+    o.equilibrium.max_iterations = 4;  // every height 7 mm higher cannot converge in 4 steps
+    HeightOptimizer opt(deployed_dome(), o);
+    ASSERT_TRUE(std::isfinite(opt.evaluate(opt.initial_parameters()).total));
+    const double full_mm = opt.height_step_limit_mm();
+    EXPECT_NEAR(full_mm, 0.25 * dome().params.min_height, 1e-9 * full_mm);
+    const double unit = opt.model().length_scale();
+    // Every height `fraction` of the full limit above the accepted ones.
+    auto trial = [&](double fraction) {
+      const Eigen::VectorXd p = opt.parameters().array() + fraction * full_mm / unit;
+      std::string why;
+      const bool ok = std::isfinite(opt.evaluate(p, &why).total);
+      return std::make_pair(ok, why);
+    };
+    const auto [ok_big, why_big] = trial(0.9);
+    ASSERT_FALSE(ok_big);
+    EXPECT_NE(why_big.find("equilibrium failed"), std::string::npos) << why_big;
+    EXPECT_EQ(opt.profile().failed_solves, 1);
+    if (!adapt) {
+      EXPECT_EQ(opt.height_step_limit_mm(), full_mm);
+      continue;
+    }
+    EXPECT_NEAR(opt.height_step_limit_mm(), 0.9 / 4 * full_mm, 1e-9 * full_mm);
+    // Half the failed step is beyond the new limit: rejected, no solve.
+    const int solves = opt.equilibrium_solves();
+    const auto [ok_half, why_half] = trial(0.45);
+    EXPECT_FALSE(ok_half);
+    EXPECT_NE(why_half.find("reduced after a failed re-solve"), std::string::npos) << why_half;
+    EXPECT_EQ(opt.equilibrium_solves(), solves);
+    EXPECT_EQ(opt.profile().step_limit_rejections, 1);
+    // Easy re-solves (a micrometre: one Newton step, a quarter of the budget) double the limit.
+    for (const double expected : {0.45, 0.9, 1.0, 1.0}) {
+      const auto [ok, why] = trial(1e-4);
+      ASSERT_TRUE(ok) << why;
+      EXPECT_NEAR(opt.height_step_limit_mm(), expected * full_mm, 1e-9 * full_mm);
+    }
+    EXPECT_EQ(opt.profile().failed_solves, 1);
+    // The accepted heights themselves are not re-solved.
+    const int before = opt.equilibrium_solves();
+    ASSERT_TRUE(std::isfinite(opt.evaluate(opt.parameters()).total));
+    EXPECT_EQ(opt.equilibrium_solves(), before);
+  }
+}
+
 TEST(HeightOptimizer, OptionsRejectBadValues) {
   OptimizationOptions o;
   o.energy_weight = 0;

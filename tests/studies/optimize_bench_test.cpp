@@ -49,6 +49,29 @@ TEST(OptimizeBench, CheapModelRowIsValidatedOnTheStudysModelAndTheFrontIsMarked)
   EXPECT_GE(on_front, 1);  // one of two can be dominated, never both
   const std::string csv = slurp(tmp.path() / "optimize.csv");
   EXPECT_NE(csv.find("tensile_plates_released,on_front,error"), std::string::npos);
+  // Every row has the header's columns (quoted names may contain commas).
+  auto fields = [](const std::string& line) {
+    int n = 1;
+    bool quoted = false;
+    for (char ch : line) {
+      if (ch == '"') quoted = !quoted;
+      if (ch == ',' && !quoted) ++n;
+    }
+    return n;
+  };
+  std::istringstream lines(csv);
+  std::string line, header;
+  int data_rows = 0;
+  while (std::getline(lines, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (header.empty()) {
+      header = line;
+      continue;
+    }
+    EXPECT_EQ(fields(line), fields(header)) << line;
+    ++data_rows;
+  }
+  EXPECT_EQ(data_rows, static_cast<int>(j["rows"].size()));
   const std::string md = slurp(tmp.path() / "optimize.md");
   EXPECT_NE(md.find("| front |"), std::string::npos);
   EXPECT_NE(md.find("| fit+energy at 5 edges/segment | "), std::string::npos);

@@ -38,11 +38,16 @@ struct OptimizeConfig {
   /// > 0: run_multilevel_optimization: the lead-in on this many edges per segment (the deployed
   /// state carried down), the final stage on the study's model (carried up).
   int lead_in_subdivisions = 0;
+  /// Further attraction stages (OptimizationOptions::attraction_schedule) and the re-solves'
+  /// iteration budget (0: the default 50): the reference saddle's settings.
+  std::vector<double> attraction_schedule = {};
+  int equilibrium_iterations = 0;
+  bool fixed_height_step = false;  ///< OptimizationOptions::adapt_height_step off
 };
 
 std::vector<OptimizeConfig> all_configs() {
   using A = design::OptimizationAlgorithm;
-  return {
+  std::vector<OptimizeConfig> configs = {
       {"fit+energy", false, false, A::Lbfgs, "13 s (Knitro)"},
       {"fit+energy+force", true, false, A::Lbfgs, "56 s (Knitro)"},
       {"fit+energy single-height", false, true, A::Lbfgs, ""},
@@ -71,6 +76,19 @@ std::vector<OptimizeConfig> all_configs() {
        false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-4, 0, 5},
       {"fit+energy, lead-in at 5 edges/segment coarse 1e-4, polish at the study's", false, false, A::Lbfgs,
        "", 1e6, 2, 1e8, 1e-4, 0, 5}};
+  // The reference saddle's schedule (issue 22): attraction 1e-3, then 1e-5 and 1e-7, 200 Newton
+  // iterations per re-solve; with the height-step limit adapted to failed re-solves (the default)
+  // and fixed.
+  for (const bool fixed : {false, true}) {
+    OptimizeConfig c;
+    c.name = fixed ? "fit+energy, attraction 1e-5 then 1e-7, 200 its per re-solve, fixed height step"
+                   : "fit+energy, attraction 1e-5 then 1e-7, 200 its per re-solve";
+    c.attraction_schedule = {1e-5, 1e-7};
+    c.equilibrium_iterations = 200;
+    c.fixed_height_step = fixed;
+    configs.push_back(c);
+  }
+  return configs;
 }
 
 struct OptimizeRow {
@@ -113,6 +131,9 @@ OptimizeRow run_config(const OptimizeConfig& c, const core::Design& d, const sim
   opt.max_iterations = max_iterations;
   opt.convergence.window = convergence_window;
   opt.lead_in_subdivisions = c.lead_in_subdivisions;
+  opt.attraction_schedule = c.attraction_schedule;
+  if (c.equilibrium_iterations > 0) opt.equilibrium.max_iterations = c.equilibrium_iterations;
+  opt.adapt_height_step = !c.fixed_height_step;
   try {
     const auto t0 = Clock::now();
     const std::clock_t c0 = std::clock();
@@ -258,8 +279,9 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
   std::ostringstream csv, md;
   csv << "# umbrella-fab bench optimize; units: deviations relative to the target bounding-box diagonal, "
          "forces N, times s; time_ratio against the first row (same process)\n"
-      << "config,algorithm,force_term,single_height,status,iterations,evaluations,rejected,newton_"
-         "iterations,seconds,time_ratio,deployment_seconds,deployments,cpu_seconds,deployment_cpu_seconds,"
+      << "config,algorithm,force_term,single_height,status,iterations,evaluations,rejected,failed_equilibria,"
+         "step_limit_rejections,newton_iterations,setup_seconds,seconds,time_ratio,deployment_seconds,"
+         "deployments,cpu_seconds,deployment_cpu_seconds,"
          "deployments_cpu,J_before,J_after,deviation_opt_max_"
          "rel,deviation_validated_max_"
          "rel,deviation_validated_mean_rel,tensile_plates,min_compressive_force_n,deviation_released_max_"
@@ -289,7 +311,8 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
                        100 * design::ConvergenceRule{}.deviation_change, " %), ")
              : std::string("convergence rule off, "))
      << "cap " << o.max_iterations << " accepted iterations.\n\n"
-     << "| configuration | status | its | evals | Newton its | time (s) (of it setup) | × first | deployment "
+     << "| configuration | status | its | evals (rejected: failed re-solves + beyond the step limit) | "
+        "Newton its | time (s) (of it setup) | × first | deployment "
         "(s) | × "
         "deployment (wall / CPU) | J after | max dev "
         "(released) | max dev (from rest) | plates in tension (released / from rest) | front | authors "
@@ -302,16 +325,17 @@ StudyStatus run_optimize_study(const OptimizeStudyOptions& o, const core::Design
     const bool ok = r.error.empty();
     csv << csv_quote(c.name) << ',' << design::to_string(c.algorithm) << ',' << (c.force ? 1 : 0) << ','
         << (c.single_height ? 1 : 0) << ',' << rep.status << ',' << rep.iterations << ',' << rep.evaluations
-        << ',' << rep.rejected_evaluations << ',' << rep.newton_iterations << ',' << r.setup_s << ','
-        << r.total_s << ',' << r.total_s / t0 << ',' << r.deployment_s << ',' << r.total_s / r.deployment_s
-        << ',' << r.total_cpu_s << ',' << r.deployment_cpu_s << ',' << r.total_cpu_s / r.deployment_cpu_s
-        << ',' << rep.before.total << ',' << rep.after.total << ',' << rep.deviation_after.max_rel << ','
-        << r.validated_max_rel << ',' << r.validated_mean_rel << ',' << r.plates.tensile_count << ','
-        << r.plates.min_compressive_force << ',' << r.released_max_rel << ','
-        << r.released_plates.tensile_count << ',' << (on_front[i] ? 1 : 0) << ',' << csv_quote(r.error)
-        << '\n';
+        << ',' << rep.rejected_evaluations << ',' << rep.failed_equilibria << ',' << rep.step_limit_rejections
+        << ',' << rep.newton_iterations << ',' << r.setup_s << ',' << r.total_s << ',' << r.total_s / t0
+        << ',' << r.deployment_s << ',' << r.total_s / r.deployment_s << ',' << r.total_cpu_s << ','
+        << r.deployment_cpu_s << ',' << r.total_cpu_s / r.deployment_cpu_s << ',' << rep.before.total << ','
+        << rep.after.total << ',' << rep.deviation_after.max_rel << ',' << r.validated_max_rel << ','
+        << r.validated_mean_rel << ',' << r.plates.tensile_count << ',' << r.plates.min_compressive_force
+        << ',' << r.released_max_rel << ',' << r.released_plates.tensile_count << ',' << (on_front[i] ? 1 : 0)
+        << ',' << csv_quote(r.error) << '\n';
     if (ok)
       md << "| " << c.name << " | " << rep.status << " | " << rep.iterations << " | " << rep.evaluations
+         << " (" << rep.failed_equilibria << " + " << rep.step_limit_rejections << ")"
          << " | " << rep.newton_iterations << " | " << bench_number(r.total_s) << " ("
          << bench_number(r.setup_s, 2) << ") | " << bench_number(r.total_s / t0) << " | "
          << bench_number(r.deployment_s) << " | " << bench_number(r.total_s / r.deployment_s) << " / "

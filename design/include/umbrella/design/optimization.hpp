@@ -180,6 +180,15 @@ struct OptimizationOptions {
   /// rejection makes the line search back off at no cost (a trust region on the equilibrium's
   /// warm start). <= 0: no limit.
   double max_height_step = 0.25;
+  /// The limit above as a trust region on the equilibrium's basin (issue 22, item 4): after a
+  /// failed re-solve (iteration limit, mechanism) trial steps are limited to a quarter of the
+  /// failed one (at least 1/64 of max_height_step); after a re-solve that took at most a quarter
+  /// of the equilibrium's iteration budget the limit doubles again, up to max_height_step. A
+  /// trial beyond the limit is rejected without a solve, which NLopt's line search answers as it
+  /// does a failed solve (+∞): on the reference saddle (attraction 1e-5, 1e-7; 200 iterations per
+  /// re-solve) the same iterates and design in 60 s instead of 94 s, 26 failed re-solves instead of
+  /// 51, each of which had cost its whole budget. false: the fixed limit.
+  bool adapt_height_step = true;
   /// Newton settings of every equilibrium re-solve (authors: 50 iterations, limit 2.5, 1e-8).
   simulate::NewtonOptions equilibrium = default_equilibrium();
   /// Called once per accepted iteration with a progress record.
@@ -195,6 +204,8 @@ struct OptimizationOptions {
 struct EvaluationProfile {
   int evaluations = 0, gradients = 0, factorizations = 0, analyses = 0;
   int reused_factorizations = 0;  ///< the Newton solve's own factor of the same Hessian used instead
+  int failed_solves = 0;          ///< re-solves that did not converge (rejected evaluations)
+  int step_limit_rejections = 0;  ///< trials beyond the height-step limit, rejected without a solve
   double prediction_s = 0, equilibrium_s = 0, terms_s = 0, deviation_s = 0;
   double analysis_s = 0, factorization_s = 0, adjoint_s = 0;
   double assembly_s = 0, metric_s = 0;  ///< parts of factorization_s: the Hessian, the mass metric
@@ -275,6 +286,9 @@ class HeightOptimizer {
   /// Top and bottom heights in mm for heights p (single-height: the same vector twice).
   std::pair<std::vector<double>, std::vector<double>> heights_mm(const Eigen::VectorXd& p) const;
   int equilibrium_solves() const;
+  /// The current limit on a trial's height step in mm (OptimizationOptions::max_height_step,
+  /// adapted with adapt_height_step); +∞ without a limit.
+  double height_step_limit_mm() const;
   int newton_iterations() const;
   const EvaluationProfile& profile() const;
 
@@ -310,7 +324,9 @@ struct OptimizationReport {
   int iterations = 0;       ///< accepted, objective-decreasing iterations
   int evaluations = 0;      ///< objective evaluations (equilibrium solves)
   int newton_iterations = 0;
-  int rejected_evaluations = 0;     ///< failed equilibria (returned +∞, never accepted)
+  int rejected_evaluations = 0;     ///< returned +∞, never accepted: the two kinds below and bad heights
+  int failed_equilibria = 0;        ///< of which re-solves that failed (each cost its iteration budget)
+  int step_limit_rejections = 0;    ///< of which trials beyond the height-step limit (no solve)
   int restarts = 0;                 ///< NLopt restarts after line-search failures (max_restarts)
   int hessian_vector_products = 0;  ///< newton-cg only
   std::vector<std::string> rejection_reasons;
