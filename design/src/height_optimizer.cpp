@@ -621,7 +621,30 @@ double HeightOptimizer::fit_power() const {
 void HeightOptimizer::set_equilibrium_tolerance(double tolerance) {
   UMBRELLA_REQUIRE(std::isfinite(tolerance) && tolerance > 0 && tolerance < 1,
                    "optimize: the equilibrium tolerance must lie in (0, 1), got ", tolerance);
-  impl_->opt.equilibrium.gradient_tolerance = tolerance;
+  Impl& I = *impl_;
+  I.opt.equilibrium.gradient_tolerance = tolerance;
+  if (tolerance >= I.accepted_tolerance) return;
+  // A tighter tolerance re-solves the accepted equilibrium to it, with the budget of a scene change
+  // (as set_simulation_attraction): on the reference saddle at attraction 1e-5 the polish's first
+  // re-solve from a state converged to 1e-4 creeps along the soft mode for more than 200 iterations.
+  I.model.set_state(I.accepted);
+  I.apply_rest_lengths(I.accepted_rest);
+  simulate::NewtonOptions newton = I.opt.equilibrium;
+  newton.max_iterations = std::max(newton.max_iterations, 600);
+  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, newton, I.newton_workspace.get());
+  ++I.solves;
+  I.newton_iterations += r.iterations;
+  if (!r.converged) {
+    I.model.set_state(I.accepted);
+    throw SolverError(
+        str_cat("optimize: re-solving the accepted equilibrium to |g| < ", tolerance, " failed: ", r.reason));
+  }
+  I.model.reset_parametrization();
+  I.accepted = I.model.state();
+  I.accepted_tolerance = tolerance;
+  ++I.accepted_version;
+  I.note_newton_factor();
+  remember_best();
 }
 
 double HeightOptimizer::equilibrium_tolerance() const {

@@ -233,7 +233,7 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     const Stage& st = plan[stage];
     const bool power_stage = st.kind == StageKind::FitPower;
     if (st.kind == StageKind::Polish) {
-      hopt.set_equilibrium_tolerance(full_tolerance);  // evaluate() below re-solves to it
+      hopt.set_equilibrium_tolerance(full_tolerance);  // re-solves the best equilibrium to it
     } else if (power_stage) {
       hopt.set_fit_power(options.fit_power, options.fit_power_weight);
       hopt.set_equilibrium_tolerance(full_tolerance);

@@ -736,6 +736,32 @@ TEST(HeightOptimizer, FailedResolveShrinksTheHeightStepLimitAndEasyOnesRestoreIt
   }
 }
 
+// A tighter equilibrium tolerance (the polish after a coarse stage) re-solves the accepted
+// equilibrium to it once, with a scene change's budget; the accepted heights are then not re-solved.
+TEST(HeightOptimizer, TighterToleranceResolvesTheAcceptedEquilibriumOnce) {
+  OptimizationOptions o;
+  HeightOptimizer opt(deployed_dome(), o);
+  opt.set_equilibrium_tolerance(1e-4);
+  const int solves0 = opt.equilibrium_solves();  // a looser tolerance solves nothing
+  const Eigen::VectorXd p =
+      opt.initial_parameters().array() + 0.05 * dome().params.min_height / opt.model().length_scale();
+  const ObjectiveTerms coarse = opt.evaluate(p);
+  ASSERT_TRUE(std::isfinite(coarse.total));
+  EXPECT_EQ(opt.equilibrium_solves(), solves0 + 1);
+  opt.set_equilibrium_tolerance(1e-8);
+  EXPECT_EQ(opt.equilibrium_solves(), solves0 + 2);
+  const ObjectiveTerms fine = opt.evaluate(p);
+  ASSERT_TRUE(std::isfinite(fine.total));
+  EXPECT_EQ(opt.equilibrium_solves(), solves0 + 2);
+  // The state moved to the tighter equilibrium: J as solved there directly.
+  HeightOptimizer direct(deployed_dome(), o);
+  const ObjectiveTerms reference = direct.evaluate(p);
+  ASSERT_TRUE(std::isfinite(reference.total));
+  EXPECT_GT(std::abs(coarse.total - reference.total), 1e-4 * reference.total);
+  EXPECT_NEAR(fine.total, reference.total, 1e-7 * reference.total);
+  EXPECT_THROW(opt.set_equilibrium_tolerance(0), InvalidInput);
+}
+
 TEST(HeightOptimizer, OptionsRejectBadValues) {
   OptimizationOptions o;
   o.energy_weight = 0;
