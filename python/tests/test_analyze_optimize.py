@@ -58,11 +58,24 @@ def test_optimize_lowers_the_objective_and_returns_a_design(dome, dome_deployed)
     # Two iterations are fewer than the stopping rule's window: the cap stops, and says so.
     assert report["status"] == "MAX_ITERATIONS"
     assert "cap of 2 accepted iterations" in report["stop_reason"]
+    # Rejections split into failed re-solves and trials beyond the height-step limit.
+    assert report["failed_equilibria"] + report["step_limit_rejections"] <= report["rejected_evaluations"]
     assert not np.allclose(opt.heights, dome.heights)
     assert opt.heights.min() >= 32 - 1e-9  # bounded below by min_height
     np.testing.assert_array_equal(opt.segments, dome.segments)
     # The optimised design deploys (run's validate stage).
     assert uf.deploy(opt, **QUICK).converged
+
+
+def test_optimize_with_a_fixed_height_step_limit(dome_deployed):
+    # Issue 22: adapt_height_step=False keeps --max-height-step fixed; with one Newton step per
+    # re-solve the first trial fails either way, and the fixed limit never rejects the line search's
+    # shorter trials unsolved.
+    _, adapted = uf.optimize(dome_deployed, max_iterations=1, equilibrium_iterations=1)
+    _, fixed = uf.optimize(dome_deployed, max_iterations=1, equilibrium_iterations=1, adapt_height_step=False)
+    assert adapted["failed_equilibria"] >= 1 and fixed["failed_equilibria"] >= 1
+    assert fixed["step_limit_rejections"] <= adapted["step_limit_rejections"]
+    assert adapted["step_limit_rejections"] >= 1
 
 
 def test_optimize_bad_input(dome, dome_deployed):
