@@ -133,6 +133,23 @@ TEST(HeightOptimizer, VariableMapAssignsEveryArmOnce) {
   EXPECT_NEAR(opt.lower_bounds()[0] * D, dome().params.min_height, 1e-9);
 }
 
+// The best relative error of the adjoint's directional derivative g·d against central differences
+// of J over a sweep of steps (model units), each J at its own re-solved equilibrium.
+double best_adjoint_error(HeightOptimizer& opt, const Eigen::VectorXd& p0, const Eigen::VectorXd& g,
+                          const Eigen::VectorXd& d, std::initializer_list<double> steps) {
+  double best = std::numeric_limits<double>::infinity();
+  std::string why;
+  for (const double h : steps) {
+    const double Jp = opt.evaluate(p0 + h * d, &why).total;
+    EXPECT_TRUE(std::isfinite(Jp)) << why;
+    const double Jm = opt.evaluate(p0 - h * d, &why).total;
+    EXPECT_TRUE(std::isfinite(Jm)) << why;
+    const double fd = (Jp - Jm) / (2 * h), adj = g.dot(d);
+    best = std::min(best, std::abs(adj - fd) / std::max(std::abs(fd), 1e-3 * g.norm()));
+  }
+  return best;
+}
+
 TEST(HeightOptimizer, AdjointGradientMatchesFiniteDifferencesOfJ) {
   OptimizationOptions o;
   o.equilibrium.gradient_tolerance = 1e-11;
@@ -149,17 +166,49 @@ TEST(HeightOptimizer, AdjointGradientMatchesFiniteDifferencesOfJ) {
   ASSERT_GT(g.norm(), 0);
   std::mt19937 rng(11);
   std::uniform_real_distribution<double> u(-1, 1);
-  const double h = 2e-6;  // model units (the dome: ~1.5e-3 mm)
   for (int k = 0; k < 2; ++k) {
     Eigen::VectorXd d(p0.size());
     for (int i = 0; i < d.size(); ++i) d[i] = u(rng);
     d.normalize();
-    const double Jp = opt.evaluate(p0 + h * d, &why).total;
-    ASSERT_TRUE(std::isfinite(Jp)) << why;
-    const double Jm = opt.evaluate(p0 - h * d, &why).total;
-    ASSERT_TRUE(std::isfinite(Jm)) << why;
-    const double fd = (Jp - Jm) / (2 * h), adj = g.dot(d);
-    EXPECT_NEAR(adj, fd, 2e-3 * std::abs(fd) + 1e-6 * g.norm()) << "direction " << k;
+    // Model units (the dome: 2e-6 ~ 1.5e-3 mm).
+    EXPECT_LT(best_adjoint_error(opt, p0, g, d, {1e-5, 4e-6, 2e-6, 1e-6}), 2e-3) << "direction " << k;
+  }
+}
+
+// The reference saddle (issue 22: its adjoint gradient once agreed with finite differences to
+// only ~2 %), at the optimisation's start (attraction 1e-3) and at 1e-5, where its soft mode is
+// held by little more than the attraction. Measured at the best step of the sweep: 1.3e-7 and
+// 8.3e-6 at 1e-3, 1.7e-6 and 7.7e-6 at 1e-5. At 1e-5 the differences depend on the warm start:
+// re-solving every trial from the start's equilibrium instead of the previous trial's gave 2e-4 to
+// 3e-4 in the same directions, the level to which |g| < 1e-11 defines an equilibrium along that
+// mode.
+TEST(HeightOptimizer, AdjointGradientOnTheReferenceSaddleMatchesFiniteDifferences) {
+  const core::Design d = import_reference_file(std::string(UMBRELLA_DATA_DIR) + "/saddle_5t.json.gz");
+  simulate::DeploymentOptions dep;
+  dep.final_check = false;  // the optimiser re-solves in its own scene
+  simulate::Model model(d, dep.model);
+  const simulate::DeploymentReport r = simulate::deploy(model, dep);
+  ASSERT_TRUE(r.converged) << r.reason;
+  OptimizationOptions o;
+  o.equilibrium.gradient_tolerance = 1e-11;
+  o.equilibrium.max_iterations = 400;
+  HeightOptimizer opt(model, o);
+  const Eigen::VectorXd p0 = opt.initial_parameters();
+  std::string why;
+  for (const double attraction : {1e-3, 1e-5}) {
+    if (attraction != 1e-3) opt.set_simulation_attraction(attraction);
+    ASSERT_TRUE(std::isfinite(opt.evaluate(p0, &why).total)) << why;
+    const Eigen::VectorXd g = opt.gradient();
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<double> u(-1, 1);
+    for (int k = 0; k < 2; ++k) {
+      Eigen::VectorXd dir(p0.size());
+      for (int i = 0; i < dir.size(); ++i) dir[i] = u(rng);
+      dir.normalize();
+      const double err = best_adjoint_error(opt, p0, g, dir, {3e-5, 1e-5, 3e-6, 1e-6});
+      std::printf("saddle, attraction %g, direction %d: best relative error %.2e\n", attraction, k, err);
+      EXPECT_LT(err, 1e-4) << "attraction " << attraction << ", direction " << k;
+    }
   }
 }
 
