@@ -84,16 +84,17 @@ TEST(EnergyTerms, BarrierDerivativesAndShape) {
   EXPECT_NEAR(d1, 0.0, 1e-12);
   EXPECT_NEAR(d2, 0.0, 1e-6);
   for (double c : {-0.015, 0.0, 0.1, 1.0, 5.0}) {
-    const double h = 1e-6;
-    const double fd1 = (AngleBarrierTerm::barrier(c + h, A, B, nullptr, nullptr) -
-                        AngleBarrierTerm::barrier(c - h, A, B, nullptr, nullptr)) /
-                       (2 * h);
-    double a1, a2, b1, b2;
     AngleBarrierTerm::barrier(c, A, B, &d1, &d2);
-    AngleBarrierTerm::barrier(c + h, A, B, &a1, &a2);
-    AngleBarrierTerm::barrier(c - h, A, B, &b1, &b2);
-    EXPECT_NEAR(fd1, d1, 1e-6 * std::max(1.0, std::abs(d1))) << c;
-    EXPECT_NEAR((a1 - b1) / (2 * h), d2, 1e-5 * std::max(1.0, std::abs(d2))) << c;
+    const auto value = [&](double t) { return AngleBarrierTerm::barrier(t, A, B, nullptr, nullptr); };
+    const auto slope = [&](double t) {
+      double s1 = 0, s2 = 0;
+      AngleBarrierTerm::barrier(t, A, B, &s1, &s2);
+      return s1;
+    };
+    EXPECT_LT(umbrella::test::best_scalar_derivative_error(value, c, d1), 1e-6 * std::max(1.0, std::abs(d1)))
+        << c;
+    EXPECT_LT(umbrella::test::best_scalar_derivative_error(slope, c, d2), 1e-5 * std::max(1.0, std::abs(d2)))
+        << c;
   }
   EXPECT_TRUE(std::isinf(AngleBarrierTerm::barrier(B, A, B, nullptr, nullptr)));
   // Term on the dome with every hinge pushed beyond its bounds' activation.

@@ -32,11 +32,14 @@ TEST(SpacerCheck, PenaltyIsTwiceContinuouslyDifferentiable) {
     for (double p : {-0.2, 0.05, 0.1, 0.2, 0.29, 0.5, 2.0}) {
       double d1 = 0, d2 = 0;
       f(p, delta, &d1, &d2);
-      const double h = 1e-6;
-      double a1 = 0, b1 = 0;
-      const double fd1 = (f(p + h, delta, &a1, nullptr) - f(p - h, delta, &b1, nullptr)) / (2 * h);
-      EXPECT_NEAR(fd1, d1, 1e-8) << p;
-      EXPECT_NEAR((a1 - b1) / (2 * h), d2, 1e-6) << p;
+      const auto value = [&](double t) { return f(t, delta, nullptr, nullptr); };
+      const auto slope = [&](double t) {
+        double s1 = 0;
+        f(t, delta, &s1, nullptr);
+        return s1;
+      };
+      EXPECT_LT(umbrella::test::best_scalar_derivative_error(value, p, d1), 1e-8) << p;
+      EXPECT_LT(umbrella::test::best_scalar_derivative_error(slope, p, d2), 1e-6) << p;
     }
     // Value, slope and curvature agree from both sides of p = 0 and p = δ.
     for (double p : {0.0, delta}) {

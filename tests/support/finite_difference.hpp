@@ -5,6 +5,8 @@
 // round-off (small steps); a wrong derivative has a large error at every step.
 #include <Eigen/Core>
 #include <Eigen/SparseCore>
+#include <algorithm>
+#include <cmath>
 #include <functional>
 #include <random>
 #include <vector>
@@ -49,6 +51,16 @@ inline FdResult check_derivatives(const Evaluator& f, const Eigen::VectorXd& x0,
     }
   }
   return r;
+}
+
+/// A scalar function's derivative against central differences over a sweep of steps: the
+/// smallest absolute error |(f(x + h) − f(x − h)) / 2h − df| of the sweep.
+inline double best_scalar_derivative_error(const std::function<double(double)>& f, double x, double df,
+                                           const std::vector<double>& steps = {1e-3, 1e-4, 1e-5, 1e-6,
+                                                                               1e-7}) {
+  double best = 1e300;
+  for (double h : steps) best = std::min(best, std::abs((f(x + h) - f(x - h)) / (2 * h) - df));
+  return best;
 }
 
 inline Eigen::VectorXd random_direction(int n, unsigned seed) {
