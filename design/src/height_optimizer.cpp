@@ -159,6 +159,25 @@ struct HeightOptimizer::Impl {
     newton_factor_version = accepted_version;
     newton_factor_solve = newton_workspace->last_solve_id();
   }
+  // A re-solve after a change of the scene (attraction weight, equilibrium tolerance, tracked
+  // state) from the model's current state, with the budget the authors give the start of an
+  // optimisation (600 iterations).
+  simulate::NewtonReport solve_scene_change() {
+    simulate::NewtonOptions newton = opt.equilibrium;
+    newton.max_iterations = std::max(newton.max_iterations, 600);
+    const simulate::NewtonReport r = simulate::solve_equilibrium(*problem, newton, newton_workspace.get());
+    ++solves;
+    newton_iterations += r.iterations;
+    return r;
+  }
+  // Makes the model's converged state the accepted equilibrium (its heights unchanged).
+  void accept_current_state() {
+    model.reset_parametrization();
+    accepted = model.state();
+    accepted_tolerance = opt.equilibrium.gradient_tolerance;
+    ++accepted_version;
+    note_newton_factor();
+  }
   // The workspace still holds the factor of the solve that produced the accepted state.
   bool newton_factor_usable() const {
     return newton_factor_version == accepted_version && newton_workspace->has_final_factor() &&
@@ -591,18 +610,10 @@ void HeightOptimizer::set_simulation_attraction(double weight) {
   attraction->set_weight(weight);
   I.model.set_state(I.accepted);
   I.apply_rest_lengths(I.accepted_rest);
-  simulate::NewtonOptions newton = I.opt.equilibrium;
-  newton.max_iterations = std::max(newton.max_iterations, 600);
-  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, newton, I.newton_workspace.get());
-  ++I.solves;
-  I.newton_iterations += r.iterations;
+  const simulate::NewtonReport r = I.solve_scene_change();
   if (!r.converged)
     throw SolverError(str_cat("optimize: re-solving with attraction ", weight, " failed: ", r.reason));
-  I.model.reset_parametrization();
-  I.accepted = I.model.state();
-  I.accepted_tolerance = newton.gradient_tolerance;
-  ++I.accepted_version;
-  I.note_newton_factor();
+  I.accept_current_state();
   remember_best();
 }
 
@@ -629,21 +640,13 @@ void HeightOptimizer::set_equilibrium_tolerance(double tolerance) {
   // re-solve from a state converged to 1e-4 creeps along the soft mode for more than 200 iterations.
   I.model.set_state(I.accepted);
   I.apply_rest_lengths(I.accepted_rest);
-  simulate::NewtonOptions newton = I.opt.equilibrium;
-  newton.max_iterations = std::max(newton.max_iterations, 600);
-  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, newton, I.newton_workspace.get());
-  ++I.solves;
-  I.newton_iterations += r.iterations;
+  const simulate::NewtonReport r = I.solve_scene_change();
   if (!r.converged) {
     I.model.set_state(I.accepted);
     throw SolverError(
         str_cat("optimize: re-solving the accepted equilibrium to |g| < ", tolerance, " failed: ", r.reason));
   }
-  I.model.reset_parametrization();
-  I.accepted = I.model.state();
-  I.accepted_tolerance = tolerance;
-  ++I.accepted_version;
-  I.note_newton_factor();
+  I.accept_current_state();
   remember_best();
 }
 
@@ -668,23 +671,15 @@ void HeightOptimizer::set_tracked_state(const VectorXd& p, const simulate::Model
   I.model.set_state(state);  // throws InvalidInput when the state is not of this model
   I.apply_rest_lengths(L);
   I.model.reset_parametrization();
-  simulate::NewtonOptions newton = I.opt.equilibrium;
-  newton.max_iterations = std::max(newton.max_iterations, 600);
-  const simulate::NewtonReport r = simulate::solve_equilibrium(*I.problem, newton, I.newton_workspace.get());
-  ++I.solves;
-  I.newton_iterations += r.iterations;
+  const simulate::NewtonReport r = I.solve_scene_change();
   if (!r.converged) {
     I.model.set_state(I.accepted);
     I.apply_rest_lengths(I.accepted_rest);
     throw SolverError(str_cat("optimize: the new tracked equilibrium did not settle: ", r.reason));
   }
-  I.model.reset_parametrization();
-  I.accepted = I.model.state();
   I.accepted_rest = L;
   I.accepted_p = p;
-  I.accepted_tolerance = newton.gradient_tolerance;
-  ++I.accepted_version;
-  I.note_newton_factor();
+  I.accept_current_state();
   remember_best();
 }
 

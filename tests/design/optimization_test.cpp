@@ -164,12 +164,8 @@ TEST(HeightOptimizer, AdjointGradientMatchesFiniteDifferencesOfJ) {
   const Eigen::VectorXd g = opt.gradient();
   ASSERT_EQ(g.size(), p0.size());
   ASSERT_GT(g.norm(), 0);
-  std::mt19937 rng(11);
-  std::uniform_real_distribution<double> u(-1, 1);
   for (int k = 0; k < 2; ++k) {
-    Eigen::VectorXd d(p0.size());
-    for (int i = 0; i < d.size(); ++i) d[i] = u(rng);
-    d.normalize();
+    const Eigen::VectorXd d = umbrella::test::random_direction(static_cast<int>(p0.size()), 11 + k);
     // Model units (the dome: 2e-6 ~ 1.5e-3 mm).
     EXPECT_LT(best_adjoint_error(opt, p0, g, d, {1e-5, 4e-6, 2e-6, 1e-6}), 2e-3) << "direction " << k;
   }
@@ -177,10 +173,10 @@ TEST(HeightOptimizer, AdjointGradientMatchesFiniteDifferencesOfJ) {
 
 // The reference saddle (issue 22: its adjoint gradient once agreed with finite differences to
 // only ~2 %), at the optimisation's start (attraction 1e-3) and at 1e-5, where its soft mode is
-// held by little more than the attraction. Measured at the best step of the sweep: 1.3e-7 and
-// 8.3e-6 at 1e-3, 1.7e-6 and 7.7e-6 at 1e-5. At 1e-5 the differences depend on the warm start:
+// held by little more than the attraction. Measured at the best step of the sweep: 3.3e-6 and
+// 5.3e-7 at 1e-3, 3.1e-6 and 1.7e-6 at 1e-5. At 1e-5 the differences depend on the warm start:
 // re-solving every trial from the start's equilibrium instead of the previous trial's gave 2e-4 to
-// 3e-4 in the same directions, the level to which |g| < 1e-11 defines an equilibrium along that
+// 3e-4 (in other directions), the level to which |g| < 1e-11 defines an equilibrium along that
 // mode.
 TEST(HeightOptimizer, AdjointGradientOnTheReferenceSaddleMatchesFiniteDifferences) {
   const core::Design d = import_reference_file(std::string(UMBRELLA_DATA_DIR) + "/saddle_5t.json.gz");
@@ -199,12 +195,8 @@ TEST(HeightOptimizer, AdjointGradientOnTheReferenceSaddleMatchesFiniteDifference
     if (attraction != 1e-3) opt.set_simulation_attraction(attraction);
     ASSERT_TRUE(std::isfinite(opt.evaluate(p0, &why).total)) << why;
     const Eigen::VectorXd g = opt.gradient();
-    std::mt19937 rng(11);
-    std::uniform_real_distribution<double> u(-1, 1);
     for (int k = 0; k < 2; ++k) {
-      Eigen::VectorXd dir(p0.size());
-      for (int i = 0; i < dir.size(); ++i) dir[i] = u(rng);
-      dir.normalize();
+      const Eigen::VectorXd dir = umbrella::test::random_direction(static_cast<int>(p0.size()), 11 + k);
       const double err = best_adjoint_error(opt, p0, g, dir, {3e-5, 1e-5, 3e-6, 1e-6});
       std::printf("saddle, attraction %g, direction %d: best relative error %.2e\n", attraction, k, err);
       EXPECT_LT(err, 1e-4) << "attraction " << attraction << ", direction " << k;
@@ -320,22 +312,9 @@ TEST(HeightOptimizer, AdjointGradientWithTheForceTermMatchesFiniteDifferences) {
   std::printf("dome, fit+energy+force: fit %.4g energy %.4g force %.4g, %d tensile plates, eps %.3g\n",
               t0.fit, t0.energy, t0.force, t0.tensile_plates, opt.force_threshold());
   const Eigen::VectorXd g = opt.gradient();
-  std::mt19937 rng(5);
-  std::uniform_real_distribution<double> u(-1, 1);
   for (int k = 0; k < 2; ++k) {
-    Eigen::VectorXd d(p0.size());
-    for (int i = 0; i < d.size(); ++i) d[i] = u(rng);
-    d.normalize();
-    double best = 1e300;
-    for (double h : {4e-6, 2e-6, 1e-6}) {
-      const double Jp = opt.evaluate(p0 + h * d, &why).total;
-      ASSERT_TRUE(std::isfinite(Jp)) << why;
-      const double Jm = opt.evaluate(p0 - h * d, &why).total;
-      ASSERT_TRUE(std::isfinite(Jm)) << why;
-      const double fd = (Jp - Jm) / (2 * h), adj = g.dot(d);
-      best = std::min(best, std::abs(adj - fd) / std::max(std::abs(fd), 1e-3 * g.norm()));
-    }
-    EXPECT_LT(best, 2e-3) << "direction " << k;
+    const Eigen::VectorXd d = umbrella::test::random_direction(static_cast<int>(p0.size()), 5 + k);
+    EXPECT_LT(best_adjoint_error(opt, p0, g, d, {4e-6, 2e-6, 1e-6}), 2e-3) << "direction " << k;
   }
 }
 
