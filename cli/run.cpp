@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include <chrono>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
@@ -85,6 +86,14 @@ int run_pipeline(const RunOptions& o) {
   UMBRELLA_REQUIRE(c["optimize"]["max_iterations"].get<int>() >= 1 &&
                        c["optimize"]["quick_max_iterations"].get<int>() >= 1,
                    "optimize.max_iterations and optimize.quick_max_iterations must be >= 1");
+  {
+    const int its = c["optimize"]["equilibrium_iterations"].get<int>();
+    UMBRELLA_REQUIRE(its >= 1 && its <= 100000,
+                     "optimize.equilibrium_iterations must lie in [1, 100000], got ", its);
+    const double step = c["optimize"]["max_height_step"].get<double>();
+    UMBRELLA_REQUIRE(std::isfinite(step) && step >= 0 && step <= 100,
+                     "optimize.max_height_step must lie in [0, 100] (0: no limit), got ", step);
+  }
   design::optimization_algorithm_from_string(c["optimize"]["algorithm"]);
   parse_objective(c["optimize"]["objective"].get<std::string>());
   if (c["optimize"]["reachable"].get<bool>()) reachable_options(c["optimize"]);

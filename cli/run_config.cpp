@@ -70,6 +70,13 @@ nlohmann::json default_config() {
             // least-squares stages on this many edges per segment, the last stage on the full
             // model; 0: off.
             {"lead_in_subdivisions", 0},
+            // The optimisation's equilibrium re-solves (optimize --equilibrium-iterations,
+            // --max-height-step, --fixed-height-step): Newton iterations per re-solve (a trial
+            // that needs more is rejected), the limit on a trial's height step as a fraction of
+            // min_height (0: none), and whether a failed re-solve shrinks that limit.
+            {"equilibrium_iterations", 50},
+            {"max_height_step", 0.25},
+            {"adapt_height_step", true},
             // Optimise the state reached from rest (optimize --reachable, issue 18): rounds of
             // reachable_every iterations (reachable_algorithm), each followed by a plan from rest
             // with insertion orders and reachable_supports posts (empty: none); the optimiser goes

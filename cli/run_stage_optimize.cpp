@@ -67,6 +67,9 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
   opt.lead_in_window = oc["lead_in_window"].get<int>();
   opt.fit_power_window = oc["fit_power_window"].get<int>();
   opt.lead_in_subdivisions = oc["lead_in_subdivisions"].get<int>();
+  opt.equilibrium.max_iterations = oc["equilibrium_iterations"].get<int>();
+  opt.max_height_step = oc["max_height_step"].get<double>();
+  opt.adapt_height_step = oc["adapt_height_step"].get<bool>();
   opt.algorithm = design::optimization_algorithm_from_string(oc["algorithm"]);
   opt.max_iterations = oc[o.quick ? "quick_max_iterations" : "max_iterations"].get<int>();
   Progress bar("optimize");
@@ -129,6 +132,9 @@ void stage_optimize(const RunPaths& p, const RunOptions& o, const json& c) {
       {"lead_in_window", opt.lead_in_window},
       {"fit_power_window", opt.fit_power_window},
       {"lead_in_subdivisions", opt.lead_in_subdivisions},
+      {"equilibrium_iterations", opt.equilibrium.max_iterations},
+      {"max_height_step", opt.max_height_step},
+      {"adapt_height_step", opt.adapt_height_step},
       {"max_iterations", opt.max_iterations},
       {"start", start}};
   j.update(design::optimization_report_to_json(rep));

@@ -327,6 +327,12 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_LE(orep["iterations"].get<int>(), 12);  // two stages (ε = 0.1, then 0.01) of at most 6
   EXPECT_EQ(orep["attraction_schedule"], json::array({0.01}));
   EXPECT_EQ(orep["top_heights_mm"].size(), 4u);
+  // The re-solves' settings as run (the defaults here) and the split of the rejections.
+  EXPECT_EQ(orep["equilibrium_iterations"].get<int>(), 50);
+  EXPECT_EQ(orep["max_height_step"].get<double>(), 0.25);
+  EXPECT_TRUE(orep["adapt_height_step"].get<bool>());
+  EXPECT_LE(orep["failed_equilibria"].get<int>() + orep["step_limit_rejections"].get<int>(),
+            orep["rejected_evaluations"].get<int>());
 
   // The point of the whole run: the optimised design, validated without attraction, fits better.
   const json run = read_json(f("run.json"));
@@ -731,6 +737,10 @@ TEST(RunCli, BadInputExitsWith2AndNamesTheProblem) {
                  "polish_iterations: optimize: the fit power must be 2 (off) or lie in [4, 32], got 3");
   expect_refused(R"({"optimize": {"lead_in_window": -1}})",
                  "optimize: the lead-in window must lie in [0, 100000], got -1");
+  expect_refused(R"({"optimize": {"equilibrium_iterations": 0}})",
+                 "optimize.equilibrium_iterations must lie in [1, 100000], got 0");
+  expect_refused(R"({"optimize": {"max_height_step": -1}})", "optimize.max_height_step must lie in [0, 100]");
+  expect_refused(R"({"optimize": {"adapt_height_step": 1}})", "optimize.adapt_height_step");
   expect_refused(R"({"optimize": {"lead_in_subdivisions": 5}})",
                  "optimize.lead_in_subdivisions needs a last stage on the full model");
 
