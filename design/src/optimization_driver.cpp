@@ -347,12 +347,17 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     const VectorXd x = Eigen::Map<const VectorXd>(xv.data(), static_cast<int>(xv.size()));
     ++c.evaluations;
     std::string reason;
+    const int step_rejections = c.h->profile().step_limit_rejections;
     const ObjectiveTerms t = c.h->evaluate(x, &reason);
     if (!std::isfinite(t.total)) {
-      // Rejected: +∞ makes NLopt's line search back off; never accepted as an iterate.
+      // Rejected: +∞ makes NLopt's line search back off; never accepted as an iterate. A trial
+      // beyond the height-step limit is that limit at work (no solve), not a failure: debug only.
       ++c.rep->rejected_evaluations;
       c.rep->rejection_reasons.push_back(reason);
-      spdlog::warn("optimize: evaluation {} rejected: {}", c.evaluations, reason);
+      if (c.h->profile().step_limit_rejections > step_rejections)
+        spdlog::debug("optimize: evaluation {} rejected: {}", c.evaluations, reason);
+      else
+        spdlog::warn("optimize: evaluation {} rejected: {}", c.evaluations, reason);
       std::fill(grad.begin(), grad.end(), 0.0);
       return HUGE_VAL;
     }
