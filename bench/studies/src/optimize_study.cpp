@@ -79,15 +79,22 @@ std::vector<OptimizeConfig> all_configs() {
   // The reference saddle's schedule (issue 22): attraction 1e-3, then 1e-5 and 1e-7, 200 Newton
   // iterations per re-solve; with the height-step limit adapted to failed re-solves (the default)
   // and fixed.
-  for (const bool fixed : {false, true}) {
-    OptimizeConfig c;
-    c.name = fixed ? "fit+energy, attraction 1e-5 then 1e-7, 200 its per re-solve, fixed height step"
-                   : "fit+energy, attraction 1e-5 then 1e-7, 200 its per re-solve";
-    c.attraction_schedule = {1e-5, 1e-7};
-    c.equilibrium_iterations = 200;
-    c.fixed_height_step = fixed;
-    configs.push_back(c);
-  }
+  // 400 iterations per re-solve let the saddle's creeping re-solves at 1e-5 converge.
+  for (const int budget : {200, 400})
+    for (const bool fixed : {false, true}) {
+      OptimizeConfig c;
+      c.name = str_cat("fit+energy, attraction 1e-5 then 1e-7, ", budget, " its per re-solve",
+                       fixed ? ", fixed height step" : "");
+      c.attraction_schedule = {1e-5, 1e-7};
+      c.equilibrium_iterations = budget;
+      c.fixed_height_step = fixed;
+      configs.push_back(c);
+    }
+  OptimizeConfig at_1e5;
+  at_1e5.name = "fit+energy, attraction 1e-5, 400 its per re-solve";
+  at_1e5.attraction_schedule = {1e-5};
+  at_1e5.equilibrium_iterations = 400;
+  configs.push_back(at_1e5);
   return configs;
 }
 
