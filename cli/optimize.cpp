@@ -160,7 +160,9 @@ void register_optimize(CLI::App& app, Action& action) {
       "  umbrella-fab optimize deployed-10.json -o opt10.json   # at the state's spacing factor\n"
       "  # the max deviation, fast:\n"
       "  umbrella-fab optimize dome.json -o opt.json --weights fit=1e7 --fit-power 12 \\\n"
-      "      --fit-power-weight 1e9 --coarse-tolerance 1e-4 --lead-in-subdivisions 5\n");
+      "      --fit-power-weight 1e9 --coarse-tolerance 1e-4 --lead-in-subdivisions 5\n"
+      "  # a soft saddle: a weaker attraction, and re-solves that may creep along its soft mode:\n"
+      "  umbrella-fab optimize saddle.json -o opt.json --attraction-schedule 1e-5 --equilibrium-iterations 400\n");
   sub->add_option("design", o->input,
                   "design file (deployed here first), or a deployed state: the optimisation starts from it "
                   "and its scene's spacing factor")
