@@ -127,7 +127,7 @@ void register_optimize(CLI::App& app, Action& action) {
   struct Opts {
     std::string input, output, report, released, objective = "fit,energy", weights, algorithm = "lbfgs";
     bool single_height = false;
-    int max_iterations = 100, subdivisions = 10, equilibrium_iterations = 50;
+    int max_iterations = 100, subdivisions = 10, equilibrium_iterations = 400;
     double max_height_step = 0.25;
     bool fixed_height_step = false;
     std::vector<double> attraction_schedule;
@@ -162,7 +162,7 @@ void register_optimize(CLI::App& app, Action& action) {
       "  umbrella-fab optimize dome.json -o opt.json --weights fit=1e7 --fit-power 12 \\\n"
       "      --fit-power-weight 1e9 --coarse-tolerance 1e-4 --lead-in-subdivisions 5\n"
       "  # a soft saddle: a weaker attraction, and re-solves that may creep along its soft mode:\n"
-      "  umbrella-fab optimize saddle.json -o opt.json --attraction-schedule 1e-5 --equilibrium-iterations 400\n");
+      "  umbrella-fab optimize saddle.json -o opt.json --attraction-schedule 1e-5\n");
   sub->add_option("design", o->input,
                   "design file (deployed here first), or a deployed state: the optimisation starts from it "
                   "and its scene's spacing factor")
@@ -215,8 +215,8 @@ void register_optimize(CLI::App& app, Action& action) {
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
   sub->add_option("--equilibrium-iterations", o->equilibrium_iterations,
-                  "Newton iterations allowed per equilibrium re-solve (authors: 50); a solve that needs more "
-                  "rejects the trial heights")
+                  "Newton iterations allowed per equilibrium re-solve (authors: 50; a soft saddle's re-solves "
+                  "need up to 400); a solve that needs more rejects the trial heights")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   sub->add_option("--max-height-step", o->max_height_step,

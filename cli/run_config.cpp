@@ -74,7 +74,7 @@ nlohmann::json default_config() {
             // --max-height-step, --fixed-height-step): Newton iterations per re-solve (a trial
             // that needs more is rejected), the limit on a trial's height step as a fraction of
             // min_height (0: none), and whether a failed re-solve shrinks that limit.
-            {"equilibrium_iterations", 50},
+            {"equilibrium_iterations", 400},
             {"max_height_step", 0.25},
             {"adapt_height_step", true},
             // Optimise the state reached from rest (optimize --reachable, issue 18): rounds of

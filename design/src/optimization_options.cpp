@@ -31,7 +31,12 @@ OptimizationAlgorithm optimization_algorithm_from_string(const std::string& s) {
 
 simulate::NewtonOptions OptimizationOptions::default_equilibrium() {
   simulate::NewtonOptions n;
-  n.max_iterations = 50;  // method-notes §3.5: design evaluations allow 50 iterations
+  // The authors allow 50 (method-notes §3.5). Ours is 400: on the reference saddle the re-solves at
+  // small attraction creep along its soft mode for more than 200 iterations, and with 400 they
+  // converge (its schedule 1e-5, 1e-7: 0.146 % released with 6 % of the trials rejected, against
+  // 2.70 % and 54 % at 200); in its default scene 2 of 41 trials were rejected instead of 65 of
+  // 80 at 50, the same design. A re-solve that converges stops early: the dome's take 2-4.
+  n.max_iterations = 400;
   n.energy_increase_limit = 2.5;
   n.gradient_tolerance = 1e-8;
   return n;

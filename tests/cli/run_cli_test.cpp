@@ -328,7 +328,7 @@ TEST(RunCli, QuickRunWritesEveryOutputImprovesTheFitAndResumes) {
   EXPECT_EQ(orep["attraction_schedule"], json::array({0.01}));
   EXPECT_EQ(orep["top_heights_mm"].size(), 4u);
   // The re-solves' settings as run (the defaults here) and the split of the rejections.
-  EXPECT_EQ(orep["equilibrium_iterations"].get<int>(), 50);
+  EXPECT_EQ(orep["equilibrium_iterations"].get<int>(), 400);
   EXPECT_EQ(orep["max_height_step"].get<double>(), 0.25);
   EXPECT_TRUE(orep["adapt_height_step"].get<bool>());
   EXPECT_LE(orep["failed_equilibria"].get<int>() + orep["step_limit_rejections"].get<int>(),

@@ -189,7 +189,7 @@ struct OptimizationOptions {
   /// re-solve) the same iterates and design in 60 s instead of 94 s, 26 failed re-solves instead of
   /// 51, each of which had cost its whole budget. false: the fixed limit.
   bool adapt_height_step = true;
-  /// Newton settings of every equilibrium re-solve (authors: 50 iterations, limit 2.5, 1e-8).
+  /// Newton settings of every equilibrium re-solve (400 iterations, authors: 50; limit 2.5, 1e-8).
   simulate::NewtonOptions equilibrium = default_equilibrium();
   /// Called once per accepted iteration with a progress record.
   std::function<void(const IterationRecord&)> on_iteration;
