@@ -214,9 +214,10 @@ void register_optimize(CLI::App& app, Action& action) {
   sub->add_option("--xtol", o->xtol, "NLopt relative parameter tolerance")
       ->check(CLI::Range(0.0, 1.0))
       ->capture_default_str();
-  sub->add_option("--equilibrium-iterations", o->equilibrium_iterations,
-                  "Newton iterations allowed per equilibrium re-solve (authors: 50; a soft saddle's re-solves "
-                  "need up to 400); a solve that needs more rejects the trial heights")
+  sub->add_option(
+         "--equilibrium-iterations", o->equilibrium_iterations,
+         "Newton iterations allowed per equilibrium re-solve (authors: 50; a soft saddle's re-solves "
+         "need up to 400); a solve that needs more rejects the trial heights")
       ->check(CLI::Range(1, 100000))
       ->capture_default_str();
   sub->add_option("--max-height-step", o->max_height_step,
