@@ -99,11 +99,12 @@ struct HeightOptimizer::Impl {
   /// The |g| tolerance the accepted (and the best) equilibrium was solved to.
   double accepted_tolerance = std::numeric_limits<double>::infinity();
   double best_tolerance = std::numeric_limits<double>::infinity();
-  /// The height-step limit in model units (+∞ without one).
-  double step_limit() const {
+  /// The height-step limit in model units (+∞ without one): max_height_step, and as adapted.
+  double full_step_limit() const {
     if (opt.max_height_step <= 0) return std::numeric_limits<double>::infinity();
-    return step_scale * opt.max_height_step * model.design().params.min_height / model.length_scale();
+    return opt.max_height_step * model.design().params.min_height / model.length_scale();
   }
+  double step_limit() const { return step_scale * full_step_limit(); }
   EvaluationProfile profile;
 
   explicit Impl(const simulate::Model& m) : model(m) {}
@@ -506,9 +507,12 @@ std::pair<std::vector<double>, std::vector<double>> HeightOptimizer::heights_mm(
 ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason) {
   Impl& I = *impl_;
   UMBRELLA_REQUIRE(p.size() == I.nvars, "optimize: expected ", I.nvars, " variables, got ", p.size());
-  auto reject = [&](const std::string& why) {
+  // A rejected trial is logged here, where its kind is known: one beyond the height-step limit is
+  // that limit at work (no solve), debug only; any other is a warning.
+  auto reject = [&](const std::string& why, spdlog::level::level_enum level = spdlog::level::warn) {
     I.model.set_state(I.accepted);
     I.apply_rest_lengths(I.accepted_rest);
+    spdlog::log(level, "optimize: trial heights rejected: {}", why);
     if (reason) *reason = why;
     return ObjectiveTerms{};
   };
@@ -522,7 +526,8 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
     ++I.profile.step_limit_rejections;
     return reject(str_cat("trial step of ", step * I.model.length_scale(), " mm exceeds the limit of ",
                           I.step_limit() * I.model.length_scale(), " mm (max_height_step",
-                          I.step_scale < 1 ? ", reduced after a failed re-solve" : "", ")"));
+                          I.step_scale < 1 ? ", reduced after a failed re-solve" : "", ")"),
+                  spdlog::level::debug);
   }
   ++I.profile.evaluations;
   if (has_step && step == 0 && I.accepted_tolerance <= I.opt.equilibrium.gradient_tolerance) {
@@ -567,9 +572,8 @@ ObjectiveTerms HeightOptimizer::evaluate(const VectorXd& p, std::string* reason)
       fmt::join(r.gradient_history, " "));
   if (I.opt.adapt_height_step && has_step && I.opt.max_height_step > 0) {
     // A trust region on the equilibrium's basin (OptimizationOptions::adapt_height_step).
-    const double full_limit = I.step_limit() / I.step_scale;
     if (!r.converged)
-      I.step_scale = std::max(1.0 / 64, std::min(I.step_scale, step / full_limit) / 4);
+      I.step_scale = std::max(1.0 / 64, std::min(I.step_scale, step / I.full_step_limit()) / 4);
     else if (4 * r.iterations <= I.opt.equilibrium.max_iterations)
       I.step_scale = std::min(1.0, 2 * I.step_scale);
   }

@@ -135,17 +135,11 @@ void run_newton_cg(HeightOptimizer& hopt, const OptimizationOptions& options, Op
       break;
     }
     ++evaluations;
-    const int step_rejections = hopt.profile().step_limit_rejections;
-    const ObjectiveTerms t = hopt.evaluate(p + d, &why);
+    const ObjectiveTerms t = hopt.evaluate(p + d, &why);  // logs a rejection itself
     const double actual = std::isfinite(t.total) ? J - t.total : -HUGE_VAL;
     if (!std::isfinite(t.total)) {
       ++rep.rejected_evaluations;
       rep.rejection_reasons.push_back(why);
-      // A trial beyond the height-step limit is the trust region at work, not a failure.
-      if (hopt.profile().step_limit_rejections > step_rejections)
-        spdlog::debug("optimize: newton-cg trial rejected: {}", why);
-      else
-        spdlog::warn("optimize: newton-cg trial rejected: {}", why);
     }
     const double rho = actual / predicted;
     spdlog::debug("newton-cg: radius {:.3e}, |d| {:.3e}, CG {} ({}), predicted {:.3e}, actual {:.3e}", radius,

@@ -244,22 +244,23 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     hopt.remember_best();
     best_J = t.total;
     g = hopt.gradient();
+    const double deviation = hopt.deviation().max_rel;
     mark.start = t;
-    mark.start_deviation_max_rel = hopt.deviation().max_rel;
+    mark.start_deviation_max_rel = deviation;
     if (power_stage) {
       spdlog::info("optimize: fit power {:g} (weight {:g}): J {:.6e}, deviation max {:.4f} %",
-                   options.fit_power, options.fit_power_weight, t.total, 100 * hopt.deviation().max_rel);
+                   options.fit_power, options.fit_power_weight, t.total, 100 * deviation);
     } else if (st.kind == StageKind::Polish) {
       spdlog::info("optimize: polish at |g| < {:g} (at most {} iterations): J {:.6e}, deviation max {:.4f} %",
-                   full_tolerance, st.max_iterations, t.total, 100 * hopt.deviation().max_rel);
+                   full_tolerance, st.max_iterations, t.total, 100 * deviation);
     } else {
       spdlog::info("optimize: attraction {:g}: J {:.6e}, deviation max {:.4f} %",
-                   hopt.simulation_attraction(), t.total, 100 * hopt.deviation().max_rel);
+                   hopt.simulation_attraction(), t.total, 100 * deviation);
     }
     monitor = ConvergenceMonitor(st.kind == StageKind::Attraction ? lead_in_rule
                                  : power_stage                    ? fit_power_rule
                                                                   : options.convergence);
-    monitor.add(t.total, hopt.deviation().max_rel, std::numeric_limits<double>::quiet_NaN());
+    monitor.add(t.total, deviation, std::numeric_limits<double>::quiet_NaN());
   };
   // The fit-power stage's accepted iterate with the lowest max deviation (its J is only the means
   // to that): heights, equilibrium and iteration, the stage's start included; at the stage's end
@@ -347,17 +348,12 @@ OptimizationReport run_height_optimization(HeightOptimizer& hopt, const Optimiza
     const VectorXd x = Eigen::Map<const VectorXd>(xv.data(), static_cast<int>(xv.size()));
     ++c.evaluations;
     std::string reason;
-    const int step_rejections = c.h->profile().step_limit_rejections;
     const ObjectiveTerms t = c.h->evaluate(x, &reason);
     if (!std::isfinite(t.total)) {
-      // Rejected: +∞ makes NLopt's line search back off; never accepted as an iterate. A trial
-      // beyond the height-step limit is that limit at work (no solve), not a failure: debug only.
+      // Rejected (evaluate() logged why): +∞ makes NLopt's line search back off; never accepted
+      // as an iterate.
       ++c.rep->rejected_evaluations;
       c.rep->rejection_reasons.push_back(reason);
-      if (c.h->profile().step_limit_rejections > step_rejections)
-        spdlog::debug("optimize: evaluation {} rejected: {}", c.evaluations, reason);
-      else
-        spdlog::warn("optimize: evaluation {} rejected: {}", c.evaluations, reason);
       std::fill(grad.begin(), grad.end(), 0.0);
       return HUGE_VAL;
     }

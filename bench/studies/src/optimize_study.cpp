@@ -39,7 +39,8 @@ struct OptimizeConfig {
   /// state carried down), the final stage on the study's model (carried up).
   int lead_in_subdivisions = 0;
   /// Further attraction stages (OptimizationOptions::attraction_schedule) and the re-solves'
-  /// iteration budget (0: the default 50): the reference saddle's settings.
+  /// iteration budget (0: the default, OptimizationOptions::default_equilibrium): the reference
+  /// saddle's settings.
   std::vector<double> attraction_schedule = {};
   int equilibrium_iterations = 0;
   bool fixed_height_step = false;  ///< OptimizationOptions::adapt_height_step off
@@ -76,10 +77,9 @@ std::vector<OptimizeConfig> all_configs() {
        false, A::Lbfgs, "", 1e7, 12, 1e9, 1e-4, 0, 5},
       {"fit+energy, lead-in at 5 edges/segment coarse 1e-4, polish at the study's", false, false, A::Lbfgs,
        "", 1e6, 2, 1e8, 1e-4, 0, 5}};
-  // The reference saddle's schedule (issue 22): attraction 1e-3, then 1e-5 and 1e-7, 200 Newton
-  // iterations per re-solve; with the height-step limit adapted to failed re-solves (the default)
-  // and fixed.
-  // 400 iterations per re-solve let the saddle's creeping re-solves at 1e-5 converge.
+  // The reference saddle's schedule (issue 22): attraction 1e-3, then 1e-5 and 1e-7, with 200 and
+  // 400 Newton iterations per re-solve (400 let its creeping re-solves at 1e-5 converge), the
+  // height-step limit adapted to failed re-solves (the default) and fixed; then 1e-5 alone.
   for (const int budget : {200, 400})
     for (const bool fixed : {false, true}) {
       OptimizeConfig c;

@@ -233,7 +233,8 @@ class HeightOptimizer {
   Eigen::VectorXd to_parameter_gradient(const Eigen::VectorXd& dJ_dL) const;
 
   /// J at the equilibrium for heights p, solved from the last accepted equilibrium. On a failed
-  /// solve, returns total = +∞ with `reason` set and restores the last accepted state.
+  /// solve, returns total = +∞ with `reason` set and restores the last accepted state; a rejection
+  /// is logged here (a warning; debug for a trial beyond the height-step limit, which is no failure).
   ObjectiveTerms evaluate(const Eigen::VectorXd& p, std::string* reason = nullptr);
   /// Remembers the equilibrium of the last successful evaluate() as the best so far, and makes it
   /// the warm start of the next evaluate(): re-solving the best heights after NLopt has wandered
